@@ -1,0 +1,40 @@
+"""Exceptions raised by SoleDeburr.
+
+Every error derives from :class:`DeburrError`. Messages name the bad value,
+what is valid, and how to fix it.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "DeburrError",
+    "OutlineError",
+    "PlacementError",
+    "ReachError",
+    "ViewError",
+]
+
+
+class DeburrError(Exception):
+    """Root of every SoleDeburr error."""
+
+
+class ConfigError(DeburrError, ValueError):
+    """A configuration value is out of its valid range or of the wrong type."""
+
+
+class OutlineError(DeburrError, ValueError):
+    """An outline is not a closed, simple, plausibly sized polygon."""
+
+
+class PlacementError(DeburrError):
+    """No placement of the sole satisfies the view and reach constraints."""
+
+
+class ViewError(PlacementError):
+    """The sole (with its burrs) would leave the home view of the wrist camera."""
+
+
+class ReachError(PlacementError):
+    """Part of the outline would be out of the arm's reach."""

@@ -1,0 +1,27 @@
+"""The simulated cell: robot, tool, camera, fixture, workpiece, lighting, ground truth."""
+
+from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, project_points
+from deburr_env.sim.cell import BACKGROUNDS, CellLayout, build_cell_spec
+from deburr_env.sim.lighting import Lighting
+from deburr_env.sim.placement import Placement, ReachModel, check_placement, sample_placement
+from deburr_env.sim.scene import Scene, SceneConfig, clamp_centres_mm
+from deburr_env.sim.truth import ImageTruth, image_truth
+
+__all__ = [
+    "BACKGROUNDS",
+    "CameraIntrinsics",
+    "CellLayout",
+    "ImageTruth",
+    "Lighting",
+    "Placement",
+    "ReachModel",
+    "Scene",
+    "SceneConfig",
+    "T_world_cam_from_data",
+    "build_cell_spec",
+    "check_placement",
+    "clamp_centres_mm",
+    "image_truth",
+    "project_points",
+    "sample_placement",
+]

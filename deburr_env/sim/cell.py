@@ -1,0 +1,175 @@
+"""The deburring cell as an MjSpec: A0509 + tool + wrist camera + table + fixture + workpiece slots.
+
+The workpiece parts are *slots* with a fixed topology (one sole mesh, eight
+burr meshes, four ring clamps), filled in place by
+:class:`deburr_env.sim.scene.Scene` for each new sole. Geom names start with
+``sole``, ``burr`` and ``clamp`` for those three kinds of object.
+
+Collision bits: the robot and tool have contype 1 / conaffinity 1, the
+static cell contype 2 / conaffinity 1 (it touches the robot, never itself),
+the sole and burrs none (the cutting model, not contacts, handles them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import trimesh
+
+from deburr_env.geometry.burrs import BURR_MESH_POINTS
+from deburr_env.geometry.mesh import prism_mesh
+from deburr_env.geometry.workpiece import MAX_BURRS, OUTLINE_POINTS
+from deburr_env.paths import A0509_XML, BLADE_XML, D435I_XML
+from deburr_env.sim.camera import CameraIntrinsics
+
+__all__ = ["BACKGROUNDS", "CellLayout", "build_cell_spec"]
+
+#: Fixture-plate looks: name -> material (the "backgrounds" of the thesis' dataset).
+BACKGROUNDS = ("aluminium", "felt")
+
+
+@dataclass(frozen=True)
+class CellLayout:
+    """Fixed geometry of the cell, in the robot base (= world) frame [m].
+
+    Attributes:
+        T_cam_pos: Home position of the wrist camera (thesis Table 6.1) [m].
+        camera_mount_pos: Colour-camera optical centre in the flange frame [m].
+        plate_centre: Centre of the fixture plate's top face (x, y) [m].
+        plate_half_size: Half extents of the fixture plate (x, y, z) [m].
+        clamp_major_radius: Ring clamp radius to the tube centre [m].
+        clamp_minor_radius: Ring clamp tube radius [m].
+        clamp_outset: Ring centre outside the outline along its normal [m].
+    """
+
+    T_cam_pos: tuple[float, float, float] = (-0.017, 0.513, 0.489)
+    camera_mount_pos: tuple[float, float, float] = (0.0, -0.100, -0.025)
+    plate_centre: tuple[float, float] = (-0.017, 0.513)
+    plate_half_size: tuple[float, float, float] = (0.27, 0.21, 0.0075)
+    clamp_major_radius: float = 0.015
+    clamp_minor_radius: float = 0.003
+    clamp_outset: float = 0.006
+
+    @property
+    def plate_top_z(self) -> float:
+        """Height of the fixture plate's top face, where soles rest [m]."""
+        return 2.0 * self.plate_half_size[2]
+
+
+def _attach(parent: mujoco.MjSpec, frame: mujoco.MjsFrame | mujoco.MjsSite, xml: str, body: str, prefix: str):
+    child = mujoco.MjSpec.from_file(str(xml))
+    return frame.attach_body(child.body(body), prefix, "")
+
+
+def _add_robot(spec: mujoco.MjSpec, layout: CellLayout) -> None:
+    _attach(spec, spec.site("attachment_site"), BLADE_XML, "deburr_tool", "tool/")
+    mount = spec.body("link_6").add_frame(pos=list(layout.camera_mount_pos))
+    _attach(spec, mount, D435I_XML, "d435i", "d435i/")
+    # Public names the rest of the package (and users) rely on.
+    spec.site("tool/tcp").name = "tcp"
+    spec.site("tool/blade_heel").name = "blade_heel"
+    spec.camera("d435i/wrist_cam").name = "wrist_cam"
+
+
+def _add_materials(spec: mujoco.MjSpec) -> None:
+    spec.add_texture(
+        name="felt", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
+        rgb1=[0.80, 0.78, 0.72], rgb2=[0.80, 0.78, 0.72], mark=mujoco.mjtMark.mjMARK_RANDOM,
+        markrgb=[0.62, 0.60, 0.55], random=0.08, width=512, height=512,
+    )
+    spec.add_material(name="aluminium", rgba=[0.80, 0.81, 0.82, 1.0], specular=0.15, shininess=0.2)
+    felt = spec.add_material(name="felt", specular=0.0, texrepeat=[3.0, 3.0], texuniform=True)
+    felt.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "felt"
+    spec.add_material(name="table", rgba=[0.86, 0.86, 0.84, 1.0], specular=0.05)
+    spec.add_material(name="rubber", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
+    spec.add_material(name="clamp_steel", rgba=[0.78, 0.79, 0.82, 1.0], specular=0.6, shininess=0.8,
+                      emission=0.25)
+
+
+def _add_cell(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntrinsics) -> None:
+    world = spec.worldbody
+    static = dict(contype=2, conaffinity=1)
+    world.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.7, 0.55, 0.02],
+                   pos=[0.0, 0.35, -0.02], material="table", **static)
+    px, py = layout.plate_centre
+    hx, hy, hz = layout.plate_half_size
+    world.add_geom(name="fixture_plate", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
+                   pos=[px, py, hz], material="aluminium", **static)
+    world.add_light(name="top_light", pos=[px, py, 1.5], dir=[0, 0, -1], castshadow=0,
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.55, 0.55, 0.55], specular=[0.15, 0.15, 0.15], ambient=[0.25, 0.25, 0.25])
+    world.add_light(name="side_light", pos=[px + 0.8, py - 0.6, 1.2], dir=[-0.6, 0.45, -0.66], castshadow=0,
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.2, 0.2, 0.2], specular=[0.05, 0.05, 0.05], ambient=[0.0, 0.0, 0.0])
+    world.add_camera(name="overview", pos=[0.95, -0.45, 0.95], xyaxes=[0.53, 0.85, 0, -0.45, 0.28, 0.85],
+                     fovy=45.0)
+    spec.visual.headlight.ambient = [0.1, 0.1, 0.1]
+    spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    # 16 samples per pixel: edge pixels take 17 grey levels, so a mid-grey
+    # threshold recovers the pixel-centre silhouette to a fraction of a pixel.
+    spec.visual.quality.offsamples = 16
+    spec.visual.global_.offwidth = max(intr.width, 1280)
+    spec.visual.global_.offheight = max(intr.height, 960)
+
+
+def _add_mesh(spec: mujoco.MjSpec, name: str, ring_mm: np.ndarray, z0: float, z1: float) -> None:
+    pm = prism_mesh(ring_mm, z0, z1)
+    mesh = spec.add_mesh(name=name)
+    mesh.uservert = pm.vertices.ravel().tolist()
+    mesh.userface = pm.faces.ravel().tolist()
+    mesh.usernormal = pm.normals.ravel().tolist()
+    mesh.userfacenormal = pm.face_normals.ravel().tolist()
+
+
+def _add_workpiece_slots(spec: mujoco.MjSpec, layout: CellLayout) -> None:
+    t = np.linspace(0.0, 2.0 * np.pi, OUTLINE_POINTS, endpoint=False)
+    _add_mesh(spec, "sole", np.c_[50 * np.cos(t), 130 * np.sin(t)], 0.0, 12.0)
+    u = np.linspace(0.0, 2.0 * np.pi, 2 * BURR_MESH_POINTS, endpoint=False)
+    burr_ring = np.c_[10.0 * np.cos(u), 2.0 * np.sin(u)]  # placeholder until a workpiece is set
+    for k in range(MAX_BURRS):
+        _add_mesh(spec, f"burr_{k}", burr_ring, 5.0, 6.5)
+    torus = trimesh.creation.torus(layout.clamp_major_radius, layout.clamp_minor_radius,
+                                   major_sections=48, minor_sections=16)
+    ring = spec.add_mesh(name="clamp_ring")
+    ring.uservert = torus.vertices.ravel().tolist()
+    ring.userface = torus.faces.ravel().tolist()
+
+    body = spec.worldbody.add_body(name="workpiece", pos=[*layout.plate_centre, layout.plate_top_z])
+    body.add_site(name="sole_frame", group=5)
+    visual = dict(contype=0, conaffinity=0, group=1, density=0.0)
+    body.add_geom(name="sole", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="sole", material="rubber", **visual)
+    for k in range(MAX_BURRS):
+        body.add_geom(name=f"burr_{k}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"burr_{k}",
+                      material="rubber", **visual)
+    r = layout.clamp_minor_radius
+    for k in range(4):
+        clamp = body.add_body(name=f"clamp_{k}")
+        static = dict(contype=2, conaffinity=1, group=1, density=0.0, material="clamp_steel")
+        clamp.add_geom(name=f"clamp_{k}_ring", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="clamp_ring",
+                       pos=[0, 0, r], **static)
+        clamp.add_geom(name=f"clamp_{k}_screw", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.003, 0.012],
+                       pos=[0, 0, -0.004], **static)
+        clamp.add_geom(name=f"clamp_{k}_head", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.005, 0.002],
+                       pos=[0, 0, 2 * r + 0.002], **static)
+
+
+def build_cell_spec(layout: CellLayout | None = None, intrinsics: CameraIntrinsics | None = None) -> mujoco.MjSpec:
+    """Assemble the full cell as an :class:`mujoco.MjSpec` (not compiled).
+
+    The robot's ``home`` keyframe (from ``a0509.xml``) is kept: attaching bodies
+    without joints leaves ``nq`` and ``nu`` unchanged.
+    """
+    layout = layout or CellLayout()
+    intr = intrinsics or CameraIntrinsics()
+    spec = mujoco.MjSpec.from_file(str(A0509_XML))
+    spec.modelname = "sole_deburr_cell"
+    _add_robot(spec, layout)
+    spec.camera("wrist_cam").fovy = intr.fovy_deg
+    spec.camera("wrist_cam").resolution = [intr.width, intr.height]
+    _add_materials(spec)
+    _add_cell(spec, layout, intr)
+    _add_workpiece_slots(spec, layout)
+    return spec

@@ -1,0 +1,209 @@
+"""The simulated cell: one compiled model, workpieces swapped in place, one lazy renderer."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from deburr_env.exceptions import ConfigError
+from deburr_env.geometry.mesh import PrismMesh, prism_mesh
+from deburr_env.geometry.workpiece import MAX_BURRS, Workpiece
+from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data
+from deburr_env.sim.cell import BACKGROUNDS, CellLayout, build_cell_spec
+from deburr_env.sim.lighting import Lighting, LightingBase
+from deburr_env.sim.placement import Placement
+
+__all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm"]
+
+#: Geom group that the renderer never shows (unused burr slots, removed clamps).
+HIDDEN_GROUP = 5
+_VISIBLE_GROUP = 1
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """What the cell looks like.
+
+    Attributes:
+        layout: Fixed cell geometry.
+        intrinsics: Wrist camera intrinsics.
+        lighting: Initial lighting condition.
+        background: Fixture plate look, one of :data:`BACKGROUNDS`.
+        clamps: Whether the four ring clamps are mounted.
+    """
+
+    layout: CellLayout = field(default_factory=CellLayout)
+    intrinsics: CameraIntrinsics = field(default_factory=CameraIntrinsics)
+    lighting: Lighting = field(default_factory=Lighting)
+    background: str = "aluminium"
+    clamps: bool = True
+
+    def __post_init__(self) -> None:
+        if self.background not in BACKGROUNDS:
+            raise ConfigError(f"background {self.background!r} is not one of {BACKGROUNDS}")
+
+
+def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float64]:
+    """Ring-clamp centres ``(4, 2)`` in the sole frame [mm]: toe, heel, and both sides.
+
+    Each sits ``outset_mm`` outside the outline point of largest y, smallest
+    y, largest x and smallest x, along the outline's outward normal.
+    """
+    from deburr_env.geometry.polygon import outward_normals
+
+    pts = workpiece.nominal_mm
+    idx = [int(np.argmax(pts[:, 1])), int(np.argmin(pts[:, 1])), int(np.argmax(pts[:, 0])), int(np.argmin(pts[:, 0]))]
+    return pts[idx] + outset_mm * outward_normals(pts)[idx]
+
+
+class Scene:
+    """The compiled cell with the current workpiece.
+
+    The model is compiled once. :meth:`set_workpiece` rewrites the sole and
+    burr meshes, the clamp poses and the workpiece pose in ``model`` and
+    re-uploads the changed meshes to the renderer, which is created on the
+    first :meth:`render` (never in ``__init__``: a forked worker would hang on
+    EGL) and kept until :meth:`close`.
+    """
+
+    def __init__(self, config: SceneConfig | None = None) -> None:
+        self.config = config or SceneConfig()
+        self.spec = build_cell_spec(self.config.layout, self.config.intrinsics)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
+        self._body = m.body("workpiece").id
+        self._sole_geom = m.geom("sole").id
+        self._burr_geoms = [m.geom(f"burr_{k}").id for k in range(MAX_BURRS)]
+        self._clamp_bodies = [m.body(f"clamp_{k}").id for k in range(4)]
+        self._clamp_geoms = [g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] == self._body
+                             and m.geom_bodyid[g] in self._clamp_bodies]
+        self._plate_geom = m.geom("fixture_plate").id
+        self._materials = {name: m.material(name).id for name in BACKGROUNDS}
+        self._lighting_base = LightingBase(m)
+        self._renderer: mujoco.Renderer | None = None
+        self._dirty_meshes: set[int] = set()
+        self.workpiece: Workpiece | None = None
+        self.placement: Placement | None = None
+        self.set_lighting(self.config.lighting)
+        self.set_background(self.config.background)
+        self.set_clamps_visible(self.config.clamps)
+        self.reset_robot()
+
+    # -- state -------------------------------------------------------------
+    def reset_robot(self) -> None:
+        """Put the arm at the ``home`` keyframe (qpos and ctrl) and recompute kinematics."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def plate_z(self) -> float:
+        """Height of the fixture plate top, where the sole's bottom rests [m]."""
+        return self.config.layout.plate_top_z
+
+    @property
+    def T_world_cam_home(self) -> NDArray[np.float64]:
+        """OpenCV pose of the wrist camera at ``home`` (from the keyframe, not the current state)."""
+        data = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, data, self._home)
+        mujoco.mj_forward(self.model, data)
+        return T_world_cam_from_data(self.model, data, "wrist_cam")
+
+    # -- workpiece ---------------------------------------------------------
+    def _write_mesh(self, mesh_id: int, geom_id: int, pm: PrismMesh) -> None:
+        m = self.model
+        nv, nf, nn = m.mesh_vertnum[mesh_id], m.mesh_facenum[mesh_id], m.mesh_normalnum[mesh_id]
+        if (len(pm.vertices), len(pm.faces), len(pm.normals)) != (nv, nf, nn):
+            raise ConfigError(
+                f"mesh {mesh_id} has {nv} vertices / {nf} faces / {nn} normals, new data "
+                f"{len(pm.vertices)} / {len(pm.faces)} / {len(pm.normals)}: rings must keep their size"
+            )
+        va, fa, na = m.mesh_vertadr[mesh_id], m.mesh_faceadr[mesh_id], m.mesh_normaladr[mesh_id]
+        m.mesh_vert[va:va + nv] = pm.vertices
+        m.mesh_face[fa:fa + nf] = pm.faces
+        m.mesh_normal[na:na + nn] = pm.normals
+        m.mesh_facenormal[fa:fa + nf] = pm.face_normals
+        # Vertices are written in the body frame, so the geom sits at the body origin.
+        m.geom_pos[geom_id] = 0.0
+        m.geom_quat[geom_id] = (1.0, 0.0, 0.0, 0.0)
+        self._dirty_meshes.add(int(mesh_id))
+
+    def set_workpiece(self, workpiece: Workpiece, placement: Placement) -> None:
+        """Bring a new sole into the scene at ``placement`` (in place; the renderer is kept)."""
+        m = self.model
+        self._write_mesh(m.geom_dataid[self._sole_geom], self._sole_geom,
+                         prism_mesh(workpiece.nominal_mm, 0.0, workpiece.thickness_mm))
+        for k, g in enumerate(self._burr_geoms):
+            if k < len(workpiece.burrs):
+                b = workpiece.burrs[k]
+                half = 0.5 * b.thickness_mm
+                self._write_mesh(m.geom_dataid[g], g, prism_mesh(
+                    b.mesh_ring_mm, workpiece.parting_z_mm - half, workpiece.parting_z_mm + half))
+                m.geom_group[g] = _VISIBLE_GROUP
+            else:
+                m.geom_group[g] = HIDDEN_GROUP
+        centres = clamp_centres_mm(workpiece, self.config.layout.clamp_outset * 1e3) * 1e-3
+        for body, c in zip(self._clamp_bodies, centres):
+            m.body_pos[body] = (c[0], c[1], workpiece.thickness_mm * 1e-3)
+        m.body_pos[self._body] = (placement.x, placement.y, self.plate_z)
+        m.body_quat[self._body] = placement.quat
+        self.workpiece, self.placement = workpiece, placement
+        self._upload()
+        mujoco.mj_forward(m, self.data)
+
+    # -- looks -------------------------------------------------------------
+    def set_lighting(self, lighting: Lighting) -> None:
+        """Apply a lighting condition in place."""
+        self._lighting_base.apply(self.model, lighting)
+        self.lighting = lighting
+
+    def set_background(self, name: str) -> None:
+        """Switch the fixture plate's material (``"aluminium"`` or ``"felt"``)."""
+        if name not in self._materials:
+            raise ConfigError(f"background {name!r} is not one of {BACKGROUNDS}")
+        self.model.geom_matid[self._plate_geom] = self._materials[name]
+        self.background = name
+
+    def set_clamps_visible(self, visible: bool) -> None:
+        """Mount or remove the four ring clamps (hidden clamps neither render nor collide)."""
+        for g in self._clamp_geoms:
+            self.model.geom_group[g] = _VISIBLE_GROUP if visible else HIDDEN_GROUP
+            self.model.geom_contype[g] = 2 if visible else 0
+            self.model.geom_conaffinity[g] = 1 if visible else 0
+        self.clamps_visible = bool(visible)
+
+    # -- rendering ---------------------------------------------------------
+    @property
+    def renderer(self) -> mujoco.Renderer:
+        """The one renderer of this scene, created on first use."""
+        if self._renderer is None:
+            intr = self.config.intrinsics
+            # Creating the context uploads every mesh as the model holds it now.
+            self._renderer = mujoco.Renderer(self.model, intr.height, intr.width)
+            self._dirty_meshes.clear()
+        return self._renderer
+
+    def _upload(self) -> None:
+        if self._renderer is None:
+            return  # the first render uploads everything
+        # mujoco.Renderer keeps its MjrContext private; mjr_uploadMesh needs it.
+        ctx = self._renderer._mjr_context
+        for mesh_id in sorted(self._dirty_meshes):
+            mujoco.mjr_uploadMesh(self.model, ctx, mesh_id)
+        self._dirty_meshes.clear()
+
+    def render(self, camera: str = "wrist_cam", out: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
+        """Render ``camera`` as a ``(H, W, 3)`` uint8 image of the current state."""
+        r = self.renderer
+        r.update_scene(self.data, camera)
+        return r.render(out=out)
+
+    def close(self) -> None:
+        """Free the renderer's GL resources (safe to call twice)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
