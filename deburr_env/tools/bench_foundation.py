@@ -1,0 +1,107 @@
+"""Measure the foundation's figures: compile, render, new-sole time, FK and projection errors, home IoU.
+
+    deburr-bench-foundation [--seeds 20]
+
+Prints a Markdown table (the README's results section is pasted from it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import deburr_env  # noqa: F401
+import mujoco
+import numpy as np
+
+from deburr_env.geometry.workpiece import make_workpiece
+from deburr_env.paths import A0509_XML
+from deburr_env.sim.cell import build_cell_spec
+from deburr_env.sim.placement import sample_placement
+from deburr_env.sim.scene import Scene, clamp_centres_mm
+from deburr_env.sim.truth import image_truth
+
+
+def _fk_error() -> tuple[float, float]:
+    """Max position / angle error of MuJoCo's flange pose vs the URDF product (1000 configurations)."""
+    from scipy.spatial.transform import Rotation
+
+    half = np.pi / 2
+    joints = [((0, 0, 0.1555), (0, 0, 0)), ((0, 0, 0), (0, -half, -half)), ((0.409, 0, 0), (0, 0, half)),
+              ((0, -0.367, 0), (half, 0, 0)), ((0, 0, 0), (-half, 0, 0)), ((0, -0.124, 0), (half, 0, 0))]
+    model = mujoco.MjModel.from_xml_path(str(A0509_XML))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    dp = da = 0.0
+    for _ in range(1000):
+        q = rng.uniform(model.jnt_range[:, 0], model.jnt_range[:, 1])
+        T = np.eye(4)
+        for (xyz, rpy), qi in zip(joints, q):
+            A = np.eye(4)
+            A[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix() @ Rotation.from_euler("z", qi).as_matrix()
+            A[:3, 3] = xyz
+            T = T @ A
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        s = data.site("attachment_site")
+        dp = max(dp, float(np.abs(s.xpos - T[:3, 3]).max()))
+        da = max(da, float(Rotation.from_matrix(s.xmat.reshape(3, 3).T @ T[:3, :3]).magnitude()))
+    return dp, da
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    args = parser.parse_args(argv)
+
+    t = time.perf_counter()
+    for _ in range(5):
+        build_cell_spec().compile()
+    compile_ms = (time.perf_counter() - t) / 5 * 1e3
+
+    scene = Scene()
+    t = time.perf_counter()
+    scene.render()
+    renderer_ms = (time.perf_counter() - t) * 1e3
+    Tc = scene.T_world_cam_home
+    new_sole, upload, render, ious = [], [], [], []
+    for seed in range(args.seeds):
+        t0 = time.perf_counter()
+        wp = make_workpiece(seed)
+        pl = sample_placement(wp, np.random.default_rng(seed), centre=scene.config.layout.plate_centre,
+                              plate_z=scene.plate_z, intrinsics=scene.config.intrinsics, T_world_cam=Tc)
+        t1 = time.perf_counter()
+        scene.set_workpiece(wp, pl)
+        t2 = time.perf_counter()
+        img = scene.render()
+        t3 = time.perf_counter()
+        new_sole.append((t2 - t0) * 1e3)
+        upload.append((t2 - t1) * 1e3)
+        render.append((t3 - t2) * 1e3)
+        tr = image_truth(wp, pl.T_world_sole(scene.plate_z), Tc, scene.config.intrinsics,
+                         clamp_centres_mm=clamp_centres_mm(wp, scene.config.layout.clamp_outset * 1e3))
+        dark = img.mean(axis=2) < 128
+        keep = ~tr.clamps
+        ious.append(((dark & tr.visible_sole) & keep).sum() / ((dark | tr.visible_sole) & keep).sum())
+    scene.close()
+    dp, da = _fk_error()
+    cam_err = np.linalg.norm(Tc[:3, 3] - [-0.017, 0.513, 0.489]) * 1e3
+
+    print(f"machine: {platform.processor() or platform.machine()}, {__import__('os').cpu_count()} cores, "
+          f"MuJoCo {mujoco.__version__}, MUJOCO_GL={__import__('os').environ.get('MUJOCO_GL')}")
+    print("| figure | value |\n|---|---|")
+    print(f"| cell compile (MjSpec build + compile) | {compile_ms:.1f} ms |")
+    print(f"| renderer creation (once per env) | {renderer_ms:.0f} ms |")
+    print(f"| new sole: generate + place + in-place update + upload, median / max | "
+          f"{np.median(new_sole):.1f} / {np.max(new_sole):.1f} ms |")
+    print(f"| of which mesh update + upload, median | {np.median(upload):.2f} ms |")
+    print(f"| render 640x480 home frame, median | {np.median(render):.1f} ms |")
+    print(f"| FK vs URDF product, 1000 configs, max | {dp:.1e} m, {da:.1e} rad |")
+    print(f"| home camera position error vs T_cam | {cam_err:.2e} mm |")
+    print(f"| home image dark pixels vs projected truth, IoU min / mean ({args.seeds} seeds) | "
+          f"{np.min(ious):.4f} / {np.mean(ious):.4f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,33 @@
+"""Every public name imports; importing the package sets MUJOCO_GL before mujoco."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import subprocess
+import sys
+
+import pytest
+
+PACKAGES = ["deburr_env", "deburr_env.geometry", "deburr_env.sim"]
+
+
+@pytest.mark.parametrize("name", PACKAGES)
+def test_every_all_name_resolves(name):
+    mod = importlib.import_module(name)
+    for attr in mod.__all__:
+        assert hasattr(mod, attr), f"{name}.__all__ lists missing {attr}"
+
+
+def test_import_sets_mujoco_gl_to_egl_when_unset():
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    out = subprocess.run([sys.executable, "-c", "import os, deburr_env, mujoco; print(os.environ['MUJOCO_GL'])"],
+                         env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "egl"
+
+
+def test_import_keeps_an_explicit_mujoco_gl():
+    env = dict(os.environ, MUJOCO_GL="osmesa")
+    out = subprocess.run([sys.executable, "-c", "import os, deburr_env; print(os.environ['MUJOCO_GL'])"],
+                         env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "osmesa"
