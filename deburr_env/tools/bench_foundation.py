@@ -86,6 +86,9 @@ def main(argv: list[str] | None = None) -> None:
         ious.append(((dark & tr.visible_sole) & keep).sum() / ((dark | tr.visible_sole) & keep).sum())
     scene.close()
     dp, da = _fk_error()
+    from deburr_env.sim.markers import projection_errors_px
+
+    proj = projection_errors_px()
     cam_err = np.linalg.norm(Tc[:3, 3] - [-0.017, 0.513, 0.489]) * 1e3
 
     print(f"machine: {platform.processor() or platform.machine()}, {__import__('os').cpu_count()} cores, "
@@ -98,6 +101,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"| of which mesh update + upload, median | {np.median(upload):.2f} ms |")
     print(f"| render 640x480 home frame, median | {np.median(render):.1f} ms |")
     print(f"| FK vs URDF product, 1000 configs, max | {dp:.1e} m, {da:.1e} rad |")
+    print(f"| pinhole projection vs rendered markers, max / mean (6 markers) | {proj.max():.2f} / {proj.mean():.2f} px |")
     print(f"| home camera position error vs T_cam | {cam_err:.2e} mm |")
     print(f"| home image dark pixels vs projected truth, IoU min / mean ({args.seeds} seeds) | "
           f"{np.min(ious):.4f} / {np.mean(ious):.4f} |")

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import deburr_env  # noqa: F401
-import mujoco
 import numpy as np
 import pytest
-from scipy import ndimage
 from scipy.spatial.transform import Rotation
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, project_points
-from deburr_env.sim.cell import build_cell_spec
+from deburr_env.sim.camera import CameraIntrinsics
+from deburr_env.sim.markers import projection_errors_px
 
 T_CAM = np.array([[1, 0, 0, -0.017], [0, -1, 0, 0.513], [0, 0, -1, 0.489], [0, 0, 0, 1.0]])
 
@@ -44,28 +42,5 @@ def test_tool_tcp_is_166_mm_along_z_and_12_mm_off_axis(scene):
 
 
 def test_pinhole_projection_matches_rendered_markers_within_half_a_pixel():
-    spec = build_cell_spec()
-    pts = np.array([[-0.017, 0.513, 0.05], [0.10, 0.60, 0.02], [-0.15, 0.42, 0.02],
-                    [0.12, 0.43, 0.10], [-0.16, 0.62, 0.0], [0.05, 0.50, 0.2]])
-    spec.add_material(name="marker", rgba=[1, 0, 0, 1], emission=1.0, specular=0.0)
-    for i, p in enumerate(pts):
-        spec.worldbody.add_geom(name=f"marker_{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.0012, 0, 0],
-                                pos=p, material="marker", contype=0, conaffinity=0, group=4)
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, 0)
-    mujoco.mj_forward(model, data)
-    opt = mujoco.MjvOption()
-    opt.geomgroup[:] = 0
-    opt.geomgroup[4] = 1
-    with mujoco.Renderer(model, 480, 640) as r:
-        r.update_scene(data, "wrist_cam", scene_option=opt)
-        img = r.render().astype(float)
-    uv = project_points(CameraIntrinsics(), T_world_cam_from_data(model, data, "wrist_cam"), pts)
-    weight = img[:, :, 0]
-    labels, n = ndimage.label(weight > 5)
-    assert n == len(pts)
-    centres = np.array(ndimage.center_of_mass(weight, labels, range(1, n + 1)))[:, ::-1] + 0.5
-    for c in uv:
-        err = np.linalg.norm(centres - c, axis=1).min()
-        assert err < 0.5, f"marker at {c} rendered {err:.2f} px away"
+    errors = projection_errors_px()
+    assert errors.max() < 0.5, errors
