@@ -13,13 +13,13 @@ import argparse
 import re
 
 import deburr_env  # noqa: F401  (sets MUJOCO_GL)
-import mujoco
-import numpy as np
-from scipy.optimize import least_squares
-
 from deburr_env.paths import A0509_XML
 from deburr_env.sim.camera import T_world_cam_from_data
 from deburr_env.sim.cell import CellLayout, build_cell_spec
+
+import mujoco
+import numpy as np
+from scipy.optimize import least_squares
 
 #: Elbow-up seed: shoulder turned to +y, elbow bent, wrist pointing down.
 SEED = np.array([1.61, 0.12, 1.38, 0.0, 1.64, -1.53])

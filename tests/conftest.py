@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import deburr_env  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
-import pytest
-
 from deburr_env.sim.scene import Scene
+
+import pytest
 
 
 @pytest.fixture(scope="session")

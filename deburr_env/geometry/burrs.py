@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from deburr_env.geometry.polygon import outward_normals
+
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-
-from deburr_env.geometry.polygon import outward_normals
 
 __all__ = [
     "Burr",

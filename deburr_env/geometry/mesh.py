@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from deburr_env.geometry.polygon import outward_normals, polygon_area_mm2
+
 import mapbox_earcut
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
-
-from deburr_env.geometry.polygon import outward_normals, polygon_area_mm2
 
 __all__ = ["PrismMesh", "prism_mesh"]
 

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 from typing import Literal
 
+from deburr_env.exceptions import ConfigError
+from deburr_env.geometry.polygon import resample_closed, validate_outline
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import splev, splprep
-
-from deburr_env.exceptions import ConfigError
-from deburr_env.geometry.polygon import resample_closed, validate_outline
 
 __all__ = ["FAMILIES", "Side", "make_outline", "sole_length_mm"]
 

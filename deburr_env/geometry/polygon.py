@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from deburr_env.exceptions import OutlineError
+
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
-
-from deburr_env.exceptions import OutlineError
 
 __all__ = [
     "load_outline",

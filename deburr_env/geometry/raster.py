@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from deburr_env.exceptions import ConfigError
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-
-from deburr_env.exceptions import ConfigError
 
 __all__ = ["SoleRaster", "rasterize_polygons"]
 

@@ -7,17 +7,17 @@ the toe, x along the short side, z up from the sole's bottom face.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
-import shapely
-from numpy.typing import ArrayLike, NDArray
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.burrs import Burr, arclength_mm, burr_polygon, place_stretches, signed_curvature
 from deburr_env.geometry.outline import FAMILIES, Side, make_outline
 from deburr_env.geometry.polygon import load_outline, resample_closed
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["OUTLINE_POINTS", "Workpiece", "WorkpieceConfig", "make_workpiece"]
 
@@ -99,7 +99,6 @@ class Workpiece:
     side: str
     size_eu: float
     seed: int
-    _union: shapely.Polygon = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
 
     @property
     def nominal_polygon(self) -> shapely.Polygon:

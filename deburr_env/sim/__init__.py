@@ -4,6 +4,7 @@ from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, proje
 from deburr_env.sim.cell import BACKGROUNDS, CellLayout, build_cell_spec
 from deburr_env.sim.lighting import Lighting
 from deburr_env.sim.placement import Placement, ReachModel, check_placement, sample_placement
+from deburr_env.sim.robot import JOINT_NAMES, urdf_flange_pose
 from deburr_env.sim.scene import Scene, SceneConfig, clamp_centres_mm
 from deburr_env.sim.truth import ImageTruth, image_truth
 
@@ -12,6 +13,7 @@ __all__ = [
     "CameraIntrinsics",
     "CellLayout",
     "ImageTruth",
+    "JOINT_NAMES",
     "Lighting",
     "Placement",
     "ReachModel",
@@ -24,4 +26,5 @@ __all__ = [
     "image_truth",
     "project_points",
     "sample_placement",
+    "urdf_flange_pose",
 ]

@@ -11,11 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from deburr_env.exceptions import ConfigError
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
-
-from deburr_env.exceptions import ConfigError
 
 __all__ = ["CameraIntrinsics", "T_world_cam_from_data", "project_points"]
 

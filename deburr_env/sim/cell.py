@@ -13,16 +13,17 @@ the sole and burrs none (the cutting model, not contacts, handles them).
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import mujoco
-import numpy as np
-import trimesh
+from pathlib import Path
 
 from deburr_env.geometry.burrs import BURR_MESH_POINTS
 from deburr_env.geometry.mesh import prism_mesh
 from deburr_env.geometry.workpiece import MAX_BURRS, OUTLINE_POINTS
 from deburr_env.paths import A0509_XML, BLADE_XML, D435I_XML
 from deburr_env.sim.camera import CameraIntrinsics
+
+import mujoco
+import numpy as np
+import trimesh
 
 __all__ = ["BACKGROUNDS", "CellLayout", "build_cell_spec"]
 
@@ -58,15 +59,16 @@ class CellLayout:
         return 2.0 * self.plate_half_size[2]
 
 
-def _attach(parent: mujoco.MjSpec, frame: mujoco.MjsFrame | mujoco.MjsSite, xml: str, body: str, prefix: str):
+def _attach(frame: mujoco.MjsFrame | mujoco.MjsSite, xml: Path, body: str, prefix: str) -> mujoco.MjsBody:
+    """Attach ``body`` of the model in ``xml`` at ``frame``, its names prefixed."""
     child = mujoco.MjSpec.from_file(str(xml))
     return frame.attach_body(child.body(body), prefix, "")
 
 
 def _add_robot(spec: mujoco.MjSpec, layout: CellLayout) -> None:
-    _attach(spec, spec.site("attachment_site"), BLADE_XML, "deburr_tool", "tool/")
+    _attach(spec.site("attachment_site"), BLADE_XML, "deburr_tool", "tool/")
     mount = spec.body("link_6").add_frame(pos=list(layout.camera_mount_pos))
-    _attach(spec, mount, D435I_XML, "d435i", "d435i/")
+    _attach(mount, D435I_XML, "d435i", "d435i/")
     # Public names the rest of the package (and users) rely on.
     spec.site("tool/tcp").name = "tcp"
     spec.site("tool/blade_heel").name = "blade_heel"

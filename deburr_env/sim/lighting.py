@@ -6,10 +6,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+from deburr_env.exceptions import ConfigError
+
 import mujoco
 import numpy as np
-
-from deburr_env.exceptions import ConfigError
 
 __all__ = ["LEVEL_GAIN", "Lighting", "LightingBase"]
 

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, project_points
+from deburr_env.sim.cell import build_cell_spec
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
-
-from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, project_points
-from deburr_env.sim.cell import build_cell_spec
 
 __all__ = ["MARKER_POINTS", "projection_errors_px"]
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-from numpy.typing import NDArray
-
 from deburr_env.exceptions import ReachError, ViewError
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.sim.camera import CameraIntrinsics, project_points
+
+import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["Placement", "ReachModel", "check_placement", "sample_placement", "workpiece_points_world"]
 

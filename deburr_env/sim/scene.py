@@ -4,17 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import mujoco
-import numpy as np
-from numpy.typing import NDArray
-
 from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.mesh import PrismMesh, prism_mesh
+from deburr_env.geometry.polygon import outward_normals
 from deburr_env.geometry.workpiece import MAX_BURRS, Workpiece
 from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data
 from deburr_env.sim.cell import BACKGROUNDS, CellLayout, build_cell_spec
 from deburr_env.sim.lighting import Lighting, LightingBase
 from deburr_env.sim.placement import Placement
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm"]
 
@@ -52,8 +53,6 @@ def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float
     Each sits ``outset_mm`` outside the outline point of largest y, smallest
     y, largest x and smallest x, along the outline's outward normal.
     """
-    from deburr_env.geometry.polygon import outward_normals
-
     pts = workpiece.nominal_mm
     idx = [int(np.argmax(pts[:, 1])), int(np.argmin(pts[:, 1])), int(np.argmax(pts[:, 0])), int(np.argmin(pts[:, 0]))]
     return pts[idx] + outset_mm * outward_normals(pts)[idx]
@@ -80,8 +79,7 @@ class Scene:
         self._sole_geom = m.geom("sole").id
         self._burr_geoms = [m.geom(f"burr_{k}").id for k in range(MAX_BURRS)]
         self._clamp_bodies = [m.body(f"clamp_{k}").id for k in range(4)]
-        self._clamp_geoms = [g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] == self._body
-                             and m.geom_bodyid[g] in self._clamp_bodies]
+        self._clamp_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in self._clamp_bodies]
         self._plate_geom = m.geom("fixture_plate").id
         self._materials = {name: m.material(name).id for name in BACKGROUNDS}
         self._lighting_base = LightingBase(m)
@@ -93,6 +91,7 @@ class Scene:
         self.set_background(self.config.background)
         self.set_clamps_visible(self.config.clamps)
         self.reset_robot()
+        self._T_world_cam_home = T_world_cam_from_data(m, self.data, "wrist_cam")
 
     # -- state -------------------------------------------------------------
     def reset_robot(self) -> None:
@@ -107,11 +106,8 @@ class Scene:
 
     @property
     def T_world_cam_home(self) -> NDArray[np.float64]:
-        """OpenCV pose of the wrist camera at ``home`` (from the keyframe, not the current state)."""
-        data = mujoco.MjData(self.model)
-        mujoco.mj_resetDataKeyframe(self.model, data, self._home)
-        mujoco.mj_forward(self.model, data)
-        return T_world_cam_from_data(self.model, data, "wrist_cam")
+        """OpenCV pose of the wrist camera at ``home`` (from the keyframe, not the current state), 4x4 [m]."""
+        return self._T_world_cam_home.copy()
 
     # -- workpiece ---------------------------------------------------------
     def _write_mesh(self, mesh_id: int, geom_id: int, pm: PrismMesh) -> None:

@@ -12,15 +12,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
-import cv2
-import numpy as np
-import trimesh
-from numpy.typing import NDArray
-
 from deburr_env.geometry.mesh import prism_mesh
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.sim.camera import CameraIntrinsics, project_points
 from deburr_env.sim.cell import CellLayout
+
+import cv2
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
 
 __all__ = ["ImageTruth", "clamp_meshes", "fill_triangles", "image_truth"]
 

@@ -12,36 +12,29 @@ import platform
 import time
 
 import deburr_env  # noqa: F401
-import mujoco
-import numpy as np
-
 from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.paths import A0509_XML
 from deburr_env.sim.cell import build_cell_spec
 from deburr_env.sim.placement import sample_placement
+from deburr_env.sim.robot import urdf_flange_pose
 from deburr_env.sim.scene import Scene, clamp_centres_mm
 from deburr_env.sim.truth import image_truth
+
+import mujoco
+import numpy as np
 
 
 def _fk_error() -> tuple[float, float]:
     """Max position / angle error of MuJoCo's flange pose vs the URDF product (1000 configurations)."""
     from scipy.spatial.transform import Rotation
 
-    half = np.pi / 2
-    joints = [((0, 0, 0.1555), (0, 0, 0)), ((0, 0, 0), (0, -half, -half)), ((0.409, 0, 0), (0, 0, half)),
-              ((0, -0.367, 0), (half, 0, 0)), ((0, 0, 0), (-half, 0, 0)), ((0, -0.124, 0), (half, 0, 0))]
     model = mujoco.MjModel.from_xml_path(str(A0509_XML))
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
     dp = da = 0.0
     for _ in range(1000):
         q = rng.uniform(model.jnt_range[:, 0], model.jnt_range[:, 1])
-        T = np.eye(4)
-        for (xyz, rpy), qi in zip(joints, q):
-            A = np.eye(4)
-            A[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix() @ Rotation.from_euler("z", qi).as_matrix()
-            A[:3, 3] = xyz
-            T = T @ A
+        T = urdf_flange_pose(q)
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
         s = data.site("attachment_site")
@@ -101,7 +94,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"| of which mesh update + upload, median | {np.median(upload):.2f} ms |")
     print(f"| render 640x480 home frame, median | {np.median(render):.1f} ms |")
     print(f"| FK vs URDF product, 1000 configs, max | {dp:.1e} m, {da:.1e} rad |")
-    print(f"| pinhole projection vs rendered markers, max / mean (6 markers) | {proj.max():.2f} / {proj.mean():.2f} px |")
+    print(f"| pinhole projection vs rendered markers, max / mean (6 markers) | "
+          f"{proj.max():.2f} / {proj.mean():.2f} px |")
     print(f"| home camera position error vs T_cam | {cam_err:.2e} mm |")
     print(f"| home image dark pixels vs projected truth, IoU min / mean ({args.seeds} seeds) | "
           f"{np.min(ious):.4f} / {np.mean(ious):.4f} |")

@@ -9,14 +9,14 @@ import argparse
 from pathlib import Path
 
 import deburr_env  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
-import numpy as np
-from PIL import Image
-
 from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.sim.cell import BACKGROUNDS
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
 from deburr_env.sim.placement import sample_placement
 from deburr_env.sim.scene import Scene, SceneConfig
+
+import numpy as np
+from PIL import Image
 
 
 def main(argv: list[str] | None = None) -> None:

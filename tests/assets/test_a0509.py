@@ -3,36 +3,17 @@
 from __future__ import annotations
 
 import deburr_env  # noqa: F401
+from deburr_env.paths import A0509_XML, ASSETS_DIR
+from deburr_env.sim.cell import build_cell_spec
+from deburr_env.sim.robot import urdf_flange_pose
+
 import mujoco
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 from scipy.stats import qmc
 
-from deburr_env.paths import A0509_XML, ASSETS_DIR
-from deburr_env.sim.cell import build_cell_spec
-
 HALF_PI = np.pi / 2
-# URDF joint origins (xyz [m], rpy [rad]) with exact pi/2 and d1 = 0.1555 (a0509_facts.md, section 1).
-URDF_JOINTS = [
-    ((0, 0, 0.1555), (0, 0, 0)),
-    ((0, 0, 0), (0, -HALF_PI, -HALF_PI)),
-    ((0.409, 0, 0), (0, 0, HALF_PI)),
-    ((0, -0.367, 0), (HALF_PI, 0, 0)),
-    ((0, 0, 0), (-HALF_PI, 0, 0)),
-    ((0, -0.124, 0), (HALF_PI, 0, 0)),
-]
-
-
-def urdf_fk(q: np.ndarray) -> np.ndarray:
-    """Flange pose from the URDF table alone: T = prod(origin_i * Rz(q_i))."""
-    T = np.eye(4)
-    for (xyz, rpy), qi in zip(URDF_JOINTS, q):
-        A = np.eye(4)
-        A[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix() @ Rotation.from_euler("z", qi).as_matrix()
-        A[:3, 3] = xyz
-        T = T @ A
-    return T
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +30,7 @@ def test_flange_pose_matches_independent_urdf_fk_at_20_configurations(robot):
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
         site = data.site("attachment_site")
-        T = urdf_fk(q)
+        T = urdf_flange_pose(q)
         assert np.abs(site.xpos - T[:3, 3]).max() <= 1e-6
         R_err = site.xmat.reshape(3, 3).T @ T[:3, :3]
         assert Rotation.from_matrix(R_err).magnitude() <= 1e-6

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import deburr_env  # noqa: F401
+from deburr_env.paths import ASSETS_DIR
+
 import mujoco
 import pytest
-
-from deburr_env.paths import ASSETS_DIR
 
 FOLDERS = ["doosan_a0509", "deburr_blade", "realsense_d435i"]
 

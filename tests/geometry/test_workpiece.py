@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-import shapely
-
 from deburr_env.exceptions import ConfigError, OutlineError
 from deburr_env.geometry.burrs import arclength_mm, signed_curvature
 from deburr_env.geometry.mesh import prism_mesh
@@ -13,6 +9,10 @@ from deburr_env.geometry.outline import FAMILIES, make_outline
 from deburr_env.geometry.polygon import load_outline, polygon_area_mm2
 from deburr_env.geometry.raster import SoleRaster, rasterize_polygons
 from deburr_env.geometry.workpiece import OUTLINE_POINTS, WorkpieceConfig, make_workpiece
+
+import numpy as np
+import pytest
+import shapely
 
 SEEDS = range(40)
 
@@ -55,8 +55,9 @@ def test_burrs_follow_the_configured_distributions(workpieces):
             assert b.width_max_mm <= 12.0 + 1e-9
             # outside the nominal sole, up to the root's sliver
             assert poly.intersection(nominal).area < 0.01 * poly.area + 0.05
-            # reaches its width outward
-            assert poly.hausdorff_distance(poly.intersection(nominal.buffer(0.01))) > 0 or b.width_max_mm > 0
+            # its outer edge reaches the drawn width outward from the outline
+            reach = max(nominal.exterior.distance(shapely.Point(p)) for p in b.polygon_mm)
+            assert reach == pytest.approx(b.width_max_mm, rel=0.05, abs=0.2)
         for a, b in zip(w.burrs, w.burrs[1:]):
             assert shapely.Polygon(a.polygon_mm).intersection(shapely.Polygon(b.polygon_mm)).area < 1e-6
         assert w.burr_area_mm2 > 0
@@ -69,7 +70,7 @@ def test_burrs_sit_on_toe_or_heel_curves_and_on_the_concave_waist(workpieces):
         kappa = signed_curvature(w.nominal_mm)
         waist = s[int(np.argmin(kappa))]
         per = s[-1]
-        on_waist += any(min(abs(((waist - b.s0_mm) % per)), 1e9) <= b.length_mm for b in w.burrs)
+        on_waist += any((waist - b.s0_mm) % per <= b.length_mm for b in w.burrs)
     assert on_waist >= 0.8 * len(workpieces)
 
 
@@ -81,8 +82,10 @@ def test_sole_frame_is_the_thesis_one(workpieces):
         sides = np.diff(c[:3], axis=0)
         long_side = sides[np.argmax(np.linalg.norm(sides, axis=1))]
         assert abs(long_side[0]) < 1e-6 * np.linalg.norm(long_side)  # long side along y
-        # toe (narrow end of a sole is the heel) toward +y: the design toe is kept at +y
         assert w.nominal_mm.shape == (OUTLINE_POINTS, 2)
+        # the toe points to +y: the forefoot half is wider than the heel half
+        fore, heel = w.nominal_mm[w.nominal_mm[:, 1] > 0], w.nominal_mm[w.nominal_mm[:, 1] < 0]
+        assert np.ptp(fore[:, 0]) > np.ptp(heel[:, 0])
 
 
 def test_same_seed_same_workpiece_bit_for_bit():

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import deburr_env  # noqa: F401
-import numpy as np
-import pytest
-from scipy.spatial.transform import Rotation
-
 from deburr_env.exceptions import ConfigError
 from deburr_env.sim.camera import CameraIntrinsics
 from deburr_env.sim.markers import projection_errors_px
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
 
 T_CAM = np.array([[1, 0, 0, -0.017], [0, -1, 0, 0.513], [0, 0, -1, 0.489], [0, 0, 0, 1.0]])
 

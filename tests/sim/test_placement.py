@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-import pytest
-
 from deburr_env.exceptions import ReachError, ViewError
 from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.sim.camera import project_points
 from deburr_env.sim.placement import Placement, ReachModel, check_placement, sample_placement, workpiece_points_world
+
+import numpy as np
+import pytest
 
 
 def test_sampled_placements_cover_the_circle_and_stay_in_view(scene):

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import deburr_env  # noqa: F401
-import numpy as np
-import pytest
-
 from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.sim.lighting import Lighting
 from deburr_env.sim.placement import sample_placement
 from deburr_env.sim.scene import Scene, SceneConfig, clamp_centres_mm
 from deburr_env.sim.truth import image_truth
+
+import numpy as np
+import pytest
 
 
 def place(scene, seed):
@@ -76,9 +76,7 @@ def test_lighting_levels_order_the_brightness(scene):
     scene.set_lighting(Lighting("standard", exposure=1.3))
     exposed = scene.render().mean()
     scene.set_lighting(Lighting("standard"))
-    assert means["darker"] < means["standard"] < exposed < means["brighter"] + 1e-9 or \
-        means["darker"] < means["standard"] < means["brighter"]
-    assert means["standard"] < exposed
+    assert means["darker"] < means["standard"] < exposed < means["brighter"]
 
 
 def test_backgrounds_and_clamps_switch_in_place(scene):

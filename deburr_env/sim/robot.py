@@ -1,0 +1,41 @@
+"""The A0509's kinematics as published (URDF joint origins), independent of our MJCF.
+
+Used to check the MJCF: the flange pose must equal the product of the URDF
+joint origins and joint rotations,
+
+.. math:: T_{base,flange}(q) = \\prod_{i=1}^{6} T_{origin,i} \\, R_z(q_i),
+
+with exact pi/2 and d1 = 0.1555 m (``shared/research/a0509_facts.md``, section 1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+__all__ = ["JOINT_NAMES", "URDF_JOINT_ORIGINS", "urdf_flange_pose"]
+
+JOINT_NAMES = tuple(f"joint_{i}" for i in range(1, 7))
+
+_HALF_PI = np.pi / 2
+#: (xyz [m], rpy [rad]) of each joint origin in its parent link.
+URDF_JOINT_ORIGINS = (
+    ((0.0, 0.0, 0.1555), (0.0, 0.0, 0.0)),
+    ((0.0, 0.0, 0.0), (0.0, -_HALF_PI, -_HALF_PI)),
+    ((0.409, 0.0, 0.0), (0.0, 0.0, _HALF_PI)),
+    ((0.0, -0.367, 0.0), (_HALF_PI, 0.0, 0.0)),
+    ((0.0, 0.0, 0.0), (-_HALF_PI, 0.0, 0.0)),
+    ((0.0, -0.124, 0.0), (_HALF_PI, 0.0, 0.0)),
+)
+
+
+def urdf_flange_pose(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """4x4 pose of the flange (link_6) in the base frame for joint angles ``q`` [rad]."""
+    T = np.eye(4)
+    for (xyz, rpy), qi in zip(URDF_JOINT_ORIGINS, q):
+        A = np.eye(4)
+        A[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix() @ Rotation.from_euler("z", qi).as_matrix()
+        A[:3, 3] = xyz
+        T = T @ A
+    return T
