@@ -18,14 +18,20 @@ from numpy.typing import NDArray
 __all__ = [
     "Burr",
     "arclength_mm",
+    "burr_from_profile",
     "burr_polygon",
+    "points_on_outline",
     "place_stretches",
     "signed_curvature",
     "width_profile",
 ]
 
-#: Points along the root (and along the outer edge) of every burr mesh.
+#: Samples of a drawn burr's width profile.
 BURR_MESH_POINTS = 48
+#: Each burr renders as this many chunks along its length, hidden as they are cut off.
+BURR_CHUNKS = 8
+#: Points along the root (and along the outer edge) of one chunk's mesh.
+CHUNK_POINTS = 8
 
 
 @dataclass(frozen=True)
@@ -39,9 +45,10 @@ class Burr:
         s1_mm: Arclength where it ends [mm]; may exceed the perimeter (wraps).
         width_max_mm: Largest outward width [mm].
         thickness_mm: Slab thickness, centred on the parting line [mm].
-        mesh_ring_mm: ``(2 * BURR_MESH_POINTS, 2)`` ring for the render mesh:
-            the root moved 0.3 mm into the sole (hidden overlap), then the
-            outer edge backwards.
+        profile_s_mm: ``(P,)`` increasing arclengths from ``s0_mm`` to ``s1_mm`` [mm].
+        profile_w_mm: ``(P,)`` outward width at those arclengths [mm]; the burr
+            is exactly the set {outline(s) + d n(s) : 0 <= d <= w(s)}, with
+            the normals of :func:`points_on_outline`.
     """
 
     polygon_mm: NDArray[np.float64]
@@ -49,7 +56,23 @@ class Burr:
     s1_mm: float
     width_max_mm: float
     thickness_mm: float
-    mesh_ring_mm: NDArray[np.float64]
+    profile_s_mm: NDArray[np.float64]
+    profile_w_mm: NDArray[np.float64]
+
+    def chunk_rings_mm(self, outline_mm: NDArray[np.float64], chunks: int, points: int) -> NDArray:
+        """Rings ``(chunks, 2 points, 2)`` of the burr cut into equal lengths along the root [mm].
+
+        Each ring is the chunk's outer edge, then its root moved 0.3 mm into
+        the sole (a hidden overlap, so no gap shows) backwards; counter-clockwise.
+        """
+        edges = np.linspace(self.s0_mm, self.s1_mm, chunks + 1)
+        s = edges[:-1, None] + (edges[1] - edges[0]) * np.linspace(0.0, 1.0, points)[None, :]
+        w = np.maximum(np.interp(s, self.profile_s_mm, self.profile_w_mm), 0.0)
+        p, nrm = points_on_outline(outline_mm, s.ravel())
+        p, nrm = p.reshape(chunks, points, 2), nrm.reshape(chunks, points, 2)
+        outer = p + w[..., None] * nrm
+        root = p - 0.3 * nrm
+        return np.concatenate([outer, root[:, ::-1]], axis=1)
 
     @property
     def length_mm(self) -> float:
@@ -99,8 +122,15 @@ def width_profile(u: NDArray[np.float64], width_max_mm: float, rng: np.random.Ge
     return w * (width_max_mm / w.max())
 
 
-def _points_at(outline_mm: NDArray[np.float64], s_cum: NDArray[np.float64], s: NDArray[np.float64]):
-    """Points and outward normals on the outline at arclengths ``s`` (wrapping)."""
+def points_on_outline(
+    outline_mm: NDArray[np.float64], s: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Points ``(N, 2)`` and unit outward normals ``(N, 2)`` at arclengths ``s`` [mm] (wrapping).
+
+    Points interpolate the polyline; normals interpolate the vertex normals
+    of :func:`~deburr_env.geometry.polygon.outward_normals` and are renormalised.
+    """
+    s_cum = arclength_mm(outline_mm)
     perimeter = s_cum[-1]
     closed = np.vstack([outline_mm, outline_mm[:1]])
     normals = outward_normals(outline_mm)
@@ -112,6 +142,38 @@ def _points_at(outline_mm: NDArray[np.float64], s_cum: NDArray[np.float64], s: N
     return pts, nrm
 
 
+def burr_from_profile(
+    outline_mm: NDArray[np.float64],
+    profile_s_mm: NDArray[np.float64],
+    profile_w_mm: NDArray[np.float64],
+    thickness_mm: float,
+) -> Burr | None:
+    """Build the burr {outline(s) + d n(s) : 0 <= d <= w(s)} of a counter-clockwise outline.
+
+    Returns None when its polygon would not be simple (too wide for a tight
+    convex curve); the caller then tries a narrower burr.
+    """
+    s_prof = np.asarray(profile_s_mm, dtype=np.float64)
+    w_prof = np.asarray(profile_w_mm, dtype=np.float64)
+    s0, s1 = float(s_prof[0]), float(s_prof[-1])
+    s_cum = arclength_mm(outline_mm)
+    perimeter = s_cum[-1]
+    # Root: the exact outline vertices inside the stretch, plus its two ends.
+    inside = [v for v in np.r_[s_cum[:-1], s_cum[:-1] + perimeter] if s0 < v < s1]
+    root, _ = points_on_outline(outline_mm, np.r_[s0, np.sort(np.asarray(inside)), s1])
+    p, n = points_on_outline(outline_mm, s_prof)
+    outer = p + w_prof[:, None] * n
+    # Walking the root counter-clockwise leaves the burr on the right, so the
+    # ring root -> outer reversed is clockwise: reverse it. Outer points of
+    # zero width coincide with the root ends and are dropped.
+    keep = w_prof[::-1] > 1e-9
+    ring = np.vstack([root, outer[::-1][keep]])[::-1]
+    poly = shapely.Polygon(ring)
+    if not poly.is_valid or poly.area <= 0:
+        return None
+    return Burr(ring, s0, s1, float(w_prof.max()), float(thickness_mm), s_prof, w_prof)
+
+
 def burr_polygon(
     outline_mm: NDArray[np.float64],
     s0_mm: float,
@@ -120,43 +182,10 @@ def burr_polygon(
     thickness_mm: float,
     rng: np.random.Generator,
 ) -> Burr | None:
-    """Build one burr on the stretch [s0, s1] of a counter-clockwise outline.
-
-    Returns None when the outer edge would make a non-simple polygon (very
-    tight convex curves); the caller then tries a narrower burr.
-    """
-    s_cum = arclength_mm(outline_mm)
-    perimeter = s_cum[-1]
-    # Root: the exact outline vertices inside the stretch, plus its two ends.
-    inside = [s for s in (s_cum[:-1], s_cum[:-1] + perimeter) for s in s if s0_mm < s < s1_mm]
-    s_root = np.r_[s0_mm, np.sort(np.asarray(inside)), s1_mm]
-    root, _ = _points_at(outline_mm, s_cum, s_root)
-    s_fine = np.linspace(s0_mm, s1_mm, 4 * BURR_MESH_POINTS)
-    w_fine = width_profile((s_fine - s0_mm) / (s1_mm - s0_mm), width_max_mm, rng)
-    p_fine, n_fine = _points_at(outline_mm, s_cum, s_fine)
-    outer = p_fine + w_fine[:, None] * n_fine
-    # Walking the root counter-clockwise leaves the burr on the right, so the
-    # ring root -> outer reversed is clockwise: reverse it.
-    ring = np.vstack([root, outer[::-1][1:-1]])[::-1]
-    poly = shapely.Polygon(ring)
-    if not poly.is_valid or poly.area <= 0:
-        return None
-    idx = np.linspace(0, len(s_fine) - 1, BURR_MESH_POINTS).round().astype(int)
-    s_mesh = s_fine[idx]
-    p_mesh, n_mesh = _points_at(outline_mm, s_cum, s_mesh)
-    root_in = p_mesh - 0.3 * n_mesh
-    outer_mesh = p_mesh + np.maximum(w_fine[idx], 0.0)[:, None] * n_mesh
-    mesh_ring = np.vstack([root_in, outer_mesh[::-1]])[::-1]
-    if not shapely.Polygon(mesh_ring).is_valid:
-        return None
-    return Burr(
-        polygon_mm=ring,
-        s0_mm=float(s0_mm),
-        s1_mm=float(s1_mm),
-        width_max_mm=float(width_max_mm),
-        thickness_mm=float(thickness_mm),
-        mesh_ring_mm=np.ascontiguousarray(mesh_ring),
-    )
+    """Draw a burr with a random smooth profile (:func:`width_profile`) on [s0, s1]."""
+    s = np.linspace(s0_mm, s1_mm, 4 * BURR_MESH_POINTS)
+    w = width_profile((s - s0_mm) / (s1_mm - s0_mm), width_max_mm, rng)
+    return burr_from_profile(outline_mm, s, w, thickness_mm)
 
 
 def place_stretches(

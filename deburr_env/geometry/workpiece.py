@@ -144,7 +144,7 @@ def _to_sole_frame(nominal: NDArray[np.float64], burrs: list[Burr]) -> tuple[NDA
         return np.ascontiguousarray((p - centre) @ rot.T)
 
     moved = [
-        Burr(tf(b.polygon_mm), b.s0_mm, b.s1_mm, b.width_max_mm, b.thickness_mm, tf(b.mesh_ring_mm))
+        Burr(tf(b.polygon_mm), b.s0_mm, b.s1_mm, b.width_max_mm, b.thickness_mm, b.profile_s_mm, b.profile_w_mm)
         for b in burrs
     ]
     return tf(nominal), moved
@@ -204,7 +204,7 @@ def make_workpiece(
                 burrs.append(burr)
                 break
             width *= 0.7
-    nominal, burrs = _to_sole_frame(nominal, burrs)
+    nominal, burrs = _to_sole_frame(nominal, burrs)  # rigid: arclengths and widths unchanged
     return Workpiece(
         nominal_mm=nominal,
         burrs=tuple(burrs),

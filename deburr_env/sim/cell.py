@@ -1,7 +1,7 @@
 """The deburring cell as an MjSpec: A0509 + tool + wrist camera + table + fixture + workpiece slots.
 
 The workpiece parts are *slots* with a fixed topology (one sole mesh, eight
-burr meshes, four ring clamps), filled in place by
+burrs of eight chunk meshes each, four ring clamps), filled in place by
 :class:`deburr_env.sim.scene.Scene` for each new sole. Geom names start with
 ``sole``, ``burr`` and ``clamp`` for those three kinds of object.
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from deburr_env.geometry.burrs import BURR_MESH_POINTS
+from deburr_env.geometry.burrs import BURR_CHUNKS, CHUNK_POINTS
 from deburr_env.geometry.mesh import prism_mesh
 from deburr_env.geometry.workpiece import MAX_BURRS, OUTLINE_POINTS
 from deburr_env.paths import A0509_XML, BLADE_XML, D435I_XML
@@ -129,10 +129,11 @@ def _add_mesh(spec: mujoco.MjSpec, name: str, ring_mm: np.ndarray, z0: float, z1
 def _add_workpiece_slots(spec: mujoco.MjSpec, layout: CellLayout) -> None:
     t = np.linspace(0.0, 2.0 * np.pi, OUTLINE_POINTS, endpoint=False)
     _add_mesh(spec, "sole", np.c_[50 * np.cos(t), 130 * np.sin(t)], 0.0, 12.0)
-    u = np.linspace(0.0, 2.0 * np.pi, 2 * BURR_MESH_POINTS, endpoint=False)
-    burr_ring = np.c_[10.0 * np.cos(u), 2.0 * np.sin(u)]  # placeholder until a workpiece is set
+    u = np.linspace(0.0, 2.0 * np.pi, 2 * CHUNK_POINTS, endpoint=False)
+    chunk_ring = np.c_[2.0 * np.cos(u), 1.0 * np.sin(u)]  # placeholder until a workpiece is set
     for k in range(MAX_BURRS):
-        _add_mesh(spec, f"burr_{k}", burr_ring, 5.0, 6.5)
+        for j in range(BURR_CHUNKS):
+            _add_mesh(spec, f"burr_{k}_{j}", chunk_ring, 5.0, 6.5)
     torus = trimesh.creation.torus(layout.clamp_major_radius, layout.clamp_minor_radius,
                                    major_sections=48, minor_sections=16)
     ring = spec.add_mesh(name="clamp_ring")
@@ -144,8 +145,9 @@ def _add_workpiece_slots(spec: mujoco.MjSpec, layout: CellLayout) -> None:
     visual = dict(contype=0, conaffinity=0, group=1, density=0.0)
     body.add_geom(name="sole", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="sole", material="rubber", **visual)
     for k in range(MAX_BURRS):
-        body.add_geom(name=f"burr_{k}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"burr_{k}",
-                      material="rubber", **visual)
+        for j in range(BURR_CHUNKS):
+            body.add_geom(name=f"burr_{k}_{j}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"burr_{k}_{j}",
+                          material="rubber", **visual)
     r = layout.clamp_minor_radius
     for k in range(4):
         clamp = body.add_body(name=f"clamp_{k}")

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.geometry.mesh import PrismMesh, prism_mesh
+from deburr_env.geometry.burrs import BURR_CHUNKS, CHUNK_POINTS
+from deburr_env.geometry.mesh import PrismMesh, ladder_prism_meshes, prism_mesh
 from deburr_env.geometry.polygon import outward_normals
 from deburr_env.geometry.workpiece import MAX_BURRS, Workpiece
 from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data
@@ -77,7 +78,9 @@ class Scene:
         self._home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
         self._body = m.body("workpiece").id
         self._sole_geom = m.geom("sole").id
-        self._burr_geoms = [m.geom(f"burr_{k}").id for k in range(MAX_BURRS)]
+        #: geom ids, (MAX_BURRS, BURR_CHUNKS): chunk j of burr k.
+        self.burr_chunk_geoms = np.array(
+            [[m.geom(f"burr_{k}_{j}").id for j in range(BURR_CHUNKS)] for k in range(MAX_BURRS)])
         self._clamp_bodies = [m.body(f"clamp_{k}").id for k in range(4)]
         self._clamp_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in self._clamp_bodies]
         self._plate_geom = m.geom("fixture_plate").id
@@ -133,15 +136,17 @@ class Scene:
         m = self.model
         self._write_mesh(m.geom_dataid[self._sole_geom], self._sole_geom,
                          prism_mesh(workpiece.nominal_mm, 0.0, workpiece.thickness_mm))
-        for k, g in enumerate(self._burr_geoms):
-            if k < len(workpiece.burrs):
-                b = workpiece.burrs[k]
-                half = 0.5 * b.thickness_mm
-                self._write_mesh(m.geom_dataid[g], g, prism_mesh(
-                    b.mesh_ring_mm, workpiece.parting_z_mm - half, workpiece.parting_z_mm + half))
-                m.geom_group[g] = _VISIBLE_GROUP
-            else:
-                m.geom_group[g] = HIDDEN_GROUP
+        for k, geoms in enumerate(self.burr_chunk_geoms):
+            if k >= len(workpiece.burrs):
+                m.geom_group[geoms] = HIDDEN_GROUP
+                continue
+            b = workpiece.burrs[k]
+            half = 0.5 * b.thickness_mm
+            rings = b.chunk_rings_mm(workpiece.nominal_mm, BURR_CHUNKS, CHUNK_POINTS)
+            meshes = ladder_prism_meshes(rings, workpiece.parting_z_mm - half, workpiece.parting_z_mm + half)
+            for g, pm in zip(geoms, meshes):
+                self._write_mesh(m.geom_dataid[g], g, pm)
+            m.geom_group[geoms] = _VISIBLE_GROUP
         centres = clamp_centres_mm(workpiece, self.config.layout.clamp_outset * 1e3) * 1e-3
         for body, c in zip(self._clamp_bodies, centres):
             m.body_pos[body] = (c[0], c[1], workpiece.thickness_mm * 1e-3)
@@ -150,6 +155,12 @@ class Scene:
         self.workpiece, self.placement = workpiece, placement
         self._upload()
         mujoco.mj_forward(m, self.data)
+
+    def hide_burr_chunks(self, removed: NDArray[np.bool_]) -> None:
+        """Hide the burr chunks that have fallen off, ``removed`` ``(n_burrs, BURR_CHUNKS)`` bool."""
+        n = len(removed)
+        groups = np.where(removed, HIDDEN_GROUP, _VISIBLE_GROUP)
+        self.model.geom_group[self.burr_chunk_geoms[:n]] = groups
 
     # -- looks -------------------------------------------------------------
     def set_lighting(self, lighting: Lighting) -> None:

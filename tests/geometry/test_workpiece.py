@@ -179,3 +179,20 @@ def test_prism_mesh_is_a_closed_solid_with_the_right_volume(workpieces):
     tm = pm.to_trimesh()
     assert tm.is_watertight and tm.is_winding_consistent
     assert tm.volume == pytest.approx(w.nominal_polygon.area * w.thickness_mm * 1e-9, rel=1e-9)
+
+
+def test_burr_chunk_meshes_are_closed_solids_covering_the_burr(workpieces):
+    from deburr_env.geometry.mesh import ladder_prism_meshes
+
+    w = workpieces[1]
+    for b in w.burrs:
+        rings = b.chunk_rings_mm(w.nominal_mm, 8, 8)
+        meshes = ladder_prism_meshes(rings, 5.0, 6.0)
+        volume = 0.0
+        for pm in meshes:
+            tm = pm.to_trimesh()
+            assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
+            volume += tm.volume
+        # the chunks cover the burr plus the 0.3 mm hidden overlap into the sole
+        area_mm2 = volume / 1e-9
+        assert b.area_mm2 < area_mm2 < b.area_mm2 + 0.3 * b.length_mm * 1.1

@@ -109,5 +109,6 @@ def test_unused_burr_slots_are_hidden(scene):
     from deburr_env.sim.scene import HIDDEN_GROUP
 
     wp, _ = place(scene, 2)
-    groups = [scene.model.geom_group[scene.model.geom(f"burr_{k}").id] for k in range(8)]
-    assert groups.count(HIDDEN_GROUP) == 8 - len(wp.burrs)
+    groups = scene.model.geom_group[scene.burr_chunk_geoms]
+    hidden = (groups == HIDDEN_GROUP).all(axis=1)
+    assert hidden.sum() == 8 - len(wp.burrs) and not hidden[: len(wp.burrs)].any()
