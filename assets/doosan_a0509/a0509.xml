@@ -49,14 +49,14 @@
   <worldbody>
     <body name="base" childclass="a0509">
       <geom class="visual" size="0.091 0.04725" pos="0 0 0.04725"/>
-      <geom class="visual_dark" size="0.0925 0.004" pos="0 0 0.0905"/>
+      <geom class="visual_dark" size="0.0925 0.004" pos="0 0 0.0895"/>
       <geom class="collision" type="cylinder" size="0.091 0.04725" pos="0 0 0.04725"/>
       <body name="link_1" pos="0 0 0.1555">
         <inertial pos="-6.9e-05 0.024423 -0.007375" mass="3.715"
           fullinertia="0.01899 0.013731 0.01686 7.8574e-07 1.865e-05 -0.00072828"/>
         <joint name="joint_1" class="size_large" range="-6.2832 6.2832"/>
         <geom class="visual" size="0.061 0.085" pos="0 0 0.024"/>
-        <geom class="visual_dark" size="0.0615 0.004" pos="0 0 -0.058"/>
+        <geom class="visual_dark" size="0.0615 0.004" pos="0 0 -0.056"/>
         <geom class="collision" type="cylinder" size="0.06 0.07" pos="0 0 0.02"/>
         <body name="link_2" quat="0.5 -0.5 -0.5 -0.5">
           <inertial pos="0.20449 0 0.13271" mass="6.837"

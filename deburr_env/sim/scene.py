@@ -84,6 +84,7 @@ class Scene:
         self._clamp_bodies = [m.body(f"clamp_{k}").id for k in range(4)]
         self._clamp_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in self._clamp_bodies]
         self._plate_geom = m.geom("fixture_plate").id
+        self._tcp, self._heel = m.site("tcp").id, m.site("blade_heel").id
         self._materials = {name: m.material(name).id for name in BACKGROUNDS}
         self._lighting_base = LightingBase(m)
         self._renderer: mujoco.Renderer | None = None
@@ -156,6 +157,24 @@ class Scene:
         self._upload()
         mujoco.mj_forward(m, self.data)
 
+    @property
+    def T_world_sole(self) -> NDArray[np.float64]:
+        """Current 4x4 pose of the sole frame (the workpiece body) in the world [m]."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[self._body].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[self._body]
+        return T
+
+    def blade_edge_sole(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Blade tip (site ``tcp``) and edge heel (site ``blade_heel``) in the sole frame [m].
+
+        Reads the current kinematics (call after ``mj_step`` or ``mj_kinematics``).
+        """
+        R, t = self.data.xmat[self._body].reshape(3, 3), self.data.xpos[self._body]
+        tip = (self.data.site_xpos[self._tcp] - t) @ R
+        heel = (self.data.site_xpos[self._heel] - t) @ R
+        return tip, heel
+
     def hide_burr_chunks(self, removed: NDArray[np.bool_]) -> None:
         """Hide the burr chunks that have fallen off, ``removed`` ``(n_burrs, BURR_CHUNKS)`` bool."""
         n = len(removed)
@@ -197,7 +216,12 @@ class Scene:
     def _upload(self) -> None:
         if self._renderer is None:
             return  # the first render uploads everything
-        # mujoco.Renderer keeps its MjrContext private; mjr_uploadMesh needs it.
+        # mujoco.Renderer keeps its GL and MjrContext private; mjr_uploadMesh
+        # needs both, and this context current (another renderer in the same
+        # process may have made its own current since).
+        gl = self._renderer._gl_context
+        if gl is not None:
+            gl.make_current()
         ctx = self._renderer._mjr_context
         for mesh_id in sorted(self._dirty_meshes):
             mujoco.mjr_uploadMesh(self.model, ctx, mesh_id)

@@ -216,3 +216,44 @@ def test_invalid_inputs_are_rejected(straight):
     model = CuttingModel(straight)
     with pytest.raises(ValueError, match="finite"):
         model.step(np.array([np.nan, 0, 0]), np.zeros(3))
+
+
+def test_expert_strokes_remove_burrs_and_the_render_loses_them(scene):
+    from deburr_env.sim.placement import sample_placement
+    from deburr_env.sim.scene import clamp_centres_mm
+    from deburr_env.sim.truth import image_truth
+    from deburr_env.tools.bench_cutting import expert_edges
+
+    wp = make_workpiece(0)
+    pl = sample_placement(wp, np.random.default_rng(0), centre=scene.config.layout.plate_centre,
+                          plate_z=scene.plate_z, intrinsics=scene.config.intrinsics,
+                          T_world_cam=scene.T_world_cam_home)
+    scene.set_workpiece(wp, pl)
+    truth = image_truth(wp, pl.T_world_sole(scene.plate_z), scene.T_world_cam_home, scene.config.intrinsics,
+                        clamp_centres_mm=clamp_centres_mm(wp, 6.0))
+    before = scene.render().mean(axis=2) < 128
+    model = CuttingModel(wp)
+    for tip, heel in expert_edges(wp, 0):
+        model.step(tip, heel)
+    sc = model.scores()
+    assert sc.per_burr_removed_mm2[0] >= 0.95 * sc.per_burr_mm2[0]
+    assert np.all(sc.per_burr_removed_mm2[1:] == 0.0)
+    removed = model.chunk_removed()
+    assert removed[0].all() and not removed[1:].any()
+    scene.hide_burr_chunks(removed)
+    after = scene.render().mean(axis=2) < 128
+    burr0 = (truth.burr_ids == 1) & ~truth.clamps
+    assert before[burr0].mean() > 0.9 and after[burr0].mean() < 0.1
+    others = (truth.burr_ids > 1) & ~truth.clamps
+    assert after[others].mean() > 0.9
+
+
+def test_blade_edge_is_read_from_the_scene_in_the_sole_frame(scene):
+    from deburr_env.sim.placement import Placement
+
+    scene.set_workpiece(make_workpiece(1), Placement(-0.02, 0.5, 1.0))
+    scene.reset_robot()
+    tip, heel = scene.blade_edge_sole()
+    T = scene.T_world_sole
+    np.testing.assert_allclose(T[:3, :3] @ tip + T[:3, 3], scene.data.site("tcp").xpos, atol=1e-12)
+    assert np.linalg.norm(heel - tip) == pytest.approx(0.010, abs=1e-9)

@@ -43,6 +43,21 @@ def test_renderer_is_created_lazily_and_kept_across_new_soles():
     s.close()
 
 
+def test_two_scenes_in_one_process_keep_their_own_meshes():
+    a = Scene()
+    place(a, 0)
+    ref = a.render().copy()
+    place(a, 2)
+    a.render()
+    b = Scene()
+    place(b, 1)
+    b.render()  # b's context is current now, then gone
+    b.close()
+    place(a, 0)  # the uploads must reach a's context
+    np.testing.assert_array_equal(a.render(), ref)
+    a.close()
+
+
 def test_dark_pixels_of_the_home_image_match_the_projected_truth_on_20_seeds(scene):
     scene.set_lighting(Lighting("standard"))
     ious = []

@@ -1,0 +1,156 @@
+"""Measure the cutting model: per-step cost, resolution convergence, and a partly cut sole.
+
+    deburr-bench-cutting [--seeds 10] [--figure docs/partly_cut.png]
+
+Strokes follow each burr's true root clockwise (the burr frame's tangent)
+with the demonstrated orientation (R_final) at 20 mm/s and 100 Hz (0.2 mm a
+step), from 3 mm before the burr to 3 mm after it; the figure drives the simulated A0509 with mink IK along
+the first burrs and renders the wrist view with the cut-off chunks hidden.
+Prints Markdown tables (the README's results are pasted from them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+from pathlib import Path
+
+import deburr_env  # noqa: F401  (MUJOCO_GL before mujoco)
+from deburr_env.geometry.frames import R_FINAL, burr_frames_sole
+from deburr_env.geometry.workpiece import Workpiece, make_workpiece
+from deburr_env.sim.cutting import CuttingConfig, CuttingModel, CuttingScores
+
+import mujoco
+import numpy as np
+
+STEP_MM = 0.2
+EDGE_MM = 10.0  # tip -> heel, as in assets/deburr_blade
+
+
+def stroke_s_mm(wp: Workpiece, burr_index: int) -> np.ndarray:
+    """Arclengths of a clockwise stroke over one burr (s decreases: the outline runs counter-clockwise)."""
+    b = wp.burrs[burr_index]
+    return np.arange(b.s1_mm + 3.0, b.s0_mm - 3.0, -STEP_MM)
+
+
+def expert_edges(wp: Workpiece, burr_index: int) -> np.ndarray:
+    """Blade (tip, heel) in the sole frame [m], ``(S, 2, 3)``, along one burr's root with R_final."""
+    s = stroke_s_mm(wp, burr_index)
+    T = burr_frames_sole(wp.nominal_mm, s, wp.parting_z_mm)
+    R_tcp = T[:, :3, :3] @ R_FINAL
+    tip = T[:, :3, 3]
+    heel = tip - EDGE_MM * 1e-3 * R_tcp[:, :, 0]
+    return np.stack([tip, heel], axis=1)
+
+
+def run_strokes(wp: Workpiece, config: CuttingConfig, times: list[float] | None = None) -> CuttingScores:
+    """Cut every burr of ``wp`` with an expert stroke; append each step's cost to ``times`` [s]."""
+    model = CuttingModel(wp, config)
+    for k in range(len(wp.burrs)):
+        model.lift()
+        for tip, heel in expert_edges(wp, k):
+            t0 = time.perf_counter()
+            model.step(tip, heel)
+            if times is not None:
+                times.append(time.perf_counter() - t0)
+    return model.scores()
+
+
+def partly_cut_figure(path: Path, seed: int = 0, n_burrs: int = 2) -> dict[str, float]:
+    """Drive the arm with mink along the first ``n_burrs`` burrs, then render; returns tracking errors."""
+    from deburr_env.sim.placement import sample_placement
+    from deburr_env.sim.robot import JOINT_NAMES
+    from deburr_env.sim.scene import Scene
+
+    import mink
+    from PIL import Image
+
+    scene = Scene()
+    wp = make_workpiece(seed)
+    pl = sample_placement(wp, np.random.default_rng([seed, 1]), centre=scene.config.layout.plate_centre,
+                          plate_z=scene.plate_z, intrinsics=scene.config.intrinsics,
+                          T_world_cam=scene.T_world_cam_home)
+    scene.set_workpiece(wp, pl)
+    model, data = scene.model, scene.data
+    # Burrs in red for the picture, so that what was cut off shows.
+    model.geom_matid[scene.burr_chunk_geoms] = -1
+    model.geom_rgba[scene.burr_chunk_geoms] = (0.75, 0.12, 0.1, 1.0)
+    cutting = CuttingModel(wp)
+    config = mink.Configuration(model)
+    config.update(data.qpos)
+    tcp = mink.FrameTask("tcp", "site", position_cost=1.0, orientation_cost=1.0, lm_damping=1e-6)
+    posture = mink.PostureTask(model, cost=1e-3)
+    posture.set_target(data.qpos.copy())
+    vmax = {name: v for name, v in zip(JOINT_NAMES, [np.pi] * 3 + [2 * np.pi] * 3)}
+    limits = [mink.ConfigurationLimit(model, min_distance_from_limits=0.02), mink.VelocityLimit(model, vmax)]
+    T_ws = scene.T_world_sole
+    errors_mm, errors_deg, overview = [], [], None
+    for k in range(min(n_burrs, len(wp.burrs))):
+        T_sb = burr_frames_sole(wp.nominal_mm, stroke_s_mm(wp, k), wp.parting_z_mm)
+        cutting.lift()
+        for i, T in enumerate(T_sb):
+            target = T_ws @ T
+            target[:3, :3] = target[:3, :3] @ R_FINAL
+            tcp.set_target(mink.SE3.from_matrix(target))
+            for _ in range(60 if i == 0 else 8):
+                vel = mink.solve_ik(configuration=config, tasks=[tcp, posture], dt=0.01, solver="daqp",
+                                    limits=limits)
+                config.integrate_inplace(vel, 0.01)
+            data.qpos[:] = config.q
+            mujoco.mj_kinematics(model, data)
+            err = tcp.compute_error(config)
+            errors_mm.append(float(np.linalg.norm(err[:3]) * 1e3))
+            errors_deg.append(float(np.degrees(np.linalg.norm(err[3:]))))
+            tip, heel = scene.blade_edge_sole()
+            cutting.step(tip, heel)
+            if k == n_burrs - 1 and i == len(T_sb) // 2:
+                mujoco.mj_camlight(model, data)
+                scene.hide_burr_chunks(cutting.chunk_removed())
+                overview = scene.render("overview").copy()
+    scene.hide_burr_chunks(cutting.chunk_removed())
+    scene.reset_robot()
+    home = scene.render("wrist_cam").copy()
+    scene.close()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(np.concatenate([home, overview], axis=1)).save(path)
+    sc = cutting.scores()
+    return {"tracking_mm_max": max(errors_mm), "tracking_deg_max": max(errors_deg),
+            "removed_fraction": sc.removed_fraction, "gouge_mm2": sc.gouge_mm2}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--figure", type=Path, default=None, help="write the partly cut sole picture here")
+    args = parser.parse_args(argv)
+
+    workpieces = [make_workpiece(s) for s in range(args.seeds)]
+    for wp in workpieces[:2]:
+        run_strokes(wp, CuttingConfig())  # compile (or load) the kernels before timing
+    times: list[float] = []
+    rows = []
+    for res in (0.25, 0.125, 0.0625):
+        cfg = CuttingConfig(res_mm=res)
+        scores = [run_strokes(wp, cfg, times if res == 0.25 else None) for wp in workpieces]
+        rows.append((res, np.mean([s.removed_fraction for s in scores]),
+                     np.sum([s.remaining_mm2 for s in scores]), np.sum([s.gouge_mm2 for s in scores]),
+                     np.sum([s.scored_burr_mm2 for s in scores])))
+    us = np.array(times) * 1e6
+    print(f"machine: {platform.machine()}, {__import__('os').cpu_count()} cores; {len(us)} steps")
+    print(f"per-step update: median {np.median(us):.0f} µs, p95 {np.percentile(us, 95):.0f} µs, "
+          f"max {us.max():.0f} µs")
+    print(f"\nExpert strokes (R_final along the true root) on seeds 0-{args.seeds - 1}:\n")
+    print("| res_mm | removed fraction (mean) | remaining (sum, mm²) | gouge (sum, mm²) | scored burr (sum, mm²) |")
+    print("|---|---|---|---|---|")
+    for res, frac, rem, gouge, burr in rows:
+        print(f"| {res} | {frac:.4f} | {rem:.1f} | {gouge:.2f} | {burr:.1f} |")
+    if args.figure:
+        info = partly_cut_figure(args.figure)
+        print(f"\nfigure {args.figure}: mink tracking max {info['tracking_mm_max']:.3f} mm / "
+              f"{info['tracking_deg_max']:.3f} deg; after 2 burrs removed {info['removed_fraction']:.3f} "
+              f"of the sole's burr, gouge {info['gouge_mm2']:.2f} mm²")
+
+
+if __name__ == "__main__":
+    main()
