@@ -17,6 +17,7 @@ from deburr_env.exceptions import (  # noqa: E402  (MUJOCO_GL must be set first)
     PlacementError,
     ReachError,
     ViewError,
+    WeightsError,
 )
 
 __version__ = "0.1.0"
@@ -28,5 +29,6 @@ __all__ = [
     "PlacementError",
     "ReachError",
     "ViewError",
+    "WeightsError",
     "__version__",
 ]

@@ -13,6 +13,7 @@ __all__ = [
     "PlacementError",
     "ReachError",
     "ViewError",
+    "WeightsError",
 ]
 
 
@@ -38,3 +39,7 @@ class ViewError(PlacementError):
 
 class ReachError(PlacementError):
     """Part of the outline would be out of the arm's reach."""
+
+
+class WeightsError(DeburrError):
+    """A weights file is missing, corrupt, or does not fit its network."""

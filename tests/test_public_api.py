@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-PACKAGES = ["deburr_env", "deburr_env.geometry", "deburr_env.sim"]
+PACKAGES = ["deburr_env", "deburr_env.geometry", "deburr_env.sim", "deburr_env.perception"]
 
 
 @pytest.mark.parametrize("name", PACKAGES)

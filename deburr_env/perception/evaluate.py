@@ -1,0 +1,175 @@
+"""Scores of the perception stages against the simulator's truth (thesis Tables 3.1-3.4)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from deburr_env.perception.dataset import load_split
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["iou", "segmentation_ious"]
+
+
+def iou(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> float:
+    """Intersection over union of two masks (1 when both are empty)."""
+    union = np.logical_or(a, b).sum()
+    return float(np.logical_and(a, b).sum() / union) if union else 1.0
+
+
+def segmentation_ious(data: Path, split: str, net, side_net) -> dict[str, float]:
+    """Mean IoU of the learned segmenter per lighting level on a split, and side accuracy."""
+    from deburr_env.perception.segment import LearnedSegmenter
+
+    seg = LearnedSegmenter.from_modules(net, side_net)
+    meta, imgs, masks = load_split(data, split)
+    per: dict[str, list[float]] = {}
+    side_ok = []
+    for m, im, pk in zip(meta, imgs, masks):
+        r = seg.segment(im)
+        per.setdefault(m["lighting"], []).append(iou(r.mask, (pk & 1).astype(bool)))
+        side_ok.append(r.side == m["side"])
+    out = {f"iou_{k}": float(np.mean(v)) for k, v in sorted(per.items())}
+    out["side_accuracy"] = float(np.mean(side_ok))
+    return out
+
+
+# -- the evaluation command ---------------------------------------------------
+
+THESIS = {
+    "ap": {"0.95": 100.0, "0.975": 97.8, "0.99": 77.5},
+    "iou": {
+        "learned": {"standard": 96.69, "brighter": 96.10, "darker": 96.65},
+        "global_threshold": {"standard": 97.86, "brighter": 2.90, "darker": 30.35},
+        "otsu": {"standard": 94.82, "brighter": 94.94, "darker": 92.99},
+    },
+}
+
+
+def tune_global_threshold(imgs: np.ndarray, masks: np.ndarray) -> float:
+    """Grey level maximising the mean IoU on the given (standard-lighting) images."""
+    import cv2
+
+    grays = [cv2.cvtColor(im, cv2.COLOR_RGB2GRAY) for im in imgs]
+    best = max(range(10, 250, 5), key=lambda t: np.mean([iou(g < t, (m & 1) > 0) for g, m in zip(grays, masks)]))
+    return float(best)
+
+
+def coco_ap(gt_json: Path, results: list[dict]) -> dict[str, float]:
+    """COCO mask AP at IoU 0.95 / 0.975 / 0.99 (pycocotools), in %."""
+    import contextlib
+    import io
+
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        gt = COCO(str(gt_json))
+        dt = gt.loadRes(results) if results else None
+        if dt is None:
+            return {"0.95": 0.0, "0.975": 0.0, "0.99": 0.0}
+        ev = COCOeval(gt, dt, "segm")
+        ev.params.iouThrs = np.array([0.95, 0.975, 0.99])
+        ev.evaluate()
+        ev.accumulate()
+    prec = ev.eval["precision"]  # (T, R, K, A, M)
+    out = {}
+    for t, name in enumerate(["0.95", "0.975", "0.99"]):
+        p = prec[t, :, :, 0, -1]
+        out[name] = float(np.mean(p[p > -1]) * 100) if (p > -1).any() else 0.0
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``deburr-eval-perception``: print the thesis' tables beside ours on the test split."""
+    import argparse
+    import json
+    import time
+
+    from deburr_env.perception.reconstruct import Reconstructor
+    from deburr_env.perception.segment import (
+        AdaptiveThresholdSegmenter,
+        GlobalThresholdSegmenter,
+        LearnedSegmenter,
+        OtsuSegmenter,
+    )
+
+    import cv2
+    from pycocotools import mask as mask_utils
+
+    parser = argparse.ArgumentParser(description="Score segmentation and reconstruction on the test split.")
+    parser.add_argument("--data", type=Path, default=Path("data/seg"))
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--out", type=Path, default=None, help="write the scores as JSON here")
+    parser.add_argument("--n-synthetic", type=int, default=100)
+    args = parser.parse_args(argv)
+
+    meta_tr, imgs_tr, masks_tr = load_split(args.data, "train")
+    std = [i for i, m in enumerate(meta_tr) if m["lighting"] == "standard"][:150]
+    t_global = tune_global_threshold(imgs_tr[std], masks_tr[std])
+    meta, imgs, masks = load_split(args.data, args.split)
+    learned = LearnedSegmenter()
+    methods = {"learned": learned, "global_threshold": GlobalThresholdSegmenter(t_global),
+               "otsu": OtsuSegmenter(), "adaptive_mean": AdaptiveThresholdSegmenter()}
+    ious: dict[str, dict[str, list[float]]] = {k: {} for k in methods}
+    results, learned_out, times = [], [], []
+    for i, (m, im, pk) in enumerate(zip(meta, imgs, masks)):
+        truth = (pk & 1) > 0
+        for name, seg in methods.items():
+            t0 = time.perf_counter()
+            r = seg.segment(im)
+            if name == "learned":
+                times.append(time.perf_counter() - t0)
+                learned_out.append(r)
+                rle = mask_utils.encode(np.asfortranarray(r.mask.astype(np.uint8)))
+                rle["counts"] = rle["counts"].decode("ascii")
+                results.append({"image_id": m["id"], "category_id": 1 if r.side == "left" else 2,
+                                "segmentation": rle, "score": max(r.score, 1e-3)})
+            ious[name].setdefault(m["lighting"], []).append(iou(r.mask, truth))
+    ap = coco_ap(args.data / args.split / "annotations.json", results)
+    side_acc = float(np.mean([r.side == m["side"] for r, m in zip(learned_out, meta)]))
+
+    # Reconstruction (a): synthetic occluded masks; (b): the learned segmenter on clamped soles.
+    from deburr_env.perception.dataset import SPLIT_SEEDS
+    from deburr_env.perception.train_reconstructor import build_set
+    from deburr_env.sim.scene import Scene
+
+    T_world_cam = Scene().T_world_cam_home
+    sfull, socc = build_set(range(SPLIT_SEEDS["test"], SPLIT_SEEDS["test"] + args.n_synthetic), T_world_cam)
+    recs = {v: Reconstructor(v) for v in ("thesis", "aware")}
+    rec_a = {"no reconstruction": float(np.mean([iou(f & ~o, f) for f, o in zip(sfull, socc)]))}
+    for v, rec in recs.items():
+        rec_a[v] = float(np.mean([iou(rec.reconstruct(f & ~o, o), f) for f, o in zip(sfull, socc)]))
+    clamped = [i for i, m in enumerate(meta) if m["clamps"]]
+    rec_b = {"no reconstruction": float(np.mean([iou(learned_out[i].mask, (masks[i] & 2) > 0) for i in clamped]))}
+    for v, rec in recs.items():
+        rec_b[v] = float(np.mean([iou(rec.reconstruct(learned_out[i].mask, learned_out[i].clamps),
+                                      (masks[i] & 2) > 0) for i in clamped]))
+
+    mean_iou = {k: {lv: 100 * float(np.mean(x)) for lv, x in sorted(v.items())} for k, v in ious.items()}
+    print(f"test split: {len(meta)} images ({len(clamped)} clamped); global threshold tuned on standard "
+          f"train images: {t_global:.0f}; learned segmenter {1e3 * np.median(times):.0f} ms/frame (median)\n")
+    print("| COCO mask AP | IoU 0.95 | IoU 0.975 | IoU 0.99 |\n|---|---|---|---|")
+    print("| thesis (X101-FPN, real photos) | " + " | ".join(f"{THESIS['ap'][k]:.1f}" for k in ap) + " |")
+    print("| ours (learned, simulated test split) | " + " | ".join(f"{ap[k]:.1f}" for k in ap) + " |")
+    print(f"\nside (left/right) accuracy: {100 * side_acc:.1f} %\n")
+    print("| mean IoU % | standard | brighter | darker |\n|---|---|---|---|")
+    for name in methods:
+        ours = mean_iou[name]
+        if name in THESIS["iou"]:
+            th = THESIS["iou"][name]
+            print(f"| {name}, thesis | {th['standard']:.2f} | {th['brighter']:.2f} | {th['darker']:.2f} |")
+        print(f"| {name}, ours | " + " | ".join(f"{ours.get(lv, float('nan')):.2f}"
+                                                 for lv in ("standard", "brighter", "darker")) + " |")
+    print("\n| reconstruction IoU % | (a) synthetic occlusions | (b) learned segmenter, clamped soles |")
+    print("|---|---|---|")
+    for k in rec_a:
+        print(f"| {k} | {100 * rec_a[k]:.2f} | {100 * rec_b[k]:.2f} |")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"ap": ap, "mean_iou": mean_iou, "side_accuracy": side_acc,
+                                        "reconstruction_synthetic": rec_a, "reconstruction_segmenter": rec_b,
+                                        "global_threshold": t_global,
+                                        "learned_ms_median": 1e3 * float(np.median(times))}, indent=2))
+    del cv2

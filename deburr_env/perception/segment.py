@@ -1,0 +1,237 @@
+"""Sole segmentation (thesis §3.1-3.3): classical baselines and a learned segmenter.
+
+Every segmenter takes an RGB home image ``(480, 640, 3)`` uint8 and returns a
+:class:`SegmentResult`: the sole as the camera sees it (with burrs, without
+what the clamps hide), the clamps (learned segmenter only), box, class.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+from deburr_env.perception.models.unet import UNet
+from deburr_env.perception.weights import load_weights
+
+import cv2
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import nn
+
+__all__ = [
+    "AdaptiveThresholdSegmenter",
+    "GlobalThresholdSegmenter",
+    "LearnedSegmenter",
+    "OtsuSegmenter",
+    "SegmentResult",
+    "Segmenter",
+    "SideClassifier",
+    "canonical_mask",
+    "check_image",
+]
+
+IMAGE_SHAPE = (480, 640, 3)
+COARSE = (160, 120)  # (width, height) the network sees
+#: U-Net widths of the segmenter: small, since a dark sole on a bright plate is an easy
+#: pattern and the boundary is refined at full resolution anyway.
+SEGMENTER_WIDTHS = (8, 16, 32, 64)
+
+
+@dataclass(frozen=True)
+class SegmentResult:
+    """What a segmenter found in one image.
+
+    Attributes:
+        mask: ``(H, W)`` bool, the visible sole with its burrs.
+        clamps: ``(H, W)`` bool, the clamps (all False if not estimated).
+        box: ``(x, y, w, h)`` [px] of ``mask``.
+        side: ``"left"``, ``"right"`` or ``"unknown"``.
+        score: Confidence in [0, 1].
+    """
+
+    mask: NDArray[np.bool_]
+    clamps: NDArray[np.bool_]
+    box: tuple[int, int, int, int]
+    side: str
+    score: float
+
+
+class Segmenter(Protocol):
+    """Image in, :class:`SegmentResult` out."""
+
+    def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult: ...
+
+
+def check_image(rgb: NDArray) -> NDArray[np.uint8]:
+    """Validate a home image: ``(480, 640, 3)`` uint8 RGB; raise ValueError naming the fix otherwise."""
+    arr = np.asarray(rgb)
+    if arr.shape != IMAGE_SHAPE:
+        raise ValueError(f"expected an RGB image of shape {IMAGE_SHAPE}, got {arr.shape}; resize to 640x480")
+    if arr.dtype != np.uint8:
+        raise ValueError(f"expected dtype uint8 (0-255), got {arr.dtype}")
+    return arr
+
+
+def _result(mask: NDArray[np.bool_], clamps: NDArray[np.bool_] | None = None, side: str = "unknown",
+            score: float = 1.0) -> SegmentResult:
+    ys, xs = np.nonzero(mask)
+    box = (int(xs.min()), int(ys.min()), int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1) if len(xs) else (0, 0, 0, 0)
+    return SegmentResult(mask, clamps if clamps is not None else np.zeros_like(mask), box, side, score)
+
+
+def _gray(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    return cv2.cvtColor(check_image(rgb), cv2.COLOR_RGB2GRAY)
+
+
+@dataclass(frozen=True)
+class GlobalThresholdSegmenter:
+    """Dark pixels below one fixed grey level (thesis' simple global threshold)."""
+
+    threshold: float = 128.0
+
+    def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
+        return _result(_gray(rgb) < self.threshold)
+
+
+@dataclass(frozen=True)
+class OtsuSegmenter:
+    """Dark pixels below Otsu's threshold of the grey histogram."""
+
+    def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
+        _, m = cv2.threshold(_gray(rgb), 0, 1, cv2.THRESH_BINARY_INV + cv2.THRESH_OTSU)
+        return _result(m > 0)
+
+
+@dataclass(frozen=True)
+class AdaptiveThresholdSegmenter:
+    """Pixels darker than their neighbourhood mean minus ``offset`` (cv2.adaptiveThreshold, mean)."""
+
+    block: int = 101
+    offset: float = 10.0
+
+    def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
+        m = cv2.adaptiveThreshold(_gray(rgb), 1, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
+                                  self.block, self.offset)
+        return _result(m > 0)
+
+
+def canonical_mask(mask: NDArray[np.bool_], size: tuple[int, int] = (32, 64)) -> NDArray[np.float32]:
+    """The mask turned so its oriented box stands upright with the wider end (the toe) up, ``(h, w)``.
+
+    Rotations only, never a mirror, so left and right stay apart.
+    """
+    pts = cv2.findNonZero(mask.astype(np.uint8))
+    if pts is None:
+        return np.zeros(size[::-1], np.float32)
+    (cx, cy), (w, h), angle = cv2.minAreaRect(pts)
+    if w > h:  # make the long side vertical
+        angle += 90.0
+        w, h = h, w
+    M = cv2.getRotationMatrix2D((cx, cy), angle, 1.0)
+    M[:, 2] += np.array([w / 2 - cx, h / 2 - cy])
+    upright = cv2.warpAffine(mask.astype(np.float32), M, (int(np.ceil(w)) + 1, int(np.ceil(h)) + 1))
+    rows = upright.sum(axis=1)
+    third = max(len(rows) // 3, 1)
+    if (upright[:third] > 0.5).sum(axis=1).max(initial=0) < (upright[-third:] > 0.5).sum(axis=1).max(initial=0):
+        upright = upright[::-1, ::-1]  # half turn: toe up
+    return cv2.resize(np.ascontiguousarray(upright), size, interpolation=cv2.INTER_AREA)
+
+
+class SideClassifier(nn.Module):
+    """Left or right sole from its canonical mask ``(B, 1, 64, 32)``: logits ``(B, 2)`` (0 left, 1 right)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.net = nn.Sequential(
+            nn.Conv2d(1, 8, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(8, 16, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Flatten(), nn.Linear(32 * 8 * 4, 2),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
+def network_input(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
+    """``(3, 120, 160)`` float input: area-downsampled, standardised per image and channel."""
+    small = cv2.resize(rgb, COARSE, interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
+    mean = small.mean(axis=(0, 1), keepdims=True)
+    std = small.std(axis=(0, 1), keepdims=True) + 1e-3
+    return np.ascontiguousarray(((small - mean) / std).transpose(2, 0, 1))
+
+
+def refine_boundary(gray: NDArray[np.uint8], coarse: NDArray[np.bool_], band_px: int = 4) -> NDArray[np.bool_]:
+    """Re-decide the pixels within ``band_px`` of the coarse boundary at full resolution.
+
+    Each band pixel is sole when darker than the midpoint of the local sole
+    and local surroundings grey levels (means over 31x31 px of the confident
+    pixels on each side).
+    """
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1, 2 * band_px + 1))
+    m = coarse.astype(np.uint8)
+    inner, outer = cv2.erode(m, k), cv2.dilate(m, k)
+    band = (outer > 0) & (inner == 0)
+    g = gray.astype(np.float32)
+    win = (31, 31)
+
+    def local_mean(sel: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        s = cv2.boxFilter(g * sel, -1, win, normalize=False)
+        n = cv2.boxFilter(sel.astype(np.float32), -1, win, normalize=False)
+        return s / np.maximum(n, 1.0), n
+
+    dark, n_dark = local_mean(inner.astype(np.float32))
+    bright, n_bright = local_mean((outer == 0).astype(np.float32))
+    ok = band & (n_dark > 0) & (n_bright > 0)
+    out = coarse.copy()
+    out[ok] = g[ok] < (dark[ok] + bright[ok]) / 2.0
+    return out
+
+
+class LearnedSegmenter:
+    """U-Net at 160x120 (background / sole / clamp), boundary refined at 640x480, side from the mask shape.
+
+    Args:
+        weights: Segmenter weights (safetensors; relative names resolve in ``assets/weights``).
+        side_weights: Side classifier weights.
+        min_area_px: Smaller pieces of the mask are dropped (noise).
+    """
+
+    def __init__(self, weights: str | Path = "segmenter.safetensors",
+                 side_weights: str | Path = "side_classifier.safetensors", min_area_px: int = 20) -> None:
+        self.net = UNet(3, 3, SEGMENTER_WIDTHS)
+        self.manifest = load_weights(self.net, weights)
+        self.net.eval()
+        self.side_net = SideClassifier()
+        self.side_manifest = load_weights(self.side_net, side_weights)
+        self.side_net.eval()
+        self.min_area_px = min_area_px
+
+    @classmethod
+    def from_modules(cls, net: UNet, side_net: SideClassifier, min_area_px: int = 20) -> "LearnedSegmenter":
+        """Wrap networks already in memory (during training), skipping the weight files."""
+        obj = cls.__new__(cls)
+        obj.net, obj.side_net, obj.min_area_px = net.eval(), side_net.eval(), min_area_px
+        obj.manifest = obj.side_manifest = {}
+        return obj
+
+    @torch.no_grad()
+    def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
+        rgb = check_image(rgb)
+        x = torch.from_numpy(network_input(rgb))[None]
+        prob = torch.softmax(self.net(x), dim=1)[0].numpy()  # (3, 120, 160)
+        full = np.stack([cv2.resize(p, (640, 480), interpolation=cv2.INTER_LINEAR) for p in prob])
+        label = full.argmax(axis=0)
+        coarse, clamps = label == 1, label == 2
+        mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse) & ~clamps
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+        keep = np.zeros(n, bool)
+        keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.min_area_px
+        mask = keep[lab]
+        side_logits = self.side_net(torch.from_numpy(canonical_mask(mask))[None, None])
+        p_side = torch.softmax(side_logits, dim=1)[0].numpy()
+        side = "right" if p_side[1] > 0.5 else "left"
+        score = float(full[1][mask].mean() * p_side.max()) if mask.any() else 0.0
+        return _result(mask, clamps, side, score)

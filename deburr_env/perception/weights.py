@@ -1,0 +1,64 @@
+"""Trained weights: safetensors files with a JSON manifest (command, data seeds, metrics, sha256).
+
+Loading never executes code from the file (safetensors holds tensors only)
+and checks the file against the manifest's sha256 first.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+from deburr_env.exceptions import WeightsError
+from deburr_env.paths import WEIGHTS_DIR
+
+import torch
+from safetensors.torch import load_file, save_file
+
+__all__ = ["load_weights", "manifest_path", "save_weights"]
+
+
+def manifest_path(path: Path) -> Path:
+    """The manifest beside a weights file: ``name.safetensors`` -> ``name.json``."""
+    return path.with_suffix(".json")
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def save_weights(path: Path, module: torch.nn.Module, manifest: dict) -> Path:
+    """Write ``module``'s state as safetensors and its manifest (sha256 added) beside it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().contiguous().cpu() for k, v in module.state_dict().items()}
+    save_file(state, str(path))
+    manifest = dict(manifest, file=path.name, sha256=_sha256(path))
+    manifest_path(path).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def load_weights(module: torch.nn.Module, path: Path | str) -> dict:
+    """Load ``path`` (relative names resolve in ``assets/weights``) into ``module``; return the manifest.
+
+    Raises :class:`WeightsError` when the file or its manifest is missing, the
+    checksum does not match (a corrupt or replaced file), or the tensors do
+    not fit the network.
+    """
+    path = Path(path)
+    if not path.is_absolute() and not path.exists():
+        path = WEIGHTS_DIR / path
+    mpath = manifest_path(path)
+    if not path.is_file():
+        raise WeightsError(f"weights file {path} not found; train it (see its manifest's command) or restore it")
+    if not mpath.is_file():
+        raise WeightsError(f"manifest {mpath} missing beside {path.name}; weights must ship with their manifest")
+    manifest = json.loads(mpath.read_text())
+    if _sha256(path) != manifest.get("sha256"):
+        raise WeightsError(f"{path} does not match the sha256 in {mpath.name}: the file is corrupt or was replaced")
+    try:
+        module.load_state_dict(load_file(str(path)))
+    except Exception as exc:  # wrong architecture or truncated tensors
+        raise WeightsError(f"{path} does not fit {type(module).__name__}: {exc}") from None
+    return manifest
