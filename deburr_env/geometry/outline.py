@@ -2,7 +2,8 @@
 
 Each family is a ring of control points (x, y) in units of the sole length,
 for a right sole seen from above, heel at y = -0.5, toe at y = +0.5, lateral
-side at +x, and the concave waist (the arch) on the medial side at -x. A
+side at +x, and the concave waist (the arch) on the medial side at -x, deep
+enough in every family that left and right soles differ clearly. A
 periodic cubic spline through jittered control points gives the outline; a
 left sole is the mirror image (x -> -x).
 """
@@ -42,14 +43,14 @@ FAMILIES: dict[str, tuple[tuple[float, float], ...]] = {
         (0.0, -0.5), (0.11, -0.485), (0.165, -0.43), (0.175, -0.34), (0.165, -0.18),
         (0.17, -0.04), (0.19, 0.1), (0.195, 0.21), (0.18, 0.33), (0.14, 0.43),
         (0.06, 0.495), (-0.04, 0.5), (-0.12, 0.47), (-0.18, 0.39), (-0.2, 0.26),
-        (-0.2, 0.12), (-0.16, -0.02), (-0.15, -0.15), (-0.17, -0.3), (-0.17, -0.4),
+        (-0.2, 0.12), (-0.13, -0.02), (-0.125, -0.15), (-0.17, -0.3), (-0.17, -0.4),
         (-0.12, -0.475),
     ),
     "sandal": (
         (0.0, -0.5), (0.12, -0.48), (0.17, -0.42), (0.18, -0.3), (0.175, -0.15),
         (0.18, 0.0), (0.195, 0.13), (0.195, 0.25), (0.175, 0.36), (0.13, 0.45),
         (0.05, 0.5), (-0.05, 0.5), (-0.13, 0.46), (-0.185, 0.37), (-0.205, 0.25),
-        (-0.2, 0.12), (-0.17, 0.0), (-0.165, -0.14), (-0.18, -0.3), (-0.17, -0.41),
+        (-0.2, 0.12), (-0.135, 0.0), (-0.13, -0.14), (-0.18, -0.3), (-0.17, -0.41),
         (-0.12, -0.48),
     ),
 }

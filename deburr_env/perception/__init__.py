@@ -9,8 +9,8 @@ from deburr_env.perception.segment import (
     GlobalThresholdSegmenter,
     LearnedSegmenter,
     OtsuSegmenter,
-    SegmentResult,
     Segmenter,
+    SegmentResult,
 )
 
 __all__ = [

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 __all__ = ["GENERATOR_WIDTHS", "Reconstructor", "circle_occlusions", "generator_input"]
 
 Variant = Literal["thesis", "aware"]
-GENERATOR_WIDTHS = (8, 16, 32, 64, 128)
+GENERATOR_WIDTHS = (8, 16, 32, 64)
 HALF = (320, 240)  # (width, height) the generator sees
 
 

@@ -139,16 +139,21 @@ def canonical_mask(mask: NDArray[np.bool_], size: tuple[int, int] = (32, 64)) ->
     return cv2.resize(np.ascontiguousarray(upright), size, interpolation=cv2.INTER_AREA)
 
 
+#: Canonical mask size (width, height) the side classifier sees.
+SIDE_INPUT = (48, 96)
+
+
 class SideClassifier(nn.Module):
-    """Left or right sole from its canonical mask ``(B, 1, 64, 32)``: logits ``(B, 2)`` (0 left, 1 right)."""
+    """Left or right sole from its canonical mask ``(B, 1, 96, 48)``: logits ``(B, 2)`` (0 left, 1 right)."""
 
     def __init__(self) -> None:
         super().__init__()
         self.net = nn.Sequential(
-            nn.Conv2d(1, 8, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
-            nn.Conv2d(8, 16, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(1, 16, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
             nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
-            nn.Flatten(), nn.Linear(32 * 8 * 4, 2),
+            nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(64, 64, 3, padding=1), nn.ReLU(), nn.AdaptiveAvgPool2d((4, 2)),
+            nn.Flatten(), nn.Dropout(0.3), nn.Linear(512, 2),
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -163,27 +168,32 @@ def network_input(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     return np.ascontiguousarray(((small - mean) / std).transpose(2, 0, 1))
 
 
-def refine_boundary(gray: NDArray[np.uint8], coarse: NDArray[np.bool_], band_px: int = 4) -> NDArray[np.bool_]:
-    """Re-decide the pixels within ``band_px`` of the coarse boundary at full resolution.
+def refine_boundary(gray: NDArray[np.uint8], coarse: NDArray[np.bool_], also: NDArray[np.bool_] | None = None,
+                    band_px: int = 4) -> NDArray[np.bool_]:
+    """Re-decide, at full resolution, the pixels near the coarse boundary (and in ``also``).
 
-    Each band pixel is sole when darker than the midpoint of the local sole
-    and local surroundings grey levels (means over 31x31 px of the confident
-    pixels on each side).
+    Each such pixel is sole when darker than the midpoint of the local sole and
+    local surroundings grey levels (means over 31x31 px of the confident
+    pixels on each side). ``also`` adds regions to re-decide, e.g. around the
+    clamps, whose thin rings the coarse network cannot delineate.
     """
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1, 2 * band_px + 1))
     m = coarse.astype(np.uint8)
     inner, outer = cv2.erode(m, k), cv2.dilate(m, k)
     band = (outer > 0) & (inner == 0)
+    if also is not None:
+        band |= also
+        inner = inner & ~also
     g = gray.astype(np.float32)
     win = (31, 31)
 
-    def local_mean(sel: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    def local_mean(sel: NDArray[np.float32]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         s = cv2.boxFilter(g * sel, -1, win, normalize=False)
-        n = cv2.boxFilter(sel.astype(np.float32), -1, win, normalize=False)
+        n = cv2.boxFilter(sel, -1, win, normalize=False)
         return s / np.maximum(n, 1.0), n
 
     dark, n_dark = local_mean(inner.astype(np.float32))
-    bright, n_bright = local_mean((outer == 0).astype(np.float32))
+    bright, n_bright = local_mean((~band & (outer == 0)).astype(np.float32))
     ok = band & (n_dark > 0) & (n_bright > 0)
     out = coarse.copy()
     out[ok] = g[ok] < (dark[ok] + bright[ok]) / 2.0
@@ -225,12 +235,13 @@ class LearnedSegmenter:
         full = np.stack([cv2.resize(p, (640, 480), interpolation=cv2.INTER_LINEAR) for p in prob])
         label = full.argmax(axis=0)
         coarse, clamps = label == 1, label == 2
-        mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse) & ~clamps
+        near_clamps = cv2.dilate(clamps.astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
+        mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse, also=near_clamps)
         n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.min_area_px
         mask = keep[lab]
-        side_logits = self.side_net(torch.from_numpy(canonical_mask(mask))[None, None])
+        side_logits = self.side_net(torch.from_numpy(canonical_mask(mask, SIDE_INPUT))[None, None])
         p_side = torch.softmax(side_logits, dim=1)[0].numpy()
         side = "right" if p_side[1] > 0.5 else "left"
         score = float(full[1][mask].mean() * p_side.max()) if mask.any() else 0.0

@@ -18,7 +18,14 @@ import deburr_env  # noqa: F401
 from deburr_env.paths import WEIGHTS_DIR
 from deburr_env.perception.dataset import SPLIT_SEEDS, load_split
 from deburr_env.perception.models.unet import UNet
-from deburr_env.perception.segment import COARSE, SEGMENTER_WIDTHS, SideClassifier, canonical_mask, network_input
+from deburr_env.perception.segment import (
+    COARSE,
+    SEGMENTER_WIDTHS,
+    SIDE_INPUT,
+    SideClassifier,
+    canonical_mask,
+    network_input,
+)
 from deburr_env.perception.weights import save_weights
 
 import cv2
@@ -81,13 +88,47 @@ def train_unet(x: np.ndarray, y: np.ndarray, epochs: int, batch: int, seed: int,
     return net.eval()
 
 
-def train_side(masks: np.ndarray, sides: np.ndarray, seed: int, epochs: int = 60) -> SideClassifier:
+#: Seeds of the procedural masks the side classifier also learns from (no split uses them).
+SIDE_SEEDS_START = 3_000_000
+
+
+def procedural_side_set(n: int, T_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Visible sole masks (clamps hide parts 3 times in 4) and sides of ``n`` procedural soles, from geometry."""
+    from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.sim.camera import CameraIntrinsics
+    from deburr_env.sim.cell import CellLayout
+    from deburr_env.sim.placement import sample_placement
+    from deburr_env.sim.scene import clamp_centres_mm
+    from deburr_env.sim.truth import image_truth
+
+    layout, intr = CellLayout(), CameraIntrinsics()
+    masks, sides = [], []
+    for seed in range(SIDE_SEEDS_START, SIDE_SEEDS_START + n):
+        rng = np.random.default_rng([seed, 0x51DE])
+        wp = make_workpiece(seed)
+        pl = sample_placement(wp, rng, centre=layout.plate_centre, plate_z=layout.plate_top_z,
+                              intrinsics=intr, T_world_cam=T_world_cam)
+        centres = clamp_centres_mm(wp, layout.clamp_outset * 1e3) if rng.uniform() < 0.75 else None
+        t = image_truth(wp, pl.T_world_sole(layout.plate_top_z), T_world_cam, intr, clamp_centres_mm=centres,
+                        layout=layout)
+        masks.append(t.visible_sole)
+        sides.append(0 if wp.side == "left" else 1)
+    return np.stack(masks), np.array(sides)
+
+
+def train_side(masks: np.ndarray, sides: np.ndarray, seed: int, epochs: int = 12) -> SideClassifier:
+    """Side classifier on canonical masks, each also turned by half a turn.
+
+    The half turn keeps a sole's side, so the classifier learns not to rely on
+    the toe-up guess of :func:`canonical_mask` (clamps can hide the toe's width).
+    """
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
     net = SideClassifier()
     opt = torch.optim.Adam(net.parameters(), lr=2e-3)
-    x = torch.from_numpy(np.stack([canonical_mask(m) for m in masks]))[:, None]
-    y = torch.from_numpy(sides)
+    canon = np.stack([canonical_mask(m, SIDE_INPUT) for m in masks])
+    x = torch.from_numpy(np.concatenate([canon, canon[:, ::-1, ::-1].copy()]))[:, None]
+    y = torch.from_numpy(np.concatenate([sides, sides]))
     for _ in range(epochs):
         order = torch.randperm(len(x), generator=gen)
         for i in range(0, len(x), 64):
@@ -108,18 +149,34 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-minutes", type=float, default=30.0)
     parser.add_argument("--limit", type=int, default=0, help="use only the first N training images (smoke tests)")
+    parser.add_argument("--side-procedural", type=int, default=6000,
+                        help="extra procedural masks for the side classifier (geometry only, no rendering)")
+    parser.add_argument("--side-only", action="store_true",
+                        help="keep the shipped segmenter, retrain the side classifier only")
     args = parser.parse_args(argv)
     torch.set_num_threads(max(torch.get_num_threads(), 1))
     t0 = time.perf_counter()
     meta, imgs, masks = load_split(args.data, "train")
     if args.limit:
         meta, imgs, masks = meta[: args.limit], imgs[: args.limit], masks[: args.limit]
-    x = np.stack([network_input(im) for im in imgs]).astype(np.float32)
-    y = np.stack([coarse_labels(m) for m in masks])
-    net = train_unet(x, y, args.epochs, args.batch, args.seed, args.max_minutes)
+    if args.side_only:
+        from deburr_env.perception.weights import load_weights
+
+        net = UNet(3, 3, SEGMENTER_WIDTHS)
+        seg_manifest = load_weights(net, args.out / "segmenter.safetensors")
+        net.eval()
+    else:
+        x = np.stack([network_input(im) for im in imgs]).astype(np.float32)
+        y = np.stack([coarse_labels(m) for m in masks])
+        net = train_unet(x, y, args.epochs, args.batch, args.seed, args.max_minutes)
     visible = (masks & 1).astype(bool)
     sides = np.array([0 if m["side"] == "left" else 1 for m in meta])
-    side_net = train_side(visible, sides, args.seed, epochs=60 if not args.limit else 2)
+    if args.side_procedural and not args.limit:
+        from deburr_env.sim.scene import Scene
+
+        pm, ps = procedural_side_set(args.side_procedural, Scene().T_world_cam_home)
+        visible, sides = np.concatenate([visible, pm]), np.concatenate([sides, ps])
+    side_net = train_side(visible, sides, args.seed, epochs=12 if not args.limit else 1)
     wall = time.perf_counter() - t0
 
     metrics = {}
@@ -133,12 +190,22 @@ def main(argv: list[str] | None = None) -> None:
         "command": " ".join(["deburr-train-segmenter", *sys.argv[1:]]) if argv is None else
         " ".join(["deburr-train-segmenter", *argv]),
         "data": {"generator": "deburr-make-seg-data", "train_seeds": [SPLIT_SEEDS["train"],
-                 SPLIT_SEEDS["train"] + len(meta)], "val_seeds_start": SPLIT_SEEDS["val"]},
+                 SPLIT_SEEDS["train"] + len(meta)], "val_seeds_start": SPLIT_SEEDS["val"],
+                 "side_procedural_seeds": [SIDE_SEEDS_START, SIDE_SEEDS_START + args.side_procedural]},
         "train_seed": args.seed, "wall_time_s": round(wall, 1),
         "machine": "2-core x86_64 CPU (torch threads: %d)" % torch.get_num_threads(),
     }
-    save_weights(args.out / "segmenter.safetensors", net,
-                 dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
+    if args.side_only:  # the segmenter file stays; refresh its metrics, keep its training record
+        import json as _json
+
+        mpath = args.out / "segmenter.json"
+        record = _json.loads(mpath.read_text())
+        record["metrics_val"] = metrics
+        mpath.write_text(_json.dumps(record, indent=2, sort_keys=True) + "\n")
+        del seg_manifest
+    else:
+        save_weights(args.out / "segmenter.safetensors", net,
+                     dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
     save_weights(args.out / "side_classifier.safetensors", side_net,
                  dict(common, model="SideClassifier on canonical 32x64 masks",
                       metrics_val={k: v for k, v in metrics.items() if k.startswith("side")}))

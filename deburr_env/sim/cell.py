@@ -86,8 +86,10 @@ def _add_materials(spec: mujoco.MjSpec) -> None:
     felt.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "felt"
     spec.add_material(name="table", rgba=[0.86, 0.86, 0.84, 1.0], specular=0.05)
     spec.add_material(name="rubber", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
+    # Polished steel under the cell's ring light: bright even where the tube turns
+    # away from the lights, as in the thesis' photos (a dark rim would read as sole).
     spec.add_material(name="clamp_steel", rgba=[0.78, 0.79, 0.82, 1.0], specular=0.6, shininess=0.8,
-                      emission=0.25)
+                      emission=0.8)
 
 
 def _add_cell(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntrinsics) -> None:
