@@ -7,7 +7,7 @@ Two variants share one generator architecture (U-Net at 320x240):
   everywhere, not only under the clamps.
 - ``aware``: the mask and the occluder mask in; only occluded pixels may
   change: ``out = visible | (prediction & occluder)``. The occluders are the
-  clamps the segmenter finds (dilated by 2 px) or, in training, drawn circles.
+  clamps the segmenter finds or, in training, drawn circles.
 """
 
 from __future__ import annotations
@@ -55,11 +55,12 @@ class Reconstructor:
     Args:
         variant: ``"aware"`` (default) or ``"thesis"``.
         weights: Generator weights; defaults to ``reconstruct_<variant>.safetensors``.
-        occluder_dilation_px: Growth of the occluder mask before use (aware only).
+        occluder_dilation_px: Growth of the occluder mask before use (aware only); 0 measured best,
+            since the segmented clamps, upsampled from 160x120, already cover the rings.
     """
 
     def __init__(self, variant: Variant = "aware", weights: str | Path | None = None,
-                 occluder_dilation_px: int = 2) -> None:
+                 occluder_dilation_px: int = 0) -> None:
         if variant not in ("aware", "thesis"):
             raise ValueError(f"variant must be 'aware' or 'thesis', got {variant!r}")
         self.variant = variant
@@ -69,7 +70,7 @@ class Reconstructor:
         self.dilation = occluder_dilation_px
 
     @classmethod
-    def from_module(cls, net: UNet, variant: Variant, occluder_dilation_px: int = 2) -> "Reconstructor":
+    def from_module(cls, net: UNet, variant: Variant, occluder_dilation_px: int = 0) -> "Reconstructor":
         """Wrap a generator already in memory (during training)."""
         obj = cls.__new__(cls)
         obj.variant, obj.net, obj.manifest, obj.dilation = variant, net.eval(), {}, occluder_dilation_px

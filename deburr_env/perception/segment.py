@@ -168,40 +168,28 @@ def network_input(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     return np.ascontiguousarray(((small - mean) / std).transpose(2, 0, 1))
 
 
-def refine_boundary(gray: NDArray[np.uint8], coarse: NDArray[np.bool_], also: NDArray[np.bool_] | None = None,
-                    band_px: int = 4) -> NDArray[np.bool_]:
-    """Re-decide, at full resolution, the pixels near the coarse boundary (and in ``also``).
+def refine_boundary(gray: NDArray[np.uint8], sole: NDArray[np.bool_], clamps: NDArray[np.bool_],
+                    reach_px: int = 8) -> NDArray[np.bool_]:
+    """Exact sole pixels at full resolution around the network's coarse answer.
 
-    Each such pixel is sole when darker than the midpoint of the local sole and
-    local surroundings grey levels (means over 31x31 px of the confident
-    pixels on each side). ``also`` adds regions to re-decide, e.g. around the
-    clamps, whose thin rings the coarse network cannot delineate.
+    Within ``reach_px`` of the coarse sole or clamps, a pixel is sole when
+    darker than the midpoint between this image's sole level (median of the
+    confidently inner sole) and surroundings level (median outside that
+    region). The network says where the sole is (robust to clutter); the grey
+    levels say exactly where its edge is (robust to lighting, since both
+    levels come from the same image).
     """
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1, 2 * band_px + 1))
-    m = coarse.astype(np.uint8)
-    inner, outer = cv2.erode(m, k), cv2.dilate(m, k)
-    band = (outer > 0) & (inner == 0)
-    if also is not None:
-        band |= also
-        inner = inner & ~also
-    g = gray.astype(np.float32)
-    win = (31, 31)
-
-    def local_mean(sel: NDArray[np.float32]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        s = cv2.boxFilter(g * sel, -1, win, normalize=False)
-        n = cv2.boxFilter(sel, -1, win, normalize=False)
-        return s / np.maximum(n, 1.0), n
-
-    dark, n_dark = local_mean(inner.astype(np.float32))
-    bright, n_bright = local_mean((~band & (outer == 0)).astype(np.float32))
-    ok = band & (n_dark > 0) & (n_bright > 0)
-    out = coarse.copy()
-    out[ok] = g[ok] < (dark[ok] + bright[ok]) / 2.0
-    return out
+    size = 2 * reach_px + 1
+    region = cv2.dilate((sole | clamps).astype(np.uint8), np.ones((size, size), np.uint8)) > 0
+    inner = cv2.erode(sole.astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
+    if not inner.any() or region.all():
+        return sole.copy()
+    threshold = (float(np.median(gray[inner])) + float(np.median(gray[~region]))) / 2.0
+    return region & (gray < threshold)
 
 
 class LearnedSegmenter:
-    """U-Net at 160x120 (background / sole / clamp), boundary refined at 640x480, side from the mask shape.
+    """U-Net at 160x120 (background / sole / clamp), edge found at 640x480, side from the mask shape.
 
     Args:
         weights: Segmenter weights (safetensors; relative names resolve in ``assets/weights``).
@@ -235,8 +223,7 @@ class LearnedSegmenter:
         full = np.stack([cv2.resize(p, (640, 480), interpolation=cv2.INTER_LINEAR) for p in prob])
         label = full.argmax(axis=0)
         coarse, clamps = label == 1, label == 2
-        near_clamps = cv2.dilate(clamps.astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
-        mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse, also=near_clamps)
+        mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse, clamps)
         n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.min_area_px

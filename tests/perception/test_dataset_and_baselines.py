@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-import pytest
-import torch
-
 from deburr_env.exceptions import WeightsError
 from deburr_env.perception.dataset import SPLIT_SEEDS, load_split, render_sample, write_split
 from deburr_env.perception.evaluate import iou
@@ -20,6 +16,10 @@ from deburr_env.perception.segment import (
     check_image,
 )
 from deburr_env.perception.weights import load_weights, save_weights
+
+import numpy as np
+import pytest
+import torch
 
 
 def test_a_sample_is_deterministic_and_its_masks_are_consistent(scene):

@@ -2,21 +2,21 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
 from deburr_env.perception.dataset import SPLIT_SEEDS, render_sample
 from deburr_env.perception.evaluate import iou
 from deburr_env.perception.reconstruct import Reconstructor
 from deburr_env.perception.segment import LearnedSegmenter
 from deburr_env.perception.train_reconstructor import build_set
 
+import numpy as np
+import pytest
+
 FRESH = range(SPLIT_SEEDS["test"] + 50_000, SPLIT_SEEDS["test"] + 50_008)
 
 # Thresholds sit just under the figures measured by deburr-eval-perception (README).
-MIN_MEAN_IOU = 0.985
+MIN_MEAN_IOU = 0.99
 MIN_SIDE_ACCURACY = 7 / 8
-MIN_RECON_IOU_AWARE = 0.985
+MIN_RECON_IOU_AWARE = 0.985  # 6 masks: a little more room than the 99.25 % over 100
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,7 @@ def test_learned_segmenter_on_fresh_images(fresh, segmenter):
 
 def test_occlusion_aware_reconstruction_on_synthetic_masks(scene):
     full, occ = build_set(range(SPLIT_SEEDS["test"] + 60_000, SPLIT_SEEDS["test"] + 60_006), scene.T_world_cam_home)
-    rec = Reconstructor("aware", occluder_dilation_px=0)
+    rec = Reconstructor("aware")
     ious = [iou(rec.reconstruct(f & ~o, o), f) for f, o in zip(full, occ)]
     assert np.mean(ious) >= MIN_RECON_IOU_AWARE, ious
     # it only changes occluded pixels
