@@ -95,7 +95,6 @@ def main(argv: list[str] | None = None) -> None:
         OtsuSegmenter,
     )
 
-    import cv2
     from pycocotools import mask as mask_utils
 
     parser = argparse.ArgumentParser(description="Score segmentation and reconstruction on the test split.")
@@ -172,4 +171,3 @@ def main(argv: list[str] | None = None) -> None:
                                         "reconstruction_synthetic": rec_a, "reconstruction_segmenter": rec_b,
                                         "global_threshold": t_global,
                                         "learned_ms_median": 1e3 * float(np.median(times))}, indent=2))
-    del cv2

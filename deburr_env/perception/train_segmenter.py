@@ -196,13 +196,8 @@ def main(argv: list[str] | None = None) -> None:
         "machine": "2-core x86_64 CPU (torch threads: %d)" % torch.get_num_threads(),
     }
     if args.side_only:  # the segmenter file stays; refresh its metrics, keep its training record
-        import json as _json
-
-        mpath = args.out / "segmenter.json"
-        record = _json.loads(mpath.read_text())
-        record["metrics_val"] = metrics
-        mpath.write_text(_json.dumps(record, indent=2, sort_keys=True) + "\n")
-        del seg_manifest
+        seg_manifest["metrics_val"] = metrics
+        (args.out / "segmenter.json").write_text(json.dumps(seg_manifest, indent=2, sort_keys=True) + "\n")
     else:
         save_weights(args.out / "segmenter.safetensors", net,
                      dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
