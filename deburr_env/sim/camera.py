@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CameraIntrinsics", "T_world_cam_from_data", "project_points"]
+__all__ = ["CameraIntrinsics", "T_world_cam_from_data", "backproject_to_plane", "depth_ratio", "project_points"]
 
 
 @dataclass(frozen=True)
@@ -93,3 +93,34 @@ def T_world_cam_from_data(model: mujoco.MjModel, data: mujoco.MjData, camera: st
     T[:3, :3] = cam.xmat.reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
     T[:3, 3] = cam.xpos
     return T
+
+
+def backproject_to_plane(
+    intrinsics: CameraIntrinsics, T_world_cam: NDArray[np.float64], pts_px: NDArray[np.float64], z_world: float
+) -> NDArray[np.float64]:
+    """World points ``(N, 3)`` [m] where the rays of image points ``(N, 2)`` [px] meet the plane z = ``z_world``.
+
+    With the camera looking straight down this is the thesis' eq. 6.1-6.2,
+    x = (u - cx) z / fx, y = (v - cy) z / fy at the plane's depth z, followed
+    by the camera-to-world transform; the ray form also holds for a tilted camera.
+    """
+    uv = np.asarray(pts_px, dtype=np.float64)
+    R, t = T_world_cam[:3, :3], T_world_cam[:3, 3]
+    rays = np.c_[(uv[:, 0] - intrinsics.cx) / intrinsics.fx, (uv[:, 1] - intrinsics.cy) / intrinsics.fy,
+                 np.ones(len(uv))] @ R.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = (z_world - t[2]) / rays[:, 2]
+    out = t + lam[:, None] * rays
+    out[~(lam > 0)] = np.nan
+    return out
+
+
+def depth_ratio(T_world_cam: NDArray[np.float64], z_near: float, z_far: float) -> float:
+    """Ratio of the camera depths of two horizontal planes, ``depth(z_near) / depth(z_far)``.
+
+    For a sole seen from above, ``z_near`` is its top face and ``z_far`` its
+    bottom: the bottom's image is the top's shrunk by this ratio about the
+    principal point (camera looking straight down).
+    """
+    z_cam = T_world_cam[2, 3]
+    return float((z_near - z_cam) / (z_far - z_cam))
