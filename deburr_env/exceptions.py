@@ -7,6 +7,7 @@ what is valid, and how to fix it.
 from __future__ import annotations
 
 __all__ = [
+    "ActionError",
     "ConfigError",
     "DeburrError",
     "OutlineError",
@@ -23,6 +24,10 @@ class DeburrError(Exception):
 
 class ConfigError(DeburrError, ValueError):
     """A configuration value is out of its valid range or of the wrong type."""
+
+
+class ActionError(DeburrError, ValueError):
+    """An action has the wrong shape or holds NaN or inf."""
 
 
 class OutlineError(DeburrError, ValueError):

@@ -338,7 +338,7 @@ class CuttingModel:
     def _window(self, prev: NDArray[np.float64], edge: NDArray[np.float64]) -> NDArray[np.int64]:
         """Columns whose lines can meet the sweep of the edge from ``prev`` to ``edge`` (wrapping)."""
         pts = np.vstack([prev[:, :2], edge[:, :2]])
-        kern.nearest_columns(self.P, pts, self._nearest, self._hint, 200)
+        kern.nearest_columns(self.P, pts, self._nearest, self._hint, 200, 4.0)
         n = self.n_columns
         ref = self._hint = int(self._nearest[0])
         rel = (self._nearest - ref + n // 2) % n - n // 2

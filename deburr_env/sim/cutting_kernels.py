@@ -17,11 +17,14 @@ INF = np.inf
 
 
 @njit(cache=True)
-def nearest_columns(P: np.ndarray, pts: np.ndarray, out: np.ndarray, hint: int, radius: int) -> None:
+def nearest_columns(P: np.ndarray, pts: np.ndarray, out: np.ndarray, hint: int, radius: int,
+                    near2: float) -> None:
     """Index of the column foot point ``P`` ``(C, 2)`` nearest to each of ``pts`` ``(M, 2)``.
 
     Searches ``radius`` columns around ``hint`` first (the blade moves little
-    between steps) and the whole outline when the best lies on that border.
+    between steps) and the whole outline when the best lies on that border or
+    is farther than ``sqrt(near2)``: away from the outline (a transit over the
+    sole) the window may hold a local minimum on the wrong side.
     """
     n = P.shape[0]
     for m in range(pts.shape[0]):
@@ -34,7 +37,7 @@ def nearest_columns(P: np.ndarray, pts: np.ndarray, out: np.ndarray, hint: int, 
             if d < best:
                 best, arg = d, c
         rel = (arg - hint + n // 2) % n - n // 2
-        if span < n // 2 and abs(rel) >= span - 1:
+        if span < n // 2 and (abs(rel) >= span - 1 or best > near2):
             for c in range(n):
                 dx, dy = P[c, 0] - pts[m, 0], P[c, 1] - pts[m, 1]
                 d = dx * dx + dy * dy

@@ -48,14 +48,53 @@ class SceneConfig:
             raise ConfigError(f"background {self.background!r} is not one of {BACKGROUNDS}")
 
 
-def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float64]:
-    """Ring-clamp centres ``(4, 2)`` in the sole frame [mm]: toe, heel, and both sides.
+#: Outline length each side of a clamp point kept free of burrs, when possible [mm]: the ring's
+#: outer radius, the tool's clearance and the cut's lead (see planning.targets.clamp_keep_out).
+CLAMP_FREE_MM = 36.0
+#: How far along the outline a clamp may move from its extreme point [mm].
+CLAMP_SEARCH_MM = 120.0
+#: Least distance between two clamps along the outline [mm].
+CLAMP_SPACING_MM = 80.0
 
-    Each sits ``outset_mm`` outside the outline point of largest y, smallest
-    y, largest x and smallest x, along the outline's outward normal.
+
+def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float64]:
+    """Ring-clamp centres ``(4, 2)`` in the sole frame [mm]: near the toe, the heel and both sides.
+
+    Each starts at the outline point of largest y, smallest y, largest x and
+    smallest x. The tool cannot cut under a ring, so, as an operator would,
+    each clamp slides along the outline (up to :data:`CLAMP_SEARCH_MM`, and
+    :data:`CLAMP_SPACING_MM` away from the clamps already placed) to where the
+    least burr lies within :data:`CLAMP_FREE_MM` on either side, and among
+    those to the point nearest its extreme. The centre sits ``outset_mm``
+    outside the outline along its outward normal.
     """
+    from deburr_env.geometry.burrs import arclength_mm
+
     pts = workpiece.nominal_mm
-    idx = [int(np.argmax(pts[:, 1])), int(np.argmin(pts[:, 1])), int(np.argmax(pts[:, 0])), int(np.argmin(pts[:, 0]))]
+    s_all = arclength_mm(pts)
+    s, perimeter = s_all[:-1], float(s_all[-1])
+    grid = np.arange(0.0, perimeter, 1.0)  # 1 mm bins along the outline
+    covered = np.zeros(len(grid))
+    for b in workpiece.burrs:
+        covered[np.mod(grid - b.s0_mm, perimeter) <= b.s1_mm - b.s0_mm] = 1.0
+    half = int(CLAMP_FREE_MM)
+    window = np.convolve(np.r_[covered[-half:], covered, covered[:half]], np.ones(2 * half + 1), "valid")
+    burr_near = window[np.minimum((s / perimeter * len(grid)).astype(int), len(grid) - 1)]  # [mm] per vertex
+
+    def gap(a):
+        return np.abs(np.mod(s - a + 0.5 * perimeter, perimeter) - 0.5 * perimeter)
+
+    idx: list[int] = []
+    for i in (int(np.argmax(pts[:, 1])), int(np.argmin(pts[:, 1])), int(np.argmax(pts[:, 0])),
+              int(np.argmin(pts[:, 0]))):
+        ok = gap(s[i]) <= CLAMP_SEARCH_MM
+        for j in idx:
+            ok &= gap(s[j]) >= CLAMP_SPACING_MM
+        if not ok.any():
+            idx.append(i)
+            continue
+        cost = np.where(ok, burr_near * 1e3 + gap(s[i]), np.inf)
+        idx.append(int(np.argmin(cost)))
     return pts[idx] + outset_mm * outward_normals(pts)[idx]
 
 

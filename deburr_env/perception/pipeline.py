@@ -1,0 +1,89 @@
+"""The perception chain of one home image: segment, reconstruct, match the template, identify burrs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from time import perf_counter
+
+from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
+from deburr_env.perception.match import MatchConfig, MatchResult, fit_nominal_template
+from deburr_env.perception.reconstruct import Reconstructor
+from deburr_env.perception.segment import LearnedSegmenter, Segmenter
+from deburr_env.perception.template import Template
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["PerceptionPipeline", "PerceptionResult"]
+
+
+@dataclass(frozen=True)
+class PerceptionResult:
+    """What each stage produced (all masks ``(H, W)`` bool).
+
+    Attributes:
+        sole_mask: Segmented sole with burrs, as seen (clamps hide parts).
+        clamps_mask: Segmented clamps.
+        reconstructed_mask: The sole with its occlusions filled.
+        nominal_mask: The fitted nominal silhouette.
+        burr_mask: The identified burrs.
+        poa: Percentage of overlapping area of the fit, in [0, 1].
+        side: Sole side from the classifier.
+        match: The fitted template (None for the oracle).
+        detection: The identified burrs (None for the oracle).
+        seconds: Wall time per stage [s].
+    """
+
+    sole_mask: NDArray[np.bool_]
+    clamps_mask: NDArray[np.bool_]
+    reconstructed_mask: NDArray[np.bool_]
+    nominal_mask: NDArray[np.bool_]
+    burr_mask: NDArray[np.bool_]
+    poa: float
+    side: str
+    match: MatchResult | None = None
+    detection: BurrDetection | None = None
+    seconds: dict | None = None
+
+
+class PerceptionPipeline:
+    """Perception I and II in a row; every stage is swappable.
+
+    Args:
+        segmenter: Defaults to the shipped :class:`LearnedSegmenter`.
+        reconstructor: Defaults to the occlusion-aware :class:`Reconstructor`.
+        match_config: Template fit settings (depth ratio and scale are set per call).
+        burr_config: Burr identification settings.
+    """
+
+    def __init__(self, segmenter: Segmenter | None = None, reconstructor: Reconstructor | None = None,
+                 match_config: MatchConfig | None = None, burr_config: BurrConfig | None = None) -> None:
+        self.segmenter = segmenter or LearnedSegmenter()
+        self.reconstructor = reconstructor or Reconstructor("aware")
+        self.match_config = match_config or MatchConfig()
+        self.burr_config = burr_config or BurrConfig()
+
+    def run(self, rgb: NDArray[np.uint8], template: Template, *, depth_ratio: float = 1.0,
+            scale_px: float | None = None, principal_point: tuple[float, float] = (320.0, 240.0)
+            ) -> PerceptionResult:
+        """Run every stage on a home image; ``depth_ratio`` and ``scale_px`` as in :class:`MatchConfig`."""
+        t = [perf_counter()]
+        seg = self.segmenter.segment(rgb)
+        t.append(perf_counter())
+        if self.reconstructor.variant == "aware":
+            full = self.reconstructor.reconstruct(seg.mask, seg.clamps)
+        else:
+            full = self.reconstructor.reconstruct(seg.mask)
+        t.append(perf_counter())
+        cfg = self.match_config
+        if cfg.method == "sdf":
+            cfg = MatchConfig(**{**cfg.__dict__, "depth_ratio": depth_ratio, "scale_px": scale_px,
+                                 "principal_point": principal_point})
+        match = fit_nominal_template(full, template, cfg)
+        t.append(perf_counter())
+        det = identify_burrs(full, match.contour_px, self.burr_config,
+                             bottom_px=match.bottom_px if cfg.method == "sdf" else None, occluder=seg.clamps)
+        t.append(perf_counter())
+        names = ("segment", "reconstruct", "match", "burrs")
+        return PerceptionResult(seg.mask, seg.clamps, full, det.nominal_mask, det.burr_mask, match.poa, seg.side,
+                                match, det, {n: t[i + 1] - t[i] for i, n in enumerate(names)})

@@ -1,0 +1,317 @@
+"""Clockwise deburring paths from burr roots (thesis ch. 6.2.2).
+
+Each burr root, a stretch of the nominal contour, becomes one stroke:
+
+1. The root is extended by ``lead_mm`` at both ends along the contour (the
+   cut must start and end on plain sole, or the burr hangs on by its ends);
+   strokes whose extensions overlap are merged. Over the extensions the path
+   ramps out to ``lead_offset_mm`` outside the contour, so that the kerf
+   crosses the outline at both ends even when the arm runs a little inside.
+2. Every ``alpha``-th contour point of the stretch is a control point of a
+   clamped degree-2 B-spline (a NURBS with unit weights), sampled every
+   ``speed * dt`` along its length.
+3. At each sample the burr frame has columns [tangent, outward normal, z]:
+   the tangent is the spline's derivative, running clockwise seen from above;
+   the normal is z x tangent. The TCP target is ``frame @ T_burr_tcp`` (T' of
+   eq. 6.4, by default R_final).
+4. The tool comes down ``safe_height_mm`` above a point ``exit_mm`` outside the
+   stroke's start, moves in, cuts, moves out and lifts; transits between
+   strokes run at the safe height.
+
+The thesis orders burrs clockwise with a rule on the box centre line and the
+spread of each burr along x and y; with the contour itself clockwise the
+order is simply the contour order, starting from the stroke nearest the tool.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from deburr_env.exceptions import ConfigError, OutlineError
+from deburr_env.geometry.burrs import arclength_mm
+from deburr_env.geometry.frames import R_FINAL
+from deburr_env.geometry.polygon import polygon_area_mm2
+from deburr_env.planning.path import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import BSpline
+from scipy.spatial.transform import Rotation, Slerp
+
+__all__ = ["CutTargets", "PlannerConfig", "plan_clockwise_path"]
+
+TRANSIT, APPROACH, CUT, EXIT = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class CutTargets:
+    """The nominal contour in the base frame and the burr roots along it.
+
+    Attributes:
+        contour_xy: ``(N, 2)`` closed nominal contour [m], clockwise seen from above.
+        roots: ``(start, stop)`` contour indices of each root, inclusive, clockwise
+            (``stop < start`` wraps through index 0).
+        z_cut: Height of the cut, the parting line [m].
+        keep_out: ``(x, y, radius)`` circles [m] the tool must not cut in (the clamps).
+    """
+
+    contour_xy: NDArray[np.float64]
+    roots: tuple[tuple[int, int], ...]
+    z_cut: float
+    keep_out: tuple[tuple[float, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        c = self.contour_xy
+        if c.ndim != 2 or c.shape[1] != 2 or len(c) < 8 or not np.all(np.isfinite(c)):
+            raise OutlineError(f"contour_xy must be a finite (N >= 8, 2) array in m, got shape {c.shape}")
+        if polygon_area_mm2(c) >= 0:
+            raise OutlineError("contour_xy must run clockwise seen from above (negative signed area)")
+        for a, b in self.roots:
+            if not (0 <= a < len(c) and 0 <= b < len(c)):
+                raise OutlineError(f"root ({a}, {b}) is outside the contour's {len(c)} points")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How strokes are built.
+
+    Attributes:
+        alpha: Every alpha-th contour point is a B-spline control point.
+        lead_mm: Extension of each stroke beyond its root, both ends [mm].
+        exit_mm: How far outside the contour the tool comes down and leaves [mm].
+        safe_height_mm: Transit height above the cut [mm].
+        cutting_speed_mm_s: Speed along the burr [mm/s] (default 20).
+        approach_speed_mm_s: Speed coming down, in and out [mm/s].
+        transit_speed_mm_s: Speed between strokes [mm/s].
+        turn_speed_deg_s: Largest orientation rate in transits [deg/s].
+        dt: Control period the path is sampled at [s].
+        T_burr_tcp: 4x4 TCP pose in the burr frame (T' of eq. 6.4).
+        lead_offset_mm: Outward offset at the two ends of a stroke, ramped to zero over
+            ``lead_mm`` [mm]: the kerf then crosses the outline at both ends, so a
+            path that runs a little inside the root still frees the burr instead
+            of leaving it hanging on by a sliver of sole.
+        min_stroke_mm: Stroke pieces shorter than this, left between keep-out zones, are dropped [mm].
+        yaw_window_rad: Range the tool's yaw about z may take along the path, relative
+            to the start [rad]. Clockwise strokes turn the tool a full turn per lap,
+            which the last wrist joint must absorb; the first transit turns the
+            long way round when that keeps the path inside. None: no limit.
+    """
+
+    alpha: int = 2
+    lead_mm: float = 3.0
+    exit_mm: float = 5.0
+    safe_height_mm: float = 30.0
+    cutting_speed_mm_s: float = 20.0
+    approach_speed_mm_s: float = 30.0
+    transit_speed_mm_s: float = 150.0
+    turn_speed_deg_s: float = 90.0
+    dt: float = 0.02
+    T_burr_tcp: NDArray[np.float64] = field(default_factory=lambda: _pose(R_FINAL))
+    lead_offset_mm: float = 0.6
+    min_stroke_mm: float = 4.0
+    yaw_window_rad: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.alpha < 1:
+            raise ConfigError(f"alpha must be >= 1, got {self.alpha}")
+        for name in ("lead_mm", "exit_mm", "safe_height_mm", "min_stroke_mm", "lead_offset_mm"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
+        for name in ("cutting_speed_mm_s", "approach_speed_mm_s", "transit_speed_mm_s", "turn_speed_deg_s", "dt"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"{name} must be positive, got {v}")
+        if self.yaw_window_rad is not None and not self.yaw_window_rad[0] < 0 < self.yaw_window_rad[1]:
+            raise ConfigError(f"yaw_window_rad must be (lo < 0 < hi), got {self.yaw_window_rad}")
+        T = np.asarray(self.T_burr_tcp)
+        if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+            raise ConfigError("T_burr_tcp must be a 4x4 pose with an orthonormal rotation")
+
+
+def _pose(R: NDArray[np.float64], p: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    T = np.eye(4)
+    T[:3, :3] = R
+    if p is not None:
+        T[:3, 3] = p
+    return T
+
+
+def _strokes(targets: CutTargets, lead_m: float) -> list[tuple[float, float]]:
+    """Arclength ranges [m] of the strokes along the contour (may exceed the perimeter), merged."""
+    s = arclength_mm(targets.contour_xy)  # works in any unit: here m
+    perimeter = float(s[-1])
+    ranges = []
+    for a, b in targets.roots:
+        s0, s1 = float(s[a]), float(s[b])
+        if s1 < s0:
+            s1 += perimeter
+        ranges.append((s0 - lead_m, s1 + lead_m))
+    ranges.sort()
+    merged: list[list[float]] = []
+    for r in ranges:
+        if merged and r[0] <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], r[1])
+        else:
+            merged.append(list(r))
+    # The last may wrap onto the first.
+    if len(merged) > 1 and merged[-1][1] - perimeter >= merged[0][0]:
+        last = merged.pop()
+        merged[0] = [last[0] - perimeter, max(merged[0][1], last[1] - perimeter)]
+    return [(a, min(b, a + perimeter)) for a, b in merged]
+
+
+def _stroke_frames(targets: CutTargets, s0: float, s1: float, cfg: PlannerConfig) -> NDArray[np.float64]:
+    """Burr frames ``(S, 4, 4)`` sampled along the B-spline of one stroke."""
+    c = targets.contour_xy
+    s = arclength_mm(c)
+    perimeter = float(s[-1])
+    closed = np.vstack([c, c[:1]])
+    # Control points: the contour points inside the stroke, every alpha-th, plus its exact ends.
+    spacing = perimeter / len(c)
+    inner = np.arange(math.ceil(s0 / spacing), math.floor(s1 / spacing) + 1)[:: cfg.alpha] * spacing
+    s_ctrl = np.unique(np.r_[s0, inner[(inner > s0) & (inner < s1)], s1])
+    sw = np.mod(s_ctrl, perimeter)
+    ctrl = np.c_[np.interp(sw, s, closed[:, 0]), np.interp(sw, s, closed[:, 1])]
+    if len(ctrl) < 3:
+        ctrl = np.array([ctrl[0], 0.5 * (ctrl[0] + ctrl[-1]), ctrl[-1]])
+    n = len(ctrl)
+    knots = np.r_[np.zeros(3), np.arange(1, n - 2) / (n - 2), np.ones(3)]
+    spline = BSpline(knots, ctrl, 2)
+    u = np.linspace(0.0, 1.0, 20 * n)
+    dense = spline(u)
+    length = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))]
+    step = cfg.cutting_speed_mm_s * 1e-3 * cfg.dt
+    along = np.arange(0.0, length[-1] + 1e-12, step)
+    u_s = np.interp(along, length, u)
+    p = spline(u_s)
+    t = spline.derivative()(u_s)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    normal = np.c_[-t[:, 1], t[:, 0]]  # z x t: outward for a clockwise contour
+    if cfg.lead_mm > 0 and cfg.lead_offset_mm > 0:
+        lead = cfg.lead_mm * 1e-3
+        ramp = np.clip(1.0 - along / lead, 0.0, 1.0) + np.clip(1.0 - (along[-1] - along) / lead, 0.0, 1.0)
+        p = p + (cfg.lead_offset_mm * 1e-3 * np.minimum(ramp, 1.0))[:, None] * normal
+    F = np.zeros((len(p), 4, 4))
+    F[:, :2, 0] = t
+    F[:, :2, 1] = normal
+    F[:, 2, 2] = 1.0
+    F[:, :2, 3] = p
+    F[:, 2, 3] = targets.z_cut
+    F[:, 3, 3] = 1.0
+    return F
+
+
+def _line(T0: NDArray[np.float64], T1: NDArray[np.float64], speed_m_s: float, cfg: PlannerConfig,
+          include_start: bool = False) -> NDArray[np.float64]:
+    """Poses from ``T0`` to ``T1`` (positions linear, orientations slerped) at ``speed_m_s`` and the turn rate."""
+    dist = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
+    rots = Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]]))
+    angle = float((rots[1] * rots[0].inv()).magnitude())
+    n = max(int(math.ceil(max(dist / (speed_m_s * cfg.dt), math.degrees(angle) / (cfg.turn_speed_deg_s * cfg.dt)))), 1)
+    f = np.arange(0 if include_start else 1, n + 1) / n
+    out = np.zeros((len(f), 4, 4))
+    out[:, :3, :3] = Slerp([0.0, 1.0], rots)(f).as_matrix()
+    out[:, :3, 3] = T0[:3, 3] + f[:, None] * (T1[:3, 3] - T0[:3, 3])
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def _split_keep_out(F: NDArray[np.float64], keep_out, min_len: int) -> list[NDArray[np.float64]]:
+    """Pieces of a stroke ``(S, 4, 4)`` outside every keep-out circle, each at least ``min_len`` samples."""
+    ok = np.ones(len(F), bool)
+    for x, y, r in keep_out:
+        ok &= np.hypot(F[:, 0, 3] - x, F[:, 1, 3] - y) > r
+    edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0])).reshape(-1, 2)
+    return [F[a:b] for a, b in edges if b - a >= min_len]
+
+
+def _tool_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unwrapped yaw about world z of the TCP x axes of poses ``(K, 4, 4)`` [rad]."""
+    return np.unwrap(np.arctan2(T[:, 1, 0], T[:, 0, 0]))
+
+
+def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float64],
+                        config: PlannerConfig | None = None) -> Path:
+    """Plan every stroke of ``targets`` clockwise, starting from the tool pose ``T_base_tcp_start`` [m]."""
+    cfg = config or PlannerConfig()
+    strokes = _strokes(targets, cfg.lead_mm * 1e-3)
+    min_len = max(int(cfg.min_stroke_mm / (cfg.cutting_speed_mm_s * cfg.dt)), 2)
+    frames = [piece for a, b in strokes
+              for piece in _split_keep_out(_stroke_frames(targets, a, b, cfg), targets.keep_out, min_len)]
+    if frames:  # start with the stroke nearest the tool, then go on clockwise
+        d = [np.linalg.norm(F[0, :2, 3] - T_base_tcp_start[:2, 3]) for F in frames]
+        first = int(np.argmin(d))
+        frames = frames[first:] + frames[:first]
+    up = np.array([0.0, 0.0, cfg.safe_height_mm * 1e-3])
+    poses, burr_frames, segs, ids = [], [], [], []
+
+    def add(T, F, seg, k):
+        poses.append(T)
+        burr_frames.append(np.broadcast_to(F, T.shape) if F.ndim == 2 else F)
+        segs.append(np.full(len(T), seg, np.int8))
+        ids.append(np.full(len(T), k, np.int16))
+
+    current = np.asarray(T_base_tcp_start, dtype=np.float64)
+    v_app, v_tr = cfg.approach_speed_mm_s * 1e-3, cfg.transit_speed_mm_s * 1e-3
+    for k, F in enumerate(frames):
+        tcp = F @ cfg.T_burr_tcp
+        start_out, end_out = tcp[0].copy(), tcp[-1].copy()
+        start_out[:3, 3] += cfg.exit_mm * 1e-3 * F[0, :3, 1]
+        end_out[:3, 3] += cfg.exit_mm * 1e-3 * F[-1, :3, 1]
+        start_up, end_up = start_out.copy(), end_out.copy()
+        start_up[:3, 3] += up
+        end_up[:3, 3] += up
+        add(_line(current, start_up, v_tr, cfg), F[0], TRANSIT, k)
+        add(_line(start_up, start_out, v_app, cfg), F[0], APPROACH, k)
+        add(_line(start_out, tcp[0], v_app, cfg), F[0], APPROACH, k)
+        add(tcp, F, CUT, k)
+        add(_line(tcp[-1], end_out, v_app, cfg), F[-1], EXIT, k)
+        add(_line(end_out, end_up, v_app, cfg), F[-1], EXIT, k)
+        current = end_up
+    if not poses:
+        empty = np.zeros((0, 4, 4))
+        return Path(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), cfg.dt, cfg.cutting_speed_mm_s)
+    if cfg.yaw_window_rad is not None:
+        poses[0] = _wind_first_transit(poses, current=np.asarray(T_base_tcp_start, dtype=np.float64), cfg=cfg)
+        n = len(poses[0])
+        burr_frames[0] = np.broadcast_to(frames[0][0], (n, 4, 4))
+        segs[0], ids[0] = np.full(n, TRANSIT, np.int8), np.zeros(n, np.int16)
+    return Path(np.concatenate(poses), np.ascontiguousarray(np.concatenate(burr_frames)), np.concatenate(segs),
+                np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)
+
+
+def _wind_first_transit(poses: list[NDArray[np.float64]], current: NDArray[np.float64],
+                        cfg: PlannerConfig) -> NDArray[np.float64]:
+    """Re-time the first transit's turn so that the whole path's yaw stays in ``cfg.yaw_window_rad``."""
+    lo, hi = cfg.yaw_window_rad
+    yaw0 = float(_tool_yaw(current[None])[0])
+    first = poses[0]
+    rest = np.concatenate(poses[1:]) if len(poses) > 1 else first[-1:]
+    # Yaw of the path after the first transit, continuing from its shortest turn.
+    seq = _tool_yaw(np.concatenate([current[None], first, rest])) - yaw0
+    after = seq[1 + len(first):]
+    best_m, best_excess = 0, np.inf
+    for m in (0, -1, 1, -2, 2):
+        shifted = after + 2 * np.pi * m
+        excess = max(float(shifted.max()) - hi, lo - float(shifted.min()), 0.0)
+        if excess < best_excess - 1e-9:
+            best_m, best_excess = m, excess
+    if best_m == 0:
+        return first
+    # Add the extra turns about world z, spread over the transit.
+    n = len(first)
+    f = np.arange(1, n + 1) / n
+    extra = Rotation.from_rotvec(np.outer(f * 2 * np.pi * best_m, [0.0, 0.0, 1.0])).as_matrix()
+    out = first.copy()
+    out[:, :3, :3] = extra @ first[:, :3, :3]
+    # Turning that far takes time: slow the transit down to the turn rate.
+    need = int(math.ceil(abs(2 * np.pi * best_m) / math.radians(cfg.turn_speed_deg_s) / cfg.dt))
+    if need > n:
+        g = np.arange(1, need + 1) / need
+        idx = np.minimum((g * n).astype(int), n - 1)
+        rot = Rotation.from_rotvec(np.outer(g * 2 * np.pi * best_m, [0.0, 0.0, 1.0])).as_matrix()
+        base = first[idx]
+        out = base.copy()
+        out[:, :3, :3] = rot @ Rotation.from_matrix(base[:, :3, :3]).as_matrix()
+    return out
