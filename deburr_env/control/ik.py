@@ -81,6 +81,7 @@ class IKController:
         self.limits = [mink.ConfigurationLimit(model, min_distance_from_limits=cfg.limit_margin_rad),
                        mink.VelocityLimit(model, vmax)]
         self._tasks = [self.tcp_task, self.posture_task]
+        self._wxyz_xyz = np.zeros(7)
 
     def solve(self, qpos: NDArray[np.float64], T_world_tcp: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
         """Joint targets ``(nq,)`` [rad] that move the TCP from ``qpos`` toward ``T_world_tcp`` in ``dt`` [s].
@@ -89,7 +90,10 @@ class IKController:
             IKFailure: the QP is infeasible or its answer is not finite.
         """
         self.configuration.update(qpos)
-        self.tcp_task.set_target(mink.SE3.from_matrix(T_world_tcp))
+        # mink.SE3.from_matrix checks the rotation with numpy on every call; MuJoCo's C conversion is cheaper.
+        mujoco.mju_mat2Quat(self._wxyz_xyz[:4], np.ascontiguousarray(T_world_tcp[:3, :3]).ravel())
+        self._wxyz_xyz[4:] = T_world_tcp[:3, 3]
+        self.tcp_task.set_target(mink.SE3(self._wxyz_xyz.copy()))
         try:
             vel = mink.solve_ik(configuration=self.configuration, tasks=self._tasks, dt=dt, solver="daqp",
                                 limits=self.limits)

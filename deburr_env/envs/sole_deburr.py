@@ -89,7 +89,9 @@ At episode end ``info`` also holds ``removed_burr_fraction``,
 ``removed_burr_mm2``, ``burr_mm2``, ``gouge_mm2``, ``path_error_mm`` (mean
 in-plane distance of the planned cut points to the true outline; the roots
 lie on it), ``path_error_max_mm``, ``tracking_error_mm`` (mean over cut
-steps), ``tracking_error_max_mm``, ``tracking_error_deg`` and ``poa``.
+steps), ``tracking_error_max_mm``, ``tracking_error_deg``, ``poa``, and
+``clamp_free_burr_mm2`` / ``removed_clamp_free_fraction``: the same score over
+the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
 
 ## Arguments
 
@@ -140,7 +142,7 @@ from deburr_env.planning.targets import (
 )
 from deburr_env.sim.camera import depth_ratio
 from deburr_env.sim.cell import BACKGROUNDS
-from deburr_env.sim.cutting import CuttingConfig, CuttingModel
+from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
 from deburr_env.sim.placement import sample_placement
 from deburr_env.sim.scene import Scene, clamp_centres_mm
@@ -156,6 +158,7 @@ from scipy.spatial.transform import Rotation
 __all__ = ["EpisodeMasks", "SoleDeburrEnv"]
 
 LOOKAHEAD = (1, 5, 10, 20)
+_NO_CUT = CutDelta(0.0, 0.0, False)
 PHYSICS_HZ = 500.0
 
 
@@ -178,8 +181,14 @@ class EpisodeMasks:
     poa: float
 
 
-def _rotvec_small(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    return Rotation.from_matrix(R).as_rotvec()
+def _rotvec(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vector of a 3x3 rotation [rad] (MuJoCo's C conversion: this runs every step)."""
+    mujoco.mju_mat2Quat(quat, R.ravel())
+    v = quat[1:]
+    n = float(np.linalg.norm(v))
+    if n < 1e-12:
+        return np.zeros(3)
+    return (2.0 * math.atan2(n, quat[0]) / n) * v
 
 
 class SoleDeburrEnv(gym.Env):
@@ -256,6 +265,7 @@ class SoleDeburrEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (26 + n_act,), np.float32)
         self._obs = np.zeros(26 + n_act, np.float32)
+        self._quat = np.zeros(4)
         self.path: Path | None = None
         self.workpiece: Workpiece | None = None
 
@@ -283,11 +293,12 @@ class SoleDeburrEnv(gym.Env):
         self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
         self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
         ring_outer = layout.clamp_major_radius + layout.clamp_minor_radius
+        centres = clamp_centres_mm(wp, layout.clamp_outset * 1e3) * 1e-3
+        T = self._T_world_sole
+        self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
+                                             ring_outer)
         if self.perception_mode == "oracle":
-            centres = clamp_centres_mm(wp, layout.clamp_outset * 1e3) * 1e-3
-            T = self._T_world_sole
-            keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2], ring_outer)
-            targets = targets_from_workpiece(wp, T, keep_out)
+            targets = targets_from_workpiece(wp, T, self._true_keep_out)
         else:
             result = self._run_pipeline(rng)
             self.__dict__["perception"] = result
@@ -302,6 +313,10 @@ class SoleDeburrEnv(gym.Env):
         self._T_burr_tcp = F_inv @ path.T_base_tcp
         self._curvature = self._path_curvature(path)
         self.cutting = CuttingModel(wp, self.cutting_config)
+        self._slab_top = (wp.parting_z_mm + 0.5 * max((b.thickness_mm for b in wp.burrs), default=0.0) + 1.0) * 1e-3
+        start = self.cutting.scores()
+        self._scored_mm2 = start.scored_burr_mm2
+        self._removed_mm2, self._gouge_mm2 = start.removed_mm2, start.gouge_mm2
         self._k = 0
         self._q_prev = self.data.qpos[:6].copy()
         self._action = np.zeros(self.action_space.shape, np.float64)
@@ -415,10 +430,16 @@ class SoleDeburrEnv(gym.Env):
         if segment != CUT and k > 0 and self.path.segment[k - 1] == CUT:
             self.cutting.lift()
         tip, heel = self.scene.blade_edge_sole()
-        delta = self.cutting.step(tip, heel)
+        if min(tip[2], heel[2]) > self._slab_top:
+            self.cutting.lift()  # the whole edge is above every burr slab: nothing to sweep
+            delta = _NO_CUT
+        else:
+            delta = self.cutting.step(tip, heel)
+        self._removed_mm2 += delta.removed_mm2
+        self._gouge_mm2 += delta.gouge_mm2
         T_now = self._tcp_pose()
         e_pos = (target[:3, 3] - T_now[:3, 3]) * 1e3
-        e_rot = _rotvec_small(T_now[:3, :3].T @ target[:3, :3])
+        e_rot = _rotvec(T_now[:3, :3].T @ target[:3, :3], self._quat)
         if segment == CUT:
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
@@ -461,9 +482,8 @@ class SoleDeburrEnv(gym.Env):
         o[22:25] = self._action[:3]
         o[25] = self._k / len(path)
         o[26] = float(cutting)
-        sc = self.cutting.scores()
-        o[27] = sc.removed_fraction
-        o[28] = sc.gouge_mm2 * 0.01
+        o[27] = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
+        o[28] = self._gouge_mm2 * 0.01
         if len(self._action) == 4:
             o[29] = self._action[3]
         return o.copy()
@@ -484,13 +504,30 @@ class SoleDeburrEnv(gym.Env):
             on_root |= np.mod(s - b.s0_mm, perimeter) <= b.s1_mm - b.s0_mm
         return d[on_root]
 
+    def clamp_free_burrs(self) -> NDArray[np.bool_]:
+        """``(n_burrs,)``: burrs whose whole root lies outside every clamp's keep-out circle (truth)."""
+        from deburr_env.geometry.burrs import points_on_outline
+
+        wp, T = self.workpiece, self._T_world_sole
+        free = np.ones(len(wp.burrs), bool)
+        for k, b in enumerate(wp.burrs):
+            p, _ = points_on_outline(wp.nominal_mm, np.linspace(b.s0_mm, b.s1_mm, 50))
+            xy = (np.c_[p * 1e-3, np.zeros(len(p))] @ T[:3, :3].T + T[:3, 3])[:, :2]
+            for x, y, r in self._true_keep_out:
+                free[k] &= bool(np.all(np.hypot(xy[:, 0] - x, xy[:, 1] - y) > r))
+        return free
+
     def episode_scores(self) -> dict:
         """End-of-episode scores (see the class docstring)."""
         sc = self.cutting.scores()
         pe = self.path_errors_mm()
+        free = self.clamp_free_burrs()
+        free_mm2 = float(sc.per_burr_mm2[free].sum())
         return {
             "removed_burr_fraction": sc.removed_fraction, "removed_burr_mm2": sc.removed_mm2,
             "burr_mm2": sc.scored_burr_mm2, "gouge_mm2": sc.gouge_mm2,
+            "clamp_free_burr_mm2": free_mm2,
+            "removed_clamp_free_fraction": float(sc.per_burr_removed_mm2[free].sum() / free_mm2) if free_mm2 else 1.0,
             "path_error_mm": float(pe.mean()) if len(pe) else 0.0,
             "path_error_max_mm": float(pe.max()) if len(pe) else 0.0,
             "tracking_error_mm": float(np.mean(self._err_mm)) if self._err_mm else 0.0,

@@ -99,7 +99,7 @@ class PlannerConfig:
     """
 
     alpha: int = 2
-    lead_mm: float = 3.0
+    lead_mm: float = 8.0
     exit_mm: float = 5.0
     safe_height_mm: float = 30.0
     cutting_speed_mm_s: float = 20.0

@@ -50,9 +50,9 @@ class SceneConfig:
 
 #: Outline length each side of a clamp point kept free of burrs, when possible [mm]: the ring's
 #: outer radius, the tool's clearance and the cut's lead (see planning.targets.clamp_keep_out).
-CLAMP_FREE_MM = 36.0
+CLAMP_FREE_MM = 40.0
 #: How far along the outline a clamp may move from its extreme point [mm].
-CLAMP_SEARCH_MM = 120.0
+CLAMP_SEARCH_MM = 170.0
 #: Least distance between two clamps along the outline [mm].
 CLAMP_SPACING_MM = 80.0
 

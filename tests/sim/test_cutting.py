@@ -257,3 +257,29 @@ def test_blade_edge_is_read_from_the_scene_in_the_sole_frame(scene):
     T = scene.T_world_sole
     np.testing.assert_allclose(T[:3, :3] @ tip + T[:3, 3], scene.data.site("tcp").xpos, atol=1e-12)
     assert np.linalg.norm(heel - tip) == pytest.approx(0.010, abs=1e-9)
+
+
+def test_a_transit_over_the_sole_between_strokes_does_not_lose_the_blade():
+    # Regression: the nearest-column search kept a window around its last answer; a transit
+    # straight across the sole left it on a wrong local minimum and later cuts missed.
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+    from deburr_env.planning.path import CUT
+
+    env = SoleDeburrEnv()
+    env.reset(seed=1)
+    path, wp, T = env.path, env.workpiece, env.scene.T_world_sole
+    env.close()
+
+    def run(keep):
+        model = CuttingModel(wp)
+        for k in np.flatnonzero(keep):
+            if k > 0 and path.segment[k] != CUT and path.segment[k - 1] == CUT:
+                model.lift()
+            tip = path.T_base_tcp[k, :3, 3]
+            heel = tip - 0.010 * path.T_base_tcp[k, :3, 0]
+            model.step((tip - T[:3, 3]) @ T[:3, :3], (heel - T[:3, 3]) @ T[:3, :3])
+        return model.scores().removed_fraction
+
+    cut_only = run(path.segment == CUT)
+    assert cut_only > 0.95
+    assert run(np.ones(len(path), bool)) == pytest.approx(cut_only, abs=0.01)

@@ -1,0 +1,104 @@
+"""Measure SoleDeburr-v0 with zero residual: removal, gouge, path and tracking errors, reset time, throughput.
+
+    deburr-bench-env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000]
+
+Each mode runs ``--seeds`` episodes (reset seeds 0..n-1) to the end with a
+zero action. Throughput is measured in ``oracle`` mode without rendering in
+one process, next to Gymnasium's ``Pusher-v5`` in the same run. Prints
+Markdown tables (the README's results are pasted from them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import deburr_env  # noqa: F401  (registers the env, sets MUJOCO_GL)
+
+import gymnasium as gym
+import numpy as np
+
+
+def run_episodes(mode: str, seeds: int) -> list[dict]:
+    """Run ``seeds`` zero-residual episodes; one row of end-of-episode scores each."""
+    from tqdm import tqdm
+
+    env = gym.make("SoleDeburr-v0", perception=mode)
+    rows = []
+    for seed in tqdm(range(seeds), desc=mode):
+        _, info = env.reset(seed=seed)
+        reset_s = info["reset_seconds"]
+        zero = np.zeros(env.action_space.shape, np.float32)
+        while True:
+            _, _, term, trunc, info = env.step(zero)
+            if term or trunc:
+                break
+        rows.append({**{k: info[k] for k in ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2",
+                                              "path_error_mm", "path_error_max_mm", "tracking_error_mm",
+                                              "tracking_error_max_mm", "tracking_error_deg", "poa", "failure",
+                                              "clamp_free_burr_mm2", "removed_clamp_free_fraction")},
+                     "seed": seed, "reset_ms": reset_s * 1e3, "truncated": bool(trunc)})
+    env.close()
+    return rows
+
+
+def throughput(env_id: str, steps: int, **kwargs) -> float:
+    """Steps per second of ``env_id`` with random actions, resets included (no rendering)."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() * 0.0 if env_id.startswith("SoleDeburr") else env.action_space.sample()
+               for _ in range(min(steps, 1000))]
+    t0 = time.perf_counter()
+    for i in range(steps):
+        _, _, term, trunc, _ = env.step(actions[i % len(actions)])
+        if term or trunc:
+            env.reset()
+    rate = steps / (time.perf_counter() - t0)
+    env.close()
+    return rate
+
+
+def summary_table(results: dict[str, list[dict]]) -> str:
+    head = ("| mode | episodes | removed burr mean / min | episodes ≥ 95 % | clamp-free burrs removed "
+            "| gouge mean / max [mm²] "
+            "| path error mean / max [mm] | tracking mean / max [mm] | reset median / p95 [ms] | failures |")
+    lines = [head, "|" + "---|" * 10]
+    for mode, rows in results.items():
+        rem = np.array([r["removed_burr_fraction"] for r in rows])
+        gouge = np.array([r["gouge_mm2"] for r in rows])
+        pe = np.array([r["path_error_mm"] for r in rows])
+        pemax = np.array([r["path_error_max_mm"] for r in rows])
+        tr = np.array([r["tracking_error_mm"] for r in rows])
+        trmax = np.array([r["tracking_error_max_mm"] for r in rows])
+        reset = np.array([r["reset_ms"] for r in rows])
+        fails = sum(bool(r["failure"]) for r in rows)
+        free = sum(r["removed_clamp_free_fraction"] * r["clamp_free_burr_mm2"] for r in rows) / max(
+            sum(r["clamp_free_burr_mm2"] for r in rows), 1e-9)
+        lines.append(
+            f"| {mode} | {len(rows)} | {100 * rem.mean():.1f} / {100 * rem.min():.1f} % | "
+            f"{100 * np.mean(rem >= 0.95):.0f} % | {100 * free:.1f} % | {gouge.mean():.2f} / {gouge.max():.2f} | "
+            f"{pe.mean():.3f} / {pemax.max():.3f} | {tr.mean():.3f} / {trmax.max():.2f} | "
+            f"{np.median(reset):.0f} / {np.percentile(reset, 95):.0f} | {fails} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=50)
+    parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"])
+    parser.add_argument("--throughput-steps", type=int, default=20_000)
+    args = parser.parse_args(argv)
+    print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
+    results = {mode: run_episodes(mode, args.seeds) for mode in args.modes}
+    print(summary_table(results))
+    if args.throughput_steps:
+        ours = throughput("SoleDeburr-v0", args.throughput_steps, perception="oracle")
+        pusher = throughput("Pusher-v5", args.throughput_steps)
+        print(f"\nthroughput (oracle, no render, 1 process): SoleDeburr-v0 {ours:.0f} steps/s, "
+              f"Pusher-v5 {pusher:.0f} steps/s, ratio {ours / pusher:.3f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,169 @@
+"""SoleDeburr-v0: registration, documented spaces, checkers, rewards, determinism, bad input, scores."""
+
+from __future__ import annotations
+
+import re
+
+import deburr_env  # noqa: F401
+from deburr_env.envs.sole_deburr import SoleDeburrEnv
+from deburr_env.exceptions import ActionError, ConfigError
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+END_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "path_error_mm",
+            "tracking_error_mm", "poa")
+
+
+def _table_rows(section: str) -> list[str]:
+    doc = SoleDeburrEnv.__doc__
+    body = doc.split(f"## {section}")[1].split("\n## ")[0]
+    return [ln for ln in body.splitlines() if re.match(r"^\| \d+ \|", ln)]
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("SoleDeburr-v0")
+    yield e
+    e.close()
+
+
+def test_docstring_tables_match_the_spaces():
+    for mode, n_act in (("orientation", 3), ("orientation+offset", 4)):
+        e = SoleDeburrEnv(action_mode=mode)
+        assert e.action_space.shape == (n_act,)
+        assert e.observation_space.shape == (26 + n_act,)
+        e.close()
+    assert len(_table_rows("Action Space")) == 4  # the last row only with the offset
+    assert len(_table_rows("Observation Space")) == 30
+
+
+def test_gymnasium_and_sb3_checkers():
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    e = SoleDeburrEnv()
+    check_env(e, skip_render_check=True)
+    sb3_check_env(e, warn=True)
+    e.close()
+
+
+def test_reward_is_the_sum_of_its_terms_and_deterministic():
+    def roll(seed):
+        e = gym.make("SoleDeburr-v0", action_mode="orientation+offset")
+        obs, _ = e.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        out = [obs]
+        for _ in range(400):
+            obs, r, term, trunc, info = e.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32))
+            assert r == pytest.approx(info["reward_removed"] + info["reward_gouge"] + info["reward_action"],
+                                      abs=1e-12)
+            out.append(np.r_[obs, r])
+            if term or trunc:
+                break
+        e.close()
+        return out
+
+    a, b = roll(5), roll(5)
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_oracle_episode_removes_the_burrs(env):
+    _, info = env.reset(seed=1)
+    assert info["reset_seconds"] < 0.5
+    u = env.unwrapped
+    zero = np.zeros(3, np.float32)
+    total = 0.0
+    while True:
+        obs, r, term, trunc, info = env.step(zero)
+        total += r
+        assert env.observation_space.contains(obs)
+        if term or trunc:
+            break
+    assert term and not trunc and info["failure"] == ""
+    for k in END_KEYS:
+        assert k in info
+    assert info["removed_burr_fraction"] > 0.95 and info["gouge_mm2"] < 5.0
+    assert info["path_error_mm"] < 0.1 and info["tracking_error_mm"] < 1.0
+    assert total == pytest.approx(u.reward_scale * (info["removed_burr_mm2"] - info["gouge_mm2"]), rel=1e-6)
+    for name in ("sole_mask", "reconstructed_mask", "nominal_mask", "burr_mask"):
+        m = getattr(u.truth, name)
+        assert m.shape == (480, 640) and m.dtype == bool and m.any()
+
+
+def test_pipeline_reset_fills_every_stage():
+    e = gym.make("SoleDeburr-v0", perception="pipeline")
+    e.reset(seed=2)
+    u = e.unwrapped
+    per, truth = u.perception, u.truth
+    for name in ("sole_mask", "reconstructed_mask", "nominal_mask", "burr_mask"):
+        a, b = getattr(per, name), getattr(truth, name)
+        assert a.shape == b.shape == (480, 640) and a.dtype == bool
+    inter = (per.reconstructed_mask & truth.reconstructed_mask).sum()
+    assert inter / (per.reconstructed_mask | truth.reconstructed_mask).sum() > 0.98
+    assert per.poa > 0.98
+    assert u.path_errors_mm().mean() < 1.0
+    e.close()
+
+
+def test_bad_actions_and_arguments(env):
+    env.reset(seed=0)
+    with pytest.raises(ActionError, match="NaN"):
+        env.step(np.array([np.nan, 0, 0], np.float32))
+    with pytest.raises(ActionError, match="shape"):
+        env.step(np.zeros(4, np.float32))
+    for bad in ({"perception": "camera"}, {"action_mode": "position"}, {"render_mode": "human"},
+                {"lighting": "dim"}, {"max_residual_deg": -1.0}, {"control_hz": 33.0},
+                {"cutting_speed_mm_s": float("nan")}):
+        with pytest.raises(ConfigError):
+            SoleDeburrEnv(**bad)
+
+
+def test_user_outline_and_render():
+    t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    outline = np.c_[45 * np.cos(t) * (1 + 0.25 * np.sin(t)), 130 * np.sin(t)]
+    e = gym.make("SoleDeburr-v0", outline=outline, render_mode="rgb_array")
+    e.reset(seed=0)
+    assert e.unwrapped.workpiece.family == "user"
+    e.step(np.zeros(3, np.float32))
+    img = e.render()
+    assert img.shape == (480, 640, 3) and img.dtype == np.uint8 and img.std() > 5
+    e.close()
+
+
+def test_vector_envs_in_two_processes():
+    from functools import partial
+
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    # "module:id" makes each worker import deburr_env, which registers the env.
+    make = partial(gym.make, "deburr_env:SoleDeburr-v0")
+
+    venv = gym.vector.AsyncVectorEnv([make, make], context="forkserver")
+    obs, _ = venv.reset(seed=[0, 1])
+    assert obs.shape == (2, 29)
+    obs, r, term, trunc, info = venv.step(np.zeros((2, 3), np.float32))
+    assert obs.shape == (2, 29) and np.all(np.isfinite(r))
+    venv.close()
+    sb3 = SubprocVecEnv([make, make], start_method="forkserver")
+    sb3.seed(0)
+    assert sb3.reset().shape == (2, 29)
+    obs, r, done, info = sb3.step(np.zeros((2, 3), np.float32))
+    assert obs.shape == (2, 29)
+    sb3.close()
+
+
+def test_short_ppo_run():
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    e = gym.make("SoleDeburr-v0")
+    model = PPO("MlpPolicy", e, n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=128)
+    action, _ = model.predict(e.reset(seed=3)[0], deterministic=True)
+    assert e.action_space.contains(action)
+    e.close()

@@ -1,0 +1,137 @@
+"""The clockwise planner and the path exports, on a circle and on real soles."""
+
+from __future__ import annotations
+
+import json
+
+from deburr_env.exceptions import ConfigError, OutlineError
+from deburr_env.geometry.frames import R_FINAL
+from deburr_env.planning import CutTargets, PlannerConfig, plan_clockwise_path, targets_from_workpiece
+from deburr_env.planning.path import CUT, SEGMENT_NAMES
+
+import numpy as np
+import pytest
+
+R = 0.1  # circle radius [m]
+
+
+def _circle_targets(roots, keep_out=()):
+    a = -np.linspace(0, 2 * np.pi, 400, endpoint=False)  # clockwise
+    return CutTargets(np.c_[R * np.cos(a), R * np.sin(a)], tuple(roots), 0.02, tuple(keep_out))
+
+
+def _start():
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = (0.0, 0.0, 0.3)
+    return T
+
+
+def test_cut_runs_clockwise_on_the_root_with_outward_normals():
+    cfg = PlannerConfig(lead_offset_mm=0.0)
+    path = plan_clockwise_path(_circle_targets([(50, 100)]), _start(), cfg)
+    cut = path.segment == CUT
+    F = path.T_base_burr[cut]
+    p = F[:, :2, 3]
+    assert np.allclose(np.linalg.norm(p, axis=1), R, atol=2e-5)  # the B-spline stays on the circle
+    ang = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+    assert np.all(np.diff(ang) < 0)  # clockwise seen from above
+    assert np.allclose(np.einsum("ki,ki->k", F[:, :2, 1], p / R), 1.0, atol=1e-3)  # normal outward
+    for T in F[::20]:  # right-handed [tangent, normal, z]
+        assert np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9) and np.linalg.det(T[:3, :3]) > 0
+    step = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    assert np.allclose(step, cfg.cutting_speed_mm_s * 1e-3 * cfg.dt, rtol=0.02)
+    assert np.allclose(path.T_base_tcp[cut][:, :3, :3], F[:, :3, :3] @ R_FINAL)
+    # Root plus leads: 50 intervals of 2 pi R / 400, plus 2 x lead_mm.
+    length = step.sum()
+    assert abs(length - (50 * 2 * np.pi * R / 400 + 2 * cfg.lead_mm * 1e-3)) < 0.001
+
+
+def test_leads_ramp_outward():
+    path = plan_clockwise_path(_circle_targets([(50, 100)]), _start(), PlannerConfig(lead_offset_mm=0.6))
+    p = path.T_base_tcp[path.segment == CUT, :2, 3]
+    r = np.linalg.norm(p, axis=1)
+    assert abs(r[0] - R - 0.0006) < 5e-5 and abs(r[-1] - R - 0.0006) < 5e-5
+    assert np.abs(r[len(r) // 2] - R) < 2e-5
+
+
+def test_segments_order_and_safe_height():
+    path = plan_clockwise_path(_circle_targets([(50, 100), (250, 300)]), _start())
+    assert path.n_strokes == 2
+    for k in range(2):
+        segs = path.segment[path.burr == k]
+        names = [SEGMENT_NAMES[s] for s in segs[np.r_[True, np.diff(segs) != 0]]]
+        assert names == ["transit", "approach", "cut", "exit"]
+    transit = path.T_base_tcp[(path.segment == 0) & (path.burr == 1), 2, 3]
+    assert np.allclose(transit, 0.02 + 0.03)
+    assert np.all(np.linalg.norm(np.diff(path.T_base_tcp[:, :3, 3], axis=0), axis=1) <= 0.15 * 0.02 + 1e-9)
+
+
+def test_overlapping_roots_merge_and_wrap():
+    path = plan_clockwise_path(_circle_targets([(380, 10), (12, 30)]), _start())
+    assert path.n_strokes == 1
+
+
+def test_keep_out_splits_a_stroke():
+    a = -2 * np.pi * 75 / 400
+    path = plan_clockwise_path(_circle_targets([(50, 100)], [(R * np.cos(a), R * np.sin(a), 0.01)]), _start())
+    assert path.n_strokes == 2
+    p = path.cut_points_m[:, :2]
+    assert np.all(np.hypot(p[:, 0] - R * np.cos(a), p[:, 1] - R * np.sin(a)) > 0.01)
+
+
+def test_yaw_window_winds_the_first_transit():
+    targets = _circle_targets([(i, i + 40) for i in range(0, 400, 100)])
+    free = plan_clockwise_path(targets, _start())
+
+    def rel_yaw(path):
+        y = np.unwrap(np.arctan2(path.T_base_tcp[:, 1, 0], path.T_base_tcp[:, 0, 0]))
+        return y - np.arctan2(_start()[1, 0], _start()[0, 0])
+
+    first = np.flatnonzero(free.segment != 0)[0]  # after the first transit
+    after = rel_yaw(free)[first:]
+    # A window the unwound path leaves but the path one turn further fits.
+    window = (min(after.min() + 2 * np.pi - 0.2, -0.3), after.max() + 2 * np.pi + 0.2)
+    assert after.min() < window[0]
+    wound = plan_clockwise_path(targets, _start(), PlannerConfig(yaw_window_rad=window))
+    rel = rel_yaw(wound)
+    assert window[0] - 1e-6 <= rel.min() and rel.max() <= window[1] + 1e-6
+    np.testing.assert_allclose(wound.T_base_tcp[wound.segment == CUT], free.T_base_tcp[free.segment == CUT])
+
+
+def test_oracle_targets_of_a_sole_are_clockwise_and_on_the_roots():
+    from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.sim.placement import Placement
+
+    wp = make_workpiece(3)
+    T = Placement(0.1, 0.5, 1.0).T_world_sole(0.015)
+    targets = targets_from_workpiece(wp, T)
+    assert len(targets.roots) == len(wp.burrs)
+    path = plan_clockwise_path(targets, _start(), PlannerConfig(lead_offset_mm=0.0))
+    assert path.n_strokes >= 1 and np.allclose(path.cut_points_m[:, 2], 0.015 + wp.parting_z_mm * 1e-3)
+
+
+def test_exports(tmp_path):
+    path = plan_clockwise_path(_circle_targets([(50, 100)]), _start())
+    path.to_csv(tmp_path / "p.csv")
+    rows = (tmp_path / "p.csv").read_text().splitlines()
+    assert rows[0].startswith("t_s,x_mm,y_mm,z_mm,qw,qx,qy,qz") and len(rows) == len(path) + 1
+    path.to_json(tmp_path / "p.json")
+    data = json.loads((tmp_path / "p.json").read_text())
+    q = np.array([[s["qw"], s["qx"], s["qy"], s["qz"]] for s in data["samples"]])
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0) and data["units"]["position"] == "mm"
+    path.to_drl(tmp_path / "p.drl")
+    drl = (tmp_path / "p.drl").read_text()
+    assert drl.count("movesx(") == 1 and drl.count("posx(") > 10 and "ref=DR_BASE" in drl
+
+
+def test_bad_input():
+    with pytest.raises(OutlineError, match="clockwise"):
+        a = np.linspace(0, 2 * np.pi, 100, endpoint=False)
+        CutTargets(np.c_[np.cos(a), np.sin(a)] * 0.1, (), 0.0)
+    with pytest.raises(OutlineError, match="outside"):
+        _circle_targets([(0, 400)])
+    for bad in ({"alpha": 0}, {"cutting_speed_mm_s": 0.0}, {"dt": -1.0}, {"lead_mm": -1.0},
+                {"yaw_window_rad": (0.5, 1.0)}, {"T_burr_tcp": np.ones((4, 4))}):
+        with pytest.raises(ConfigError):
+            PlannerConfig(**bad)
