@@ -132,7 +132,7 @@ from deburr_env.exceptions import ActionError, ConfigError
 from deburr_env.geometry.burrs import arclength_mm
 from deburr_env.geometry.polygon import resample_closed
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
-from deburr_env.planning.path import CUT, Path
+from deburr_env.planning.path import CROSS, CUT, Path
 from deburr_env.planning.planner import PlannerConfig, plan_clockwise_path
 from deburr_env.planning.targets import (
     clamp_keep_out,
@@ -145,7 +145,7 @@ from deburr_env.sim.cell import BACKGROUNDS
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
 from deburr_env.sim.placement import sample_placement
-from deburr_env.sim.scene import Scene, clamp_centres_mm
+from deburr_env.sim.scene import Scene
 from deburr_env.sim.truth import image_truth
 
 import gymnasium as gym
@@ -293,7 +293,7 @@ class SoleDeburrEnv(gym.Env):
         self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
         self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
         ring_outer = layout.clamp_major_radius + layout.clamp_minor_radius
-        centres = clamp_centres_mm(wp, layout.clamp_outset * 1e3) * 1e-3
+        centres = sc.clamp_centres_mm * 1e-3
         T = self._T_world_sole
         self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
                                              ring_outer)
@@ -350,7 +350,7 @@ class SoleDeburrEnv(gym.Env):
     def truth(self) -> EpisodeMasks:
         """The home view's masks from the simulator (computed on first access)."""
         sc, wp = self.scene, self.workpiece
-        centres = clamp_centres_mm(wp, sc.config.layout.clamp_outset * 1e3) if sc.clamps_visible else None
+        centres = sc.clamp_centres_mm if sc.clamps_visible else None
         t = image_truth(wp, self._T_world_sole, sc.T_world_cam_home, sc.config.intrinsics,
                         clamp_centres_mm=centres, layout=sc.config.layout)
         return EpisodeMasks(t.visible_sole, t.sole, t.nominal, t.burrs, 1.0)
@@ -427,7 +427,8 @@ class SoleDeburrEnv(gym.Env):
         if not np.all(np.isfinite(d.qpos)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._warnings0:
             self._failure = self._failure or "physics"
         segment = int(self.path.segment[k]) if len(self.path) else 0
-        if segment != CUT and k > 0 and self.path.segment[k - 1] == CUT:
+        cutting_now = segment in (CUT, CROSS)
+        if not cutting_now and k > 0 and self.path.segment[k - 1] in (CUT, CROSS):
             self.cutting.lift()
         tip, heel = self.scene.blade_edge_sole()
         if min(tip[2], heel[2]) > self._slab_top:

@@ -14,9 +14,11 @@ from scipy.spatial.transform import Rotation
 
 __all__ = ["SEGMENT_NAMES", "Path"]
 
-#: Meaning of :attr:`Path.segment` values.
-SEGMENT_NAMES = ("transit", "approach", "cut", "exit")
+#: Meaning of :attr:`Path.segment` values: "cut" runs along a burr root, "cross" across a burr,
+#: outward, where a clamp stops the root cut.
+SEGMENT_NAMES = ("transit", "approach", "cut", "exit", "cross")
 CUT = 2
+CROSS = 4
 
 
 @dataclass(frozen=True)
@@ -107,7 +109,7 @@ class Path:
                  f"set_velx({approach_speed_mm_s:.1f}, 30.0)", "set_accx(200.0, 60.0)"]
         for k in range(self.n_strokes):
             idx = np.flatnonzero(self.burr == k)
-            cut = idx[self.segment[idx] == CUT]
+            cut = idx[np.isin(self.segment[idx], (CUT, CROSS))]
             if len(cut) == 0:
                 continue
             before = idx[idx < cut[0]]

@@ -17,6 +17,12 @@ Each burr root, a stretch of the nominal contour, becomes one stroke:
 4. The tool comes down ``safe_height_mm`` above a point ``exit_mm`` outside the
    stroke's start, moves in, cuts, moves out and lifts; transits between
    strokes run at the safe height.
+5. No cut is planned inside a keep-out circle (a clamp). Where one splits a
+   stroke inside a root, the burr would stay attached under the clamp, so a
+   cross cut follows (or precedes) that piece: the tool turns a quarter turn,
+   comes down just outside the contour and cuts straight outward across the
+   burr, ``cross_mm`` long, which frees the part of the burr the root cut
+   reached.
 
 The thesis orders burrs clockwise with a rule on the box centre line and the
 spread of each burr along x and y; with the contour itself clockwise the
@@ -34,14 +40,15 @@ from deburr_env.geometry.frames import R_FINAL
 from deburr_env.geometry.polygon import polygon_area_mm2
 from deburr_env.planning.path import Path
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import BSpline
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 __all__ = ["CutTargets", "PlannerConfig", "plan_clockwise_path"]
 
-TRANSIT, APPROACH, CUT, EXIT = 0, 1, 2, 3
+TRANSIT, APPROACH, CUT, EXIT, CROSS = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -91,6 +98,7 @@ class PlannerConfig:
             ``lead_mm`` [mm]: the kerf then crosses the outline at both ends, so a
             path that runs a little inside the root still frees the burr instead
             of leaving it hanging on by a sliver of sole.
+        cross_mm: Length of a cross cut, beyond the widest burr [mm].
         min_stroke_mm: Stroke pieces shorter than this, left between keep-out zones, are dropped [mm].
         yaw_window_rad: Range the tool's yaw about z may take along the path, relative
             to the start [rad]. Clockwise strokes turn the tool a full turn per lap,
@@ -99,7 +107,7 @@ class PlannerConfig:
     """
 
     alpha: int = 2
-    lead_mm: float = 8.0
+    lead_mm: float = 14.0
     exit_mm: float = 5.0
     safe_height_mm: float = 30.0
     cutting_speed_mm_s: float = 20.0
@@ -109,13 +117,14 @@ class PlannerConfig:
     dt: float = 0.02
     T_burr_tcp: NDArray[np.float64] = field(default_factory=lambda: _pose(R_FINAL))
     lead_offset_mm: float = 0.6
+    cross_mm: float = 14.0
     min_stroke_mm: float = 4.0
     yaw_window_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
             raise ConfigError(f"alpha must be >= 1, got {self.alpha}")
-        for name in ("lead_mm", "exit_mm", "safe_height_mm", "min_stroke_mm", "lead_offset_mm"):
+        for name in ("lead_mm", "exit_mm", "safe_height_mm", "min_stroke_mm", "lead_offset_mm", "cross_mm"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in ("cutting_speed_mm_s", "approach_speed_mm_s", "transit_speed_mm_s", "turn_speed_deg_s", "dt"):
@@ -202,28 +211,72 @@ def _stroke_frames(targets: CutTargets, s0: float, s1: float, cfg: PlannerConfig
     return F
 
 
+def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
+    return q
+
+
+def _slerp_matrices(R0: NDArray[np.float64], R1: NDArray[np.float64], f: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.float64], float]:
+    """Rotations ``(len(f), 3, 3)`` slerped from R0 to R1 at fractions ``f``, and the angle between them [rad]."""
+    q0, q1 = _quat(R0), _quat(R1)
+    d = float(q0 @ q1)
+    if d < 0.0:  # the shorter way round
+        q1, d = -q1, -d
+    angle = 2.0 * math.acos(min(d, 1.0))
+    if d > 0.9999995:
+        q = q0[None] + f[:, None] * (q1 - q0)[None]
+    else:
+        th = math.acos(d)
+        q = (np.sin((1 - f) * th)[:, None] * q0 + np.sin(f * th)[:, None] * q1) / math.sin(th)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    R = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                  2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                  2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1).reshape(-1, 3, 3)
+    return R, angle
+
+
 def _line(T0: NDArray[np.float64], T1: NDArray[np.float64], speed_m_s: float, cfg: PlannerConfig,
           include_start: bool = False) -> NDArray[np.float64]:
     """Poses from ``T0`` to ``T1`` (positions linear, orientations slerped) at ``speed_m_s`` and the turn rate."""
     dist = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
-    rots = Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]]))
-    angle = float((rots[1] * rots[0].inv()).magnitude())
+    _, angle = _slerp_matrices(T0[:3, :3], T1[:3, :3], np.zeros(1))
     n = max(int(math.ceil(max(dist / (speed_m_s * cfg.dt), math.degrees(angle) / (cfg.turn_speed_deg_s * cfg.dt)))), 1)
     f = np.arange(0 if include_start else 1, n + 1) / n
     out = np.zeros((len(f), 4, 4))
-    out[:, :3, :3] = Slerp([0.0, 1.0], rots)(f).as_matrix()
+    out[:, :3, :3], _ = _slerp_matrices(T0[:3, :3], T1[:3, :3], f)
     out[:, :3, 3] = T0[:3, 3] + f[:, None] * (T1[:3, 3] - T0[:3, 3])
     out[:, 3, 3] = 1.0
     return out
 
 
-def _split_keep_out(F: NDArray[np.float64], keep_out, min_len: int) -> list[NDArray[np.float64]]:
-    """Pieces of a stroke ``(S, 4, 4)`` outside every keep-out circle, each at least ``min_len`` samples."""
+def _split_keep_out(F: NDArray[np.float64], keep_out, min_len: int, lead: int
+                    ) -> list[tuple[NDArray[np.float64], bool, bool]]:
+    """Pieces of a stroke ``(S, 4, 4)`` outside every keep-out circle, each at least ``min_len`` samples.
+
+    Each piece comes with whether its start and its end were cut by a keep-out
+    inside the root (more than ``lead`` samples from the stroke's ends).
+    """
     ok = np.ones(len(F), bool)
     for x, y, r in keep_out:
         ok &= np.hypot(F[:, 0, 3] - x, F[:, 1, 3] - y) > r
     edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0])).reshape(-1, 2)
-    return [F[a:b] for a, b in edges if b - a >= min_len]
+    n = len(F)
+    return [(F[a:b], lead < a < n - lead, lead < b < n - lead) for a, b in edges if b - a >= min_len]
+
+
+def _cross_frames(F_root: NDArray[np.float64], cfg: PlannerConfig) -> NDArray[np.float64]:
+    """Frames of a cross cut at a root frame: tangent along the outward normal, from just outside the contour."""
+    n = F_root[:3, 1]
+    step = cfg.cutting_speed_mm_s * 1e-3 * cfg.dt
+    along = np.arange(0.2e-3, cfg.cross_mm * 1e-3 + 1e-12, step)
+    C = np.repeat(F_root[None], len(along), axis=0)
+    C[:, :3, 0] = n
+    C[:, :3, 1] = -F_root[:3, 0]  # [n, -t, z] stays right-handed
+    C[:, :3, 3] = F_root[:3, 3] + along[:, None] * n
+    return C
 
 
 def _tool_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -237,12 +290,21 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
     cfg = config or PlannerConfig()
     strokes = _strokes(targets, cfg.lead_mm * 1e-3)
     min_len = max(int(cfg.min_stroke_mm / (cfg.cutting_speed_mm_s * cfg.dt)), 2)
-    frames = [piece for a, b in strokes
-              for piece in _split_keep_out(_stroke_frames(targets, a, b, cfg), targets.keep_out, min_len)]
-    if frames:  # start with the stroke nearest the tool, then go on clockwise
-        d = [np.linalg.norm(F[0, :2, 3] - T_base_tcp_start[:2, 3]) for F in frames]
+    lead_n = int(cfg.lead_mm / (cfg.cutting_speed_mm_s * cfg.dt))
+    # (frames, segment kind) of every cut, in clockwise order; cross cuts sit next to the piece they free.
+    items: list[tuple[NDArray[np.float64], int]] = []
+    for a, b in strokes:
+        for piece, cross_start, cross_end in _split_keep_out(_stroke_frames(targets, a, b, cfg), targets.keep_out,
+                                                             min_len, lead_n):
+            if cross_start:
+                items.append((_cross_frames(piece[0], cfg), CROSS))
+            items.append((piece, CUT))
+            if cross_end:
+                items.append((_cross_frames(piece[-1], cfg), CROSS))
+    if items:  # start with the cut nearest the tool, then go on clockwise
+        d = [np.linalg.norm(F[0, :2, 3] - T_base_tcp_start[:2, 3]) for F, _ in items]
         first = int(np.argmin(d))
-        frames = frames[first:] + frames[:first]
+        items = items[first:] + items[:first]
     up = np.array([0.0, 0.0, cfg.safe_height_mm * 1e-3])
     poses, burr_frames, segs, ids = [], [], [], []
 
@@ -254,19 +316,23 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
 
     current = np.asarray(T_base_tcp_start, dtype=np.float64)
     v_app, v_tr = cfg.approach_speed_mm_s * 1e-3, cfg.transit_speed_mm_s * 1e-3
-    for k, F in enumerate(frames):
+    for k, (F, kind) in enumerate(items):
         tcp = F @ cfg.T_burr_tcp
+        # Cross cuts start over the burr: straight down, straight up; root cuts come in from outside.
+        out = 0.0 if kind == CROSS else cfg.exit_mm * 1e-3
         start_out, end_out = tcp[0].copy(), tcp[-1].copy()
-        start_out[:3, 3] += cfg.exit_mm * 1e-3 * F[0, :3, 1]
-        end_out[:3, 3] += cfg.exit_mm * 1e-3 * F[-1, :3, 1]
+        start_out[:3, 3] += out * F[0, :3, 1]
+        end_out[:3, 3] += out * F[-1, :3, 1]
         start_up, end_up = start_out.copy(), end_out.copy()
         start_up[:3, 3] += up
         end_up[:3, 3] += up
         add(_line(current, start_up, v_tr, cfg), F[0], TRANSIT, k)
         add(_line(start_up, start_out, v_app, cfg), F[0], APPROACH, k)
-        add(_line(start_out, tcp[0], v_app, cfg), F[0], APPROACH, k)
-        add(tcp, F, CUT, k)
-        add(_line(tcp[-1], end_out, v_app, cfg), F[-1], EXIT, k)
+        if out:
+            add(_line(start_out, tcp[0], v_app, cfg), F[0], APPROACH, k)
+        add(tcp, F, kind, k)
+        if out:
+            add(_line(tcp[-1], end_out, v_app, cfg), F[-1], EXIT, k)
         add(_line(end_out, end_up, v_app, cfg), F[-1], EXIT, k)
         current = end_up
     if not poses:
@@ -275,7 +341,7 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
     if cfg.yaw_window_rad is not None:
         poses[0] = _wind_first_transit(poses, current=np.asarray(T_base_tcp_start, dtype=np.float64), cfg=cfg)
         n = len(poses[0])
-        burr_frames[0] = np.broadcast_to(frames[0][0], (n, 4, 4))
+        burr_frames[0] = np.broadcast_to(items[0][0][0], (n, 4, 4))
         segs[0], ids[0] = np.full(n, TRANSIT, np.int8), np.zeros(n, np.int16)
     return Path(np.concatenate(poses), np.ascontiguousarray(np.concatenate(burr_frames)), np.concatenate(segs),
                 np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)

@@ -13,8 +13,8 @@ from numpy.typing import NDArray
 
 __all__ = ["CLAMP_CLEARANCE_M", "clamp_keep_out", "targets_from_detection", "targets_from_workpiece"]
 
-#: Room kept between the TCP and a clamp's outer edge [m]: the blade and the handle, tilted, reach that far.
-CLAMP_CLEARANCE_M = 0.014
+#: Room kept between the TCP and a clamp's outer edge [m]: the handle sits 12 mm off the TCP, 6 mm thick.
+CLAMP_CLEARANCE_M = 0.020
 
 
 def clamp_keep_out(centres_xy: NDArray[np.float64], outer_radius: float,

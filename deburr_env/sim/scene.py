@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 from deburr_env.exceptions import ConfigError
@@ -50,11 +51,11 @@ class SceneConfig:
 
 #: Outline length each side of a clamp point kept free of burrs, when possible [mm]: the ring's
 #: outer radius, the tool's clearance and the cut's lead (see planning.targets.clamp_keep_out).
-CLAMP_FREE_MM = 40.0
+CLAMP_FREE_MM = 52.0
 #: How far along the outline a clamp may move from its extreme point [mm].
 CLAMP_SEARCH_MM = 170.0
 #: Least distance between two clamps along the outline [mm].
-CLAMP_SPACING_MM = 80.0
+CLAMP_SPACING_MM = 70.0
 
 
 def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float64]:
@@ -64,8 +65,8 @@ def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float
     smallest x. The tool cannot cut under a ring, so, as an operator would,
     each clamp slides along the outline (up to :data:`CLAMP_SEARCH_MM`, and
     :data:`CLAMP_SPACING_MM` away from the clamps already placed) to where the
-    least burr lies within :data:`CLAMP_FREE_MM` on either side, and among
-    those to the point nearest its extreme. The centre sits ``outset_mm``
+    least burr area lies within :data:`CLAMP_FREE_MM` on either side, and
+    among those to the point nearest its extreme. The centre sits ``outset_mm``
     outside the outline along its outward normal.
     """
     from deburr_env.geometry.burrs import arclength_mm
@@ -74,27 +75,38 @@ def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float
     s_all = arclength_mm(pts)
     s, perimeter = s_all[:-1], float(s_all[-1])
     grid = np.arange(0.0, perimeter, 1.0)  # 1 mm bins along the outline
-    covered = np.zeros(len(grid))
+    covered = np.zeros(len(grid))  # burr width at each bin [mm]: a clamp would rather hide a thin burr
     for b in workpiece.burrs:
-        covered[np.mod(grid - b.s0_mm, perimeter) <= b.s1_mm - b.s0_mm] = 1.0
+        rel = np.mod(grid - b.s0_mm, perimeter)
+        on = rel <= b.s1_mm - b.s0_mm
+        covered[on] = np.maximum(covered[on], 0.1 + np.interp(b.s0_mm + rel[on], b.profile_s_mm, b.profile_w_mm))
     half = int(CLAMP_FREE_MM)
     window = np.convolve(np.r_[covered[-half:], covered, covered[:half]], np.ones(2 * half + 1), "valid")
-    burr_near = window[np.minimum((s / perimeter * len(grid)).astype(int), len(grid) - 1)]  # [mm] per vertex
+    burr_near = window[np.minimum((s / perimeter * len(grid)).astype(int), len(grid) - 1)]  # [mm²] per vertex
 
-    def gap(a):
-        return np.abs(np.mod(s - a + 0.5 * perimeter, perimeter) - 0.5 * perimeter)
+    rows: dict[int, NDArray[np.float64]] = {}
 
-    idx: list[int] = []
-    for i in (int(np.argmax(pts[:, 1])), int(np.argmin(pts[:, 1])), int(np.argmax(pts[:, 0])),
-              int(np.argmin(pts[:, 0]))):
-        ok = gap(s[i]) <= CLAMP_SEARCH_MM
-        for j in idx:
-            ok &= gap(s[j]) >= CLAMP_SPACING_MM
-        if not ok.any():
-            idx.append(i)
-            continue
-        cost = np.where(ok, burr_near * 1e3 + gap(s[i]), np.inf)
-        idx.append(int(np.argmin(cost)))
+    def gap(i: int) -> NDArray[np.float64]:
+        """Distance along the outline from vertex i to every vertex [mm] (cached: few rows are needed)."""
+        if i not in rows:
+            rows[i] = np.abs(np.mod(s - s[i] + 0.5 * perimeter, perimeter) - 0.5 * perimeter)
+        return rows[i]
+
+    extremes = (int(np.argmax(pts[:, 1])), int(np.argmin(pts[:, 1])), int(np.argmax(pts[:, 0])),
+                int(np.argmin(pts[:, 0])))
+
+    def place(order):
+        chosen: dict[int, int] = {}
+        for e in order:
+            i = extremes[e]
+            ok = gap(i) <= CLAMP_SEARCH_MM
+            for j in chosen.values():
+                ok &= gap(j) >= CLAMP_SPACING_MM
+            chosen[e] = int(np.argmin(np.where(ok, burr_near * 1e3 + gap(i), np.inf))) if ok.any() else i
+        return [chosen[e] for e in range(4)], float(sum(burr_near[j] for j in chosen.values()))
+
+    # Greedy placement in every order of the four clamps; the order hiding the least burr wins.
+    idx = min((place(order) for order in itertools.permutations(range(4))), key=lambda r: r[1])[0]
     return pts[idx] + outset_mm * outward_normals(pts)[idx]
 
 
@@ -187,7 +199,9 @@ class Scene:
             for g, pm in zip(geoms, meshes):
                 self._write_mesh(m.geom_dataid[g], g, pm)
             m.geom_group[geoms] = _VISIBLE_GROUP
-        centres = clamp_centres_mm(workpiece, self.config.layout.clamp_outset * 1e3) * 1e-3
+        #: ``(4, 2)`` clamp centres of the current workpiece in its sole frame [mm].
+        self.clamp_centres_mm = clamp_centres_mm(workpiece, self.config.layout.clamp_outset * 1e3)
+        centres = self.clamp_centres_mm * 1e-3
         for body, c in zip(self._clamp_bodies, centres):
             m.body_pos[body] = (c[0], c[1], workpiece.thickness_mm * 1e-3)
         m.body_pos[self._body] = (placement.x, placement.y, self.plate_z)

@@ -72,12 +72,22 @@ def test_overlapping_roots_merge_and_wrap():
     assert path.n_strokes == 1
 
 
-def test_keep_out_splits_a_stroke():
+def test_keep_out_splits_a_stroke_and_cross_cuts_free_both_pieces():
+    from deburr_env.planning.path import CROSS
+
     a = -2 * np.pi * 75 / 400
-    path = plan_clockwise_path(_circle_targets([(50, 100)], [(R * np.cos(a), R * np.sin(a), 0.01)]), _start())
-    assert path.n_strokes == 2
+    centre = np.array([R * np.cos(a), R * np.sin(a)])
+    path = plan_clockwise_path(_circle_targets([(50, 100)], [(*centre, 0.01)]), _start())
+    kinds = [int(path.segment[path.burr == k][np.isin(path.segment[path.burr == k], (CUT, CROSS))][0])
+             for k in range(path.n_strokes)]
+    assert sorted(kinds) == [CUT, CUT, CROSS, CROSS]
     p = path.cut_points_m[:, :2]
-    assert np.all(np.hypot(p[:, 0] - R * np.cos(a), p[:, 1] - R * np.sin(a)) > 0.01)
+    assert np.all(np.hypot(*(p - centre).T) > 0.01)
+    for k in np.flatnonzero(np.array(kinds) == CROSS):
+        F = path.T_base_burr[(path.burr == k) & (path.segment == CROSS)]
+        r = np.linalg.norm(F[:, :2, 3], axis=1)
+        assert np.all(np.diff(r) > 0) and r[-1] - R == pytest.approx(0.014, abs=5e-4)  # straight outward
+        assert np.allclose(F[:, :2, 0], F[:, :2, 3] / r[:, None], atol=1e-6)  # tangent = outward normal
 
 
 def test_yaw_window_winds_the_first_transit():
