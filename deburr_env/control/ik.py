@@ -82,6 +82,7 @@ class IKController:
                        mink.VelocityLimit(model, vmax)]
         self._tasks = [self.tcp_task, self.posture_task]
         self._wxyz_xyz = np.zeros(7)
+        self.velocity = np.zeros(model.nv)
 
     def solve(self, qpos: NDArray[np.float64], T_world_tcp: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
         """Joint targets ``(nq,)`` [rad] that move the TCP from ``qpos`` toward ``T_world_tcp`` in ``dt`` [s].
@@ -102,4 +103,6 @@ class IKController:
         if not np.all(np.isfinite(vel)):
             raise IKFailure("IK returned a non-finite joint velocity")
         self.configuration.integrate_inplace(vel, dt)
+        #: The joint velocity of the last solve [rad/s] (a feed-forward for the servos).
+        self.velocity = vel
         return self.configuration.q.copy()

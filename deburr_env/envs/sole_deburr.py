@@ -258,6 +258,7 @@ class SoleDeburrEnv(gym.Env):
             raise ConfigError(f"the cell model's timestep is {self.model.opt.timestep}, expected {1 / PHYSICS_HZ}")
         self.ik = IKController(self.model, ik_config)
         self._kp = self.model.actuator_gainprm[:, 0].copy()
+        self._kv = -self.model.actuator_biasprm[:, 2].copy()
         self._tcp_site = self.model.site("tcp").id
         self._pipeline = None  # built on the first pipeline reset (loads the networks)
 
@@ -419,7 +420,10 @@ class SoleDeburrEnv(gym.Env):
             self._failure = "ik"
             info["failure_message"] = str(exc)
             q_target = self._q_prev
-        bias = d.qfrc_bias[:6] / self._kp  # hold against gravity: the servo's steady-state droop
+            self.ik.velocity[:] = 0.0
+        # Feed-forwards: gravity (the servo's steady droop) and the damping term's lag at the IK velocity,
+        # since a position servo pushes kp (ctrl - q) - kv qdot.
+        bias = d.qfrc_bias[:6] / self._kp + self._kv / self._kp * self.ik.velocity[:6]
         for i in range(self.n_substeps):
             d.ctrl[:6] = self._q_prev + (i + 1) / self.n_substeps * (q_target - self._q_prev) + bias
             mujoco.mj_step(m, d)

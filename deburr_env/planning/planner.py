@@ -99,11 +99,14 @@ class PlannerConfig:
             path that runs a little inside the root still frees the burr instead
             of leaving it hanging on by a sliver of sole.
         cross_mm: Length of a cross cut, beyond the widest burr [mm].
+        dwell_s: Pause at each cut's start before moving along it [s]: the arm settles
+            after the approach's turn of direction instead of starting the kerf off the path.
         min_stroke_mm: Stroke pieces shorter than this, left between keep-out zones, are dropped [mm].
-        yaw_window_rad: Range the tool's yaw about z may take along the path, relative
-            to the start [rad]. Clockwise strokes turn the tool a full turn per lap,
-            which the last wrist joint must absorb; the first transit turns the
-            long way round when that keeps the path inside. None: no limit.
+        yaw_window_rad: Range the tool's yaw about z, less its azimuth about the base,
+            may take along the path, relative to the start [rad]. Clockwise strokes
+            turn the tool a full turn per lap, which the last wrist joint must
+            absorb; a transit adds a full turn of the tool, to unwind it, when the
+            next part of the path would leave the window. None: no limit.
     """
 
     alpha: int = 2
@@ -118,13 +121,15 @@ class PlannerConfig:
     T_burr_tcp: NDArray[np.float64] = field(default_factory=lambda: _pose(R_FINAL))
     lead_offset_mm: float = 0.6
     cross_mm: float = 14.0
+    dwell_s: float = 0.2
     min_stroke_mm: float = 4.0
     yaw_window_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
             raise ConfigError(f"alpha must be >= 1, got {self.alpha}")
-        for name in ("lead_mm", "exit_mm", "safe_height_mm", "min_stroke_mm", "lead_offset_mm", "cross_mm"):
+        for name in ("lead_mm", "exit_mm", "safe_height_mm", "min_stroke_mm", "lead_offset_mm", "cross_mm",
+                     "dwell_s"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in ("cutting_speed_mm_s", "approach_speed_mm_s", "transit_speed_mm_s", "turn_speed_deg_s", "dt"):
@@ -279,9 +284,14 @@ def _cross_frames(F_root: NDArray[np.float64], cfg: PlannerConfig) -> NDArray[np
     return C
 
 
-def _tool_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unwrapped yaw about world z of the TCP x axes of poses ``(K, 4, 4)`` [rad]."""
-    return np.unwrap(np.arctan2(T[:, 1, 0], T[:, 0, 0]))
+def _wrist_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unwrapped yaw of the TCP x axes of poses ``(K, 4, 4)`` relative to their azimuth about the base [rad].
+
+    With the tool pointing down, the base joint follows the azimuth and the last
+    wrist joint turns against the rest: this difference is what that joint absorbs.
+    """
+    yaw = np.unwrap(np.arctan2(T[:, 1, 0], T[:, 0, 0]))
+    return yaw - np.unwrap(np.arctan2(T[:, 1, 3], T[:, 0, 3]))
 
 
 def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float64],
@@ -330,6 +340,9 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
         add(_line(start_up, start_out, v_app, cfg), F[0], APPROACH, k)
         if out:
             add(_line(start_out, tcp[0], v_app, cfg), F[0], APPROACH, k)
+        dwell = int(round(cfg.dwell_s / cfg.dt))
+        if dwell:
+            add(np.repeat(tcp[:1], dwell, axis=0), F[0], APPROACH, k)
         add(tcp, F, kind, k)
         if out:
             add(_line(tcp[-1], end_out, v_app, cfg), F[-1], EXIT, k)
@@ -339,45 +352,51 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
         empty = np.zeros((0, 4, 4))
         return Path(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), cfg.dt, cfg.cutting_speed_mm_s)
     if cfg.yaw_window_rad is not None:
-        poses[0] = _wind_first_transit(poses, current=np.asarray(T_base_tcp_start, dtype=np.float64), cfg=cfg)
-        n = len(poses[0])
-        burr_frames[0] = np.broadcast_to(items[0][0][0], (n, 4, 4))
-        segs[0], ids[0] = np.full(n, TRANSIT, np.int8), np.zeros(n, np.int16)
+        start = np.asarray(T_base_tcp_start, dtype=np.float64)
+        for j, turned in _wind_transits(poses, segs, start, cfg).items():
+            n = len(turned)
+            poses[j] = turned
+            burr_frames[j] = np.broadcast_to(burr_frames[j][0], (n, 4, 4))
+            segs[j], ids[j] = np.full(n, TRANSIT, np.int8), np.full(n, ids[j][0], np.int16)
     return Path(np.concatenate(poses), np.ascontiguousarray(np.concatenate(burr_frames)), np.concatenate(segs),
                 np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)
 
 
-def _wind_first_transit(poses: list[NDArray[np.float64]], current: NDArray[np.float64],
-                        cfg: PlannerConfig) -> NDArray[np.float64]:
-    """Re-time the first transit's turn so that the whole path's yaw stays in ``cfg.yaw_window_rad``."""
-    lo, hi = cfg.yaw_window_rad
-    yaw0 = float(_tool_yaw(current[None])[0])
-    first = poses[0]
-    rest = np.concatenate(poses[1:]) if len(poses) > 1 else first[-1:]
-    # Yaw of the path after the first transit, continuing from its shortest turn.
-    seq = _tool_yaw(np.concatenate([current[None], first, rest])) - yaw0
-    after = seq[1 + len(first):]
-    best_m, best_excess = 0, np.inf
-    for m in (0, -1, 1, -2, 2):
-        shifted = after + 2 * np.pi * m
-        excess = max(float(shifted.max()) - hi, lo - float(shifted.min()), 0.0)
-        if excess < best_excess - 1e-9:
-            best_m, best_excess = m, excess
-    if best_m == 0:
-        return first
-    # Add the extra turns about world z, spread over the transit.
-    n = len(first)
-    f = np.arange(1, n + 1) / n
-    extra = Rotation.from_rotvec(np.outer(f * 2 * np.pi * best_m, [0.0, 0.0, 1.0])).as_matrix()
-    out = first.copy()
-    out[:, :3, :3] = extra @ first[:, :3, :3]
-    # Turning that far takes time: slow the transit down to the turn rate.
-    need = int(math.ceil(abs(2 * np.pi * best_m) / math.radians(cfg.turn_speed_deg_s) / cfg.dt))
-    if need > n:
-        g = np.arange(1, need + 1) / need
-        idx = np.minimum((g * n).astype(int), n - 1)
-        rot = Rotation.from_rotvec(np.outer(g * 2 * np.pi * best_m, [0.0, 0.0, 1.0])).as_matrix()
-        base = first[idx]
-        out = base.copy()
-        out[:, :3, :3] = rot @ Rotation.from_matrix(base[:, :3, :3]).as_matrix()
+def _turned(transit: NDArray[np.float64], m: int, cfg: PlannerConfig) -> NDArray[np.float64]:
+    """A transit with ``m`` extra full turns about world z, slowed to the turn rate when needed."""
+    n = len(transit)
+    need = max(int(math.ceil(abs(2 * np.pi * m) / math.radians(cfg.turn_speed_deg_s) / cfg.dt)), n)
+    g = np.arange(1, need + 1) / need
+    base = transit[np.minimum((g * n).astype(int), n - 1)]
+    out = base.copy()
+    out[:, :3, :3] = Rotation.from_rotvec(np.outer(g * 2 * np.pi * m, [0.0, 0.0, 1.0])).as_matrix() @ base[:, :3, :3]
     return out
+
+
+def _wind_transits(poses: list[NDArray[np.float64]], segs: list[NDArray[np.int8]], current: NDArray[np.float64],
+                   cfg: PlannerConfig) -> dict[int, NDArray[np.float64]]:
+    """Extra turns for transits so that the wrist yaw stays in ``cfg.yaw_window_rad``; returns the changed ones.
+
+    Going along the path, each transit may add a full turn either way when the
+    part up to the next transit would otherwise leave the window (least excess wins).
+    """
+    lo, hi = cfg.yaw_window_rad
+    seq = _wrist_yaw(np.concatenate([current[None], *poses]))
+    seq = seq[1:] - seq[0]
+    bounds = np.cumsum([0] + [len(p) for p in poses])
+    transits = [j for j, sg in enumerate(segs) if len(sg) and sg[0] == TRANSIT]
+    changed: dict[int, NDArray[np.float64]] = {}
+    offset = 0.0
+    for t, j in enumerate(transits):
+        end = bounds[transits[t + 1]] if t + 1 < len(transits) else bounds[-1]
+        block = seq[bounds[j]:end] + offset
+        best_m, best_excess = 0, np.inf
+        for m in (0, -1, 1):
+            shifted = block + 2 * np.pi * m
+            excess = max(float(shifted.max()) - hi, lo - float(shifted.min()), 0.0)
+            if excess < best_excess - 1e-9:
+                best_m, best_excess = m, excess
+        if best_m:
+            changed[j] = _turned(poses[j], best_m, cfg)
+            offset += 2 * np.pi * best_m
+    return changed

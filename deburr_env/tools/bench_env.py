@@ -11,8 +11,10 @@ Markdown tables (the README's results are pasted from them).
 from __future__ import annotations
 
 import argparse
+import json
 import platform
 import time
+from pathlib import Path
 
 import deburr_env  # noqa: F401  (registers the env, sets MUJOCO_GL)
 
@@ -89,10 +91,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, default=50)
     parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"])
     parser.add_argument("--throughput-steps", type=int, default=20_000)
+    parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
     args = parser.parse_args(argv)
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
     results = {mode: run_episodes(mode, args.seeds) for mode in args.modes}
     print(summary_table(results))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(results, indent=1))
     if args.throughput_steps:
         ours = throughput("SoleDeburr-v0", args.throughput_steps, perception="oracle")
         pusher = throughput("Pusher-v5", args.throughput_steps)

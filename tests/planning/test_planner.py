@@ -15,9 +15,9 @@ import pytest
 R = 0.1  # circle radius [m]
 
 
-def _circle_targets(roots, keep_out=()):
+def _circle_targets(roots, keep_out=(), centre=(0.0, 0.0)):
     a = -np.linspace(0, 2 * np.pi, 400, endpoint=False)  # clockwise
-    return CutTargets(np.c_[R * np.cos(a), R * np.sin(a)], tuple(roots), 0.02, tuple(keep_out))
+    return CutTargets(np.c_[R * np.cos(a), R * np.sin(a)] + centre, tuple(roots), 0.02, tuple(keep_out))
 
 
 def _start():
@@ -90,23 +90,24 @@ def test_keep_out_splits_a_stroke_and_cross_cuts_free_both_pieces():
         assert np.allclose(F[:, :2, 0], F[:, :2, 3] / r[:, None], atol=1e-6)  # tangent = outward normal
 
 
-def test_yaw_window_winds_the_first_transit():
-    targets = _circle_targets([(i, i + 40) for i in range(0, 400, 100)])
+def test_yaw_window_unwinds_the_wrist_in_transits():
+    from deburr_env.planning.planner import _wrist_yaw
+
+    # A sole in front of the robot (the base at the origin), as in the cell; four strokes round a lap.
+    targets = _circle_targets([(i, i + 40) for i in range(0, 400, 100)], centre=(0.0, 0.5))
     free = plan_clockwise_path(targets, _start())
 
     def rel_yaw(path):
-        y = np.unwrap(np.arctan2(path.T_base_tcp[:, 1, 0], path.T_base_tcp[:, 0, 0]))
-        return y - np.arctan2(_start()[1, 0], _start()[0, 0])
+        return _wrist_yaw(np.concatenate([_start()[None], path.T_base_tcp]))[1:] - _wrist_yaw(_start()[None])[0]
 
-    first = np.flatnonzero(free.segment != 0)[0]  # after the first transit
-    after = rel_yaw(free)[first:]
-    # A window the unwound path leaves but the path one turn further fits.
-    window = (min(after.min() + 2 * np.pi - 0.2, -0.3), after.max() + 2 * np.pi + 0.2)
-    assert after.min() < window[0]
+    window = (-3.2, 3.2)
+    y = rel_yaw(free)
+    assert y.min() < window[0] or y.max() > window[1]  # a full lap does not fit without unwinding
     wound = plan_clockwise_path(targets, _start(), PlannerConfig(yaw_window_rad=window))
-    rel = rel_yaw(wound)
-    assert window[0] - 1e-6 <= rel.min() and rel.max() <= window[1] + 1e-6
+    y = rel_yaw(wound)
+    assert window[0] - 1e-6 <= y.min() and y.max() <= window[1] + 1e-6
     np.testing.assert_allclose(wound.T_base_tcp[wound.segment == CUT], free.T_base_tcp[free.segment == CUT])
+    assert len(wound) > len(free)  # the turns take time
 
 
 def test_oracle_targets_of_a_sole_are_clockwise_and_on_the_roots():
