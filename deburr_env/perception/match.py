@@ -16,8 +16,9 @@ Two optimisers share one initialisation and one score:
 Initialisation (§4.2): the template's box is aligned with the burred mask's
 minimum-area box (long sides equal, centres together, long axes parallel).
 That axis has two senses, toe and heel swapped; both are fitted and the one
-whose contour lies on the mask boundary at more points wins (for the thesis
-search: the one with the larger initial intersection over union).
+that lies inside the mask (POA) with its contour on the mask edge at more
+points wins (for the thesis search: the one with the larger initial
+intersection over union).
 
 A sole is a prism, not a flat outline: seen from above, its silhouette is its
 top face, except where the bottom face, which the perspective shrinks toward
@@ -71,7 +72,7 @@ class MatchConfig:
     depth_ratio: float = 1.0
     principal_point: tuple[float, float] = (320.0, 240.0)
     cutoffs_px: tuple[float, ...] = (12.0, 6.0, 3.0, 1.5, 1.0)
-    iterations: int = 4
+    iterations: int = 20
     scale_px: float | None = None
 
     def __post_init__(self) -> None:
@@ -337,7 +338,8 @@ def fit_nominal_template(mask: NDArray[np.bool_], template: Template,
         if cfg.scale_px is not None:
             inits = tuple(SimilarityPose(cfg.scale_px, p.theta, p.tx, p.ty) for p in inits)
         fits = [_gauss_newton(sd, q, p, cfg) for p in inits]
-        best = int(np.argmax([f[1] for f in fits]))
+        # Toe or heel: the right sense lies inside the mask (POA) with its contour on the edge.
+        best = int(np.argmax([ov.poa(f[0].apply(q)) + 0.5 * f[1] for f in fits]))
         init, pose = inits[best], fits[best][0]
         evals = fits[0][2] + fits[1][2]
     contour = pose.apply(q)
