@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-PACKAGES = ["deburr_env", "deburr_env.geometry", "deburr_env.sim", "deburr_env.perception"]
+PACKAGES = ["deburr_env", "deburr_env.geometry", "deburr_env.sim", "deburr_env.perception", "deburr_env.planning",
+            "deburr_env.control", "deburr_env.envs", "deburr_env.benchmark"]
 
 
 @pytest.mark.parametrize("name", PACKAGES)
@@ -31,3 +32,11 @@ def test_import_keeps_an_explicit_mujoco_gl():
     out = subprocess.run([sys.executable, "-c", "import os, deburr_env; print(os.environ['MUJOCO_GL'])"],
                          env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "osmesa"
+
+
+def test_import_registers_the_env():
+    import deburr_env  # noqa: F401
+
+    import gymnasium as gym
+
+    assert "SoleDeburr-v0" in gym.registry

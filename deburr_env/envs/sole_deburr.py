@@ -28,7 +28,8 @@ The residual rotation vector r acts as ``R_tcp = R_burr · Exp(r) · R_burr_tcp`
 
 ## Observation Space
 
-``Box(-inf, inf, (29,))`` (``(30,)`` with the offset), float32, in this order:
+``Box(-inf, inf, (29,))`` (``(30,)`` with the offset), float32, in this order (with
+``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``):
 
 | Num | Observation | Frame | Unit |
 |-----|-------------|-------|------|
@@ -76,7 +77,8 @@ The residual rotation vector r acts as ``R_tcp = R_burr · Exp(r) · R_burr_tcp`
 The seed draws the sole (``workpiece_config``, or the user ``outline``), its
 placement (yaw uniform over the circle, offset within 8 cm, in view and in
 reach), the lighting (level and exposure; unless ``lighting`` is given) and
-the plate look. The arm starts at the ``home`` keyframe.
+the plate look. The arm starts at the ``home`` keyframe. ``reset(options=...)``
+may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
 ## Episode End
 
@@ -113,6 +115,9 @@ the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
 | planner_config | PlannerConfig or None | None | planner settings (speed and dt are set from the arguments above) |
 | ik_config | IKConfig or None | None | mink IK settings |
 | cutting_config | CuttingConfig or None | None | material-removal model settings |
+| image_obs | str or None | None | ``"wrist_cam"`` or ``"overview"``: a Dict observation, state + image |
+| image_size | (int, int) | (160, 120) | (width, height) of the image observation [px] |
+| planner | Planner or None | None | anything with ``plan(context) -> PlanResult``; None: the ``perception`` mode's |
 
 ## Version History
 
@@ -133,14 +138,9 @@ from deburr_env.geometry.burrs import arclength_mm
 from deburr_env.geometry.polygon import resample_closed
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
 from deburr_env.planning.path import CROSS, CUT, Path
-from deburr_env.planning.planner import PlannerConfig, plan_clockwise_path
-from deburr_env.planning.targets import (
-    clamp_keep_out,
-    keep_out_from_mask,
-    targets_from_detection,
-    targets_from_workpiece,
-)
-from deburr_env.sim.camera import depth_ratio
+from deburr_env.planning.planner import PlannerConfig
+from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext
+from deburr_env.planning.targets import clamp_keep_out
 from deburr_env.sim.cell import BACKGROUNDS
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
@@ -214,11 +214,18 @@ class SoleDeburrEnv(gym.Env):
         planner_config: PlannerConfig | None = None,
         ik_config: IKConfig | None = None,
         cutting_config: CuttingConfig | None = None,
+        image_obs: str | None = None,
+        image_size: tuple[int, int] = (160, 120),
+        planner=None,
     ) -> None:
         if perception not in ("oracle", "pipeline"):
             raise ConfigError(f"perception must be 'oracle' or 'pipeline', got {perception!r}")
         if action_mode not in ("orientation", "orientation+offset"):
             raise ConfigError(f"action_mode must be 'orientation' or 'orientation+offset', got {action_mode!r}")
+        if image_obs not in (None, "wrist_cam", "overview"):
+            raise ConfigError(f"image_obs must be None, 'wrist_cam' or 'overview', got {image_obs!r}")
+        if not (len(image_size) == 2 and all(isinstance(v, int) and 16 <= v <= 640 for v in image_size)):
+            raise ConfigError(f"image_size must be (width, height) in [16, 640] px, got {image_size!r}")
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if isinstance(lighting, str):
@@ -260,11 +267,22 @@ class SoleDeburrEnv(gym.Env):
         self._kp = self.model.actuator_gainprm[:, 0].copy()
         self._kv = -self.model.actuator_biasprm[:, 2].copy()
         self._tcp_site = self.model.site("tcp").id
-        self._pipeline = None  # built on the first pipeline reset (loads the networks)
+        if planner is None:
+            planner = OraclePlanner() if perception == "oracle" else PipelinePlanner()
+        elif not callable(getattr(planner, "plan", None)):
+            raise ConfigError(f"planner must have a plan(context) method, got {type(planner).__name__}")
+        self.planner = planner
 
         n_act = 3 if action_mode == "orientation" else 4
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (26 + n_act,), np.float32)
+        state = gym.spaces.Box(-np.inf, np.inf, (26 + n_act,), np.float32)
+        self.image_obs, self.image_size = image_obs, tuple(image_size)
+        if image_obs is None:
+            self.observation_space = state
+        else:
+            w, h = self.image_size
+            self.observation_space = gym.spaces.Dict(
+                {"state": state, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
         self._obs = np.zeros(26 + n_act, np.float32)
         self._quat = np.zeros(4)
         self.path: Path | None = None
@@ -277,11 +295,21 @@ class SoleDeburrEnv(gym.Env):
         episode_seed = int(self.np_random.integers(0, 2**31 - 1))
         rng = np.random.default_rng([episode_seed, 0x5E7])
         sc = self.scene
-        wp = make_workpiece(episode_seed, self.workpiece_config, outline=self.outline)
+        options = dict(options or {})
+        unknown = set(options) - {"workpiece_config", "lighting"}
+        if unknown:
+            raise ConfigError(f"unknown reset options {sorted(unknown)}; valid: 'workpiece_config', 'lighting'")
+        wcfg = options.get("workpiece_config", self.workpiece_config)
+        if not isinstance(wcfg, WorkpieceConfig):
+            raise ConfigError(f"options['workpiece_config'] must be a WorkpieceConfig, got {type(wcfg).__name__}")
+        fixed_light = options.get("lighting", self.lighting)
+        if isinstance(fixed_light, str):
+            fixed_light = Lighting(fixed_light)  # type: ignore[arg-type]
+        wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
         layout = sc.config.layout
         placement = sample_placement(wp, rng, centre=layout.plate_centre, plate_z=sc.plate_z,
                                      intrinsics=sc.config.intrinsics, T_world_cam=sc.T_world_cam_home)
-        lighting = self.lighting or Lighting(str(rng.choice(list(LEVEL_GAIN))), float(rng.uniform(0.85, 1.2)))
+        lighting = fixed_light or Lighting(str(rng.choice(list(LEVEL_GAIN))), float(rng.uniform(0.85, 1.2)))
         sc.set_lighting(lighting)
         sc.set_background(str(rng.choice(BACKGROUNDS)))
         sc.set_workpiece(wp, placement)
@@ -298,17 +326,14 @@ class SoleDeburrEnv(gym.Env):
         T = self._T_world_sole
         self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
                                              ring_outer)
-        if self.perception_mode == "oracle":
-            targets = targets_from_workpiece(wp, T, self._true_keep_out)
-        else:
-            result = self._run_pipeline(rng)
-            self.__dict__["perception"] = result
-            keep_out = keep_out_from_mask(result.clamps_mask, sc.config.intrinsics, sc.T_world_cam_home,
-                                          self._z_top + 2 * layout.clamp_minor_radius)
-            targets = targets_from_detection(result.match.contour_px, result.detection, sc.config.intrinsics,
-                                             sc.T_world_cam_home, self._z_top, self._z_cut, keep_out)
         T_tcp = self._tcp_pose()
-        self.path = path = plan_clockwise_path(targets, T_tcp, self.planner_config)
+        context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
+                                  self.planner_config, rng)
+        result = self.planner.plan(context)
+        self.path = path = result.path
+        if result.perception is not None:
+            self.__dict__["perception"] = result.perception
+        self.home_image = result.home_image
         # Residuals act in the burr frame: keep each target relative to its frame.
         F_inv = np.linalg.inv(path.T_base_burr)
         self._T_burr_tcp = F_inv @ path.T_base_tcp
@@ -327,25 +352,8 @@ class SoleDeburrEnv(gym.Env):
         self._failure = ""
         self._warnings0 = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
         self.reset_seconds = perf_counter() - t0
-        return self._observation(), {"episode_seed": episode_seed, "path_steps": len(path),
-                                     "reset_seconds": self.reset_seconds}
-
-    def _run_pipeline(self, rng):
-        from deburr_env.perception.pipeline import PerceptionPipeline
-        from deburr_env.perception.template import Template
-
-        if self._pipeline is None:
-            self._pipeline = PerceptionPipeline()
-        sc = self.scene
-        rgb = sc.render().astype(np.float32)
-        rgb += rng.normal(0.0, 2.0, rgb.shape).astype(np.float32)  # sensor noise, as in the training data
-        rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
-        self.home_image = rgb
-        template = Template.from_outline(self.workpiece.nominal_mm)  # the CAD outline of this sole
-        intr = sc.config.intrinsics
-        depth = sc.T_world_cam_home[2, 3] - self._z_top
-        return self._pipeline.run(rgb, template, depth_ratio=depth_ratio(sc.T_world_cam_home, self._z_top, sc.plate_z),
-                                  scale_px=template.scale_px_at(intr.fx, depth), principal_point=(intr.cx, intr.cy))
+        info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds}
+        return self._full_observation(self._observation()), info
 
     @cached_property
     def truth(self) -> EpisodeMasks:
@@ -462,10 +470,22 @@ class SoleDeburrEnv(gym.Env):
         truncated = bool(self._failure)
         if terminated or truncated:
             info.update(self.episode_scores())
-        obs = self._observation(e_pos, e_rot, delta.cutting)
+        obs = self._full_observation(self._observation(e_pos, e_rot, delta.cutting))
         return obs, float(reward), bool(terminated), truncated, info
 
     # -- observation, scores, rendering -----------------------------------------------------
+    def _full_observation(self, state: NDArray[np.float32]):
+        """The state vector, with the camera image when ``image_obs`` is set."""
+        if self.image_obs is None:
+            return state
+        import cv2
+
+        if self.image_obs == "overview":
+            mujoco.mj_camlight(self.model, self.data)
+        self.scene.hide_burr_chunks(self.cutting.chunk_removed())
+        img = cv2.resize(self.scene.render(self.image_obs), self.image_size, interpolation=cv2.INTER_AREA)
+        return {"state": state, "image": img}
+
     def _observation(self, e_pos=None, e_rot=None, cutting: bool = False) -> NDArray[np.float32]:
         o = self._obs
         o[:] = 0.0

@@ -22,6 +22,30 @@ import gymnasium as gym
 import numpy as np
 
 
+def stages_axes(env, ax) -> None:
+    """One panel: the home image with the fitted nominal (cyan), burrs (red) and the cut path (green)."""
+    from deburr_env.sim.camera import project_points
+
+    u = env.unwrapped
+    rgb = u.home_image
+    if rgb is None:
+        u.scene.reset_robot()
+        rgb = u.scene.render().copy()
+    img = rgb.astype(float) / 255.0
+    per = u.perception
+    edge = per.nominal_mask ^ np.roll(per.nominal_mask, 1, axis=0) | per.nominal_mask ^ np.roll(per.nominal_mask, 1, 1)
+    img[edge] = (0.0, 1.0, 1.0)
+    img[per.burr_mask] = 0.5 * img[per.burr_mask] + 0.5 * np.array([1.0, 0.1, 0.1])
+    ax.imshow(img)
+    p = u.path
+    for k in range(p.n_strokes):
+        idx = np.flatnonzero((p.burr == k) & (p.segment == CUT))
+        if len(idx):
+            uv = project_points(u.scene.config.intrinsics, u.scene.T_world_cam_home, p.T_base_tcp[idx, :3, 3])
+            ax.plot(uv[:, 0], uv[:, 1], "-", color="lime", lw=1.2)
+    ax.set_axis_off()
+
+
 def stages_figure(env, path: Path) -> None:
     """Draw the pipeline stages of the current episode into ``path`` (PNG)."""
     import matplotlib

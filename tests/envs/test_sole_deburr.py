@@ -167,3 +167,16 @@ def test_short_ppo_run():
     action, _ = model.predict(e.reset(seed=3)[0], deterministic=True)
     assert e.action_space.contains(action)
     e.close()
+
+
+def test_image_observation():
+    from gymnasium.utils.env_checker import check_env
+
+    e = SoleDeburrEnv(image_obs="wrist_cam", image_size=(80, 60))
+    check_env(e, skip_render_check=True)
+    obs, _ = e.reset(seed=0)
+    assert obs["image"].shape == (60, 80, 3) and obs["image"].dtype == np.uint8 and obs["image"].std() > 5
+    assert obs["state"].shape == (29,)
+    e.close()
+    with pytest.raises(ConfigError):
+        SoleDeburrEnv(image_obs="depth")

@@ -1,0 +1,151 @@
+"""Named planners for the benchmark, and the decorator that adds one.
+
+An entry is a factory returning a :class:`BenchPlanner`: the planner the env
+calls at reset and, optionally, a residual policy that picks each action
+(zero residual when None). New planners plug in without editing the benchmark::
+
+    from deburr_env.benchmark import BenchPlanner, register_planner
+
+    @register_planner("my-planner", description="what it does")
+    def my_planner(arg: str | None = None) -> BenchPlanner:
+        return BenchPlanner(MyPlanner())
+
+``deburr-bench --planner my-planner`` (or ``my-planner:arg``) then runs it,
+once the module that registers it is imported (``--plugin my_module``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from deburr_env.exceptions import ConfigError
+from deburr_env.planning.path import Path
+from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["PLANNERS", "BenchPlanner", "make_planner", "register_planner"]
+
+#: A vertical tool: TCP x against the burr tangent (the sharp side leads), z down.
+R_VERTICAL = np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+@dataclass
+class BenchPlanner:
+    """A planner and the residual policy that runs with it.
+
+    Attributes:
+        planner: Called by the env at reset (``plan(context) -> PlanResult``).
+        policy: ``policy(observation) -> action``, or None for a zero residual.
+    """
+
+    planner: object
+    policy: Callable[[NDArray[np.float32]], NDArray[np.float32]] | None = None
+
+
+@dataclass(frozen=True)
+class _Entry:
+    factory: Callable[..., BenchPlanner]
+    description: str
+
+
+#: Registered planners: name -> entry.
+PLANNERS: dict[str, _Entry] = {}
+
+
+def register_planner(name: str, description: str = "") -> Callable:
+    """Decorator: register ``factory(arg: str | None) -> BenchPlanner`` under ``name``."""
+    def deco(factory: Callable[..., BenchPlanner]) -> Callable[..., BenchPlanner]:
+        if name in PLANNERS:
+            raise ConfigError(f"planner {name!r} is already registered")
+        PLANNERS[name] = _Entry(factory, description)
+        return factory
+    return deco
+
+
+def make_planner(spec: str) -> BenchPlanner:
+    """Build the planner named by ``spec``, ``"name"`` or ``"name:argument"``."""
+    name, _, arg = spec.partition(":")
+    if name not in PLANNERS:
+        raise ConfigError(f"unknown planner {name!r}; registered: {sorted(PLANNERS)}")
+    return PLANNERS[name].factory(arg or None)
+
+
+def _pose(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    T = np.eye(4)
+    T[:3, :3] = R
+    return T
+
+
+class _NoPlanner:
+    """Plans nothing: the tool stays at home (the benchmark's zero)."""
+
+    def plan(self, context: PlanningContext) -> PlanResult:
+        empty = np.zeros((0, 4, 4))
+        return PlanResult(Path(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), context.config.dt,
+                               context.config.cutting_speed_mm_s))
+
+
+@register_planner("oracle", "ground truth everywhere: true outline, roots and clamps")
+def _oracle(arg: str | None = None) -> BenchPlanner:
+    return BenchPlanner(OraclePlanner())
+
+
+@register_planner("pipeline", "the thesis' chain: learned segmenter, aware reconstruction, SDF matching")
+def _pipeline(arg: str | None = None) -> BenchPlanner:
+    return BenchPlanner(PipelinePlanner())
+
+
+@register_planner("bbox-init", "pipeline without matching optimisation: the box initialisation only")
+def _bbox_init(arg: str | None = None) -> BenchPlanner:
+    from deburr_env.perception.match import MatchConfig
+
+    return BenchPlanner(PipelinePlanner(match_config=MatchConfig(method="thesis", max_evals=1)))
+
+
+@register_planner("threshold-seg", "pipeline with Otsu instead of the learned segmenter (thesis reconstruction)")
+def _threshold_seg(arg: str | None = None) -> BenchPlanner:
+    from deburr_env.perception.reconstruct import Reconstructor
+    from deburr_env.perception.segment import OtsuSegmenter
+
+    return BenchPlanner(PipelinePlanner(segmenter=OtsuSegmenter(), reconstructor=Reconstructor("thesis")))
+
+
+@register_planner("constant-orientation", "pipeline with the tool vertical instead of the learned T'")
+def _constant_orientation(arg: str | None = None) -> BenchPlanner:
+    return BenchPlanner(PipelinePlanner(T_burr_tcp=_pose(R_VERTICAL)))
+
+
+@register_planner("none", "plans nothing (scores zero)")
+def _none(arg: str | None = None) -> BenchPlanner:
+    return BenchPlanner(_NoPlanner())
+
+
+@register_planner("residual", "pipeline plus a residual policy: residual:PATH loads a Stable-Baselines3 model")
+def _residual(arg: str | None = None) -> BenchPlanner:
+    if arg is None:
+        return BenchPlanner(PipelinePlanner())  # zero residual
+    from pathlib import Path as FilePath
+
+    import stable_baselines3 as sb3
+
+    path = FilePath(arg)
+    if not path.is_file():
+        raise ConfigError(f"residual policy file {path} not found")
+    model = None
+    for algo in (sb3.PPO, sb3.SAC, sb3.TD3):
+        try:
+            model = algo.load(path, device="cpu")
+            break
+        except Exception:  # noqa: BLE001  (try the next algorithm)
+            continue
+    if model is None:
+        raise ConfigError(f"{path} is not a PPO, SAC or TD3 model saved by Stable-Baselines3")
+
+    def policy(obs):
+        action, _ = model.predict(obs, deterministic=True)
+        return action
+
+    return BenchPlanner(PipelinePlanner(), policy)

@@ -1,0 +1,203 @@
+"""``deburr-bench``: score planners on a fixed seed suite by removed-burr area and gouge.
+
+    deburr-bench --planner oracle pipeline --suite dev --out runs/bench --workers 2
+
+Writes into ``--out``: ``results.json`` (one row per episode: planner, seed,
+family, side, lighting and the end-of-episode scores; a summary per planner
+with means and 95 % confidence intervals), ``results.md`` (the leaderboard),
+``scores.png`` (score distributions per planner) and ``worst.png`` (the worst
+episodes with their pipeline stages). Same suite and planner, same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+from deburr_env.benchmark.registry import PLANNERS, make_planner
+from deburr_env.benchmark.suites import SUITES, Episode, suite
+
+import numpy as np
+
+__all__ = ["SCORE_KEYS", "leaderboard", "main", "run_benchmark", "run_episode", "summarise"]
+
+SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "removed_clamp_free_fraction",
+              "path_error_mm", "path_error_max_mm", "tracking_error_mm", "tracking_error_max_mm", "poa")
+
+_ENVS: dict[str, tuple] = {}  # per process: planner spec -> (env, policy)
+
+
+def _env_for(spec: str):
+    if spec not in _ENVS:
+        from deburr_env.envs.sole_deburr import SoleDeburrEnv
+
+        bench = make_planner(spec)
+        _ENVS[spec] = (SoleDeburrEnv(planner=bench.planner), bench.policy)
+    return _ENVS[spec]
+
+
+def run_episode(spec: str, ep: Episode) -> dict:
+    """Run one episode of ``ep`` with planner ``spec``; return its row of scores."""
+    env, policy = _env_for(spec)
+    t0 = time.perf_counter()
+    obs, _ = env.reset(seed=ep.seed, options=ep.options)
+    zero = np.zeros(env.action_space.shape, np.float32)
+    steps = 0
+    while True:
+        action = zero if policy is None else policy(obs)
+        obs, _, term, trunc, info = env.step(action)
+        steps += 1
+        if term or trunc:
+            break
+    row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
+           "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"]}
+    row.update({k: float(info[k]) for k in SCORE_KEYS})
+    return row
+
+
+def _worker_init() -> None:
+    import torch
+
+    torch.set_num_threads(1)  # one process per core
+
+
+def _task(args: tuple[str, Episode, tuple[str, ...]]) -> dict:
+    spec, ep, plugins = args
+    for module in plugins:
+        importlib.import_module(module)
+    return run_episode(spec, ep)
+
+
+def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
+                  progress: bool = True) -> list[dict]:
+    """Every episode of the suite with every planner; rows sorted by planner, then seed."""
+    for module in plugins:
+        importlib.import_module(module)
+    for spec in planners:
+        if spec.partition(":")[0] not in PLANNERS:
+            make_planner(spec)  # raises with the registered names
+    tasks = [(spec, ep, tuple(plugins)) for spec in planners for ep in suite(suite_name)]
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(tasks), desc=f"{suite_name}", disable=not progress)
+    rows = []
+    if workers <= 1:
+        for t in tasks:
+            rows.append(_task(t))
+            bar.update()
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("forkserver").Pool(workers, initializer=_worker_init) as pool:
+            for row in pool.imap_unordered(_task, tasks):
+                rows.append(row)
+                bar.update()
+    bar.close()
+    order = {spec: i for i, spec in enumerate(planners)}
+    return sorted(rows, key=lambda r: (order[r["planner"]], r["seed"]))
+
+
+def _ci95(x: np.ndarray) -> float:
+    """Half-width of the 95 % confidence interval of the mean (Student t)."""
+    if len(x) < 2:
+        return float("nan")
+    from scipy import stats
+
+    return float(stats.t.ppf(0.975, len(x) - 1) * np.std(x, ddof=1) / math.sqrt(len(x)))
+
+
+def summarise(rows: list[dict]) -> dict[str, dict]:
+    """Per planner: episodes, failures, and mean and 95 % CI half-width of every score."""
+    out: dict[str, dict] = {}
+    for spec in dict.fromkeys(r["planner"] for r in rows):
+        mine = [r for r in rows if r["planner"] == spec]
+        s = {"episodes": len(mine), "failures": sum(bool(r["failure"]) for r in mine)}
+        for k in SCORE_KEYS:
+            x = np.array([r[k] for r in mine])
+            s[k] = {"mean": float(x.mean()), "ci95": _ci95(x)}
+        out[spec] = s
+    return out
+
+
+def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
+    """Markdown leaderboard, best removal first."""
+    def cell(s, k, scale=1.0, digits=1):
+        m, c = s[k]["mean"] * scale, s[k]["ci95"] * scale
+        return f"{m:.{digits}f} ± {c:.{digits}f}" if math.isfinite(c) else f"{m:.{digits}f}"
+
+    lines = [f"Suite `{suite_name}` ({next(iter(summary.values()))['episodes']} episodes a planner); "
+             "mean ± 95 % confidence interval.", "",
+             "| rank | planner | removed burr [%] | clamp-free burr removed [%] | gouge [mm²] | path error [mm] "
+             "| POA [%] | failures |", "|---|---|---|---|---|---|---|---|"]
+    ranked = sorted(summary.items(), key=lambda kv: (-kv[1]["removed_burr_fraction"]["mean"],
+                                                     kv[1]["gouge_mm2"]["mean"]))
+    for i, (spec, s) in enumerate(ranked, 1):
+        lines.append(f"| {i} | `{spec}` | {cell(s, 'removed_burr_fraction', 100)} | "
+                     f"{cell(s, 'removed_clamp_free_fraction', 100)} | {cell(s, 'gouge_mm2', 1, 2)} | "
+                     f"{cell(s, 'path_error_mm', 1, 3)} | {cell(s, 'poa', 100, 2)} | {s['failures']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    specs = list(dict.fromkeys(r["planner"] for r in rows))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    for ax, (key, scale, label) in zip(axes, (("removed_burr_fraction", 100, "removed burr [%]"),
+                                              ("gouge_mm2", 1, "gouge [mm²]"), ("path_error_mm", 1,
+                                                                                "path error [mm]"))):
+        ax.boxplot([[r[key] * scale for r in rows if r["planner"] == s] for s in specs], showmeans=True)
+        ax.set_xticks(range(1, len(specs) + 1), specs, rotation=20)
+        ax.set_title(label)
+    fig.tight_layout()
+    fig.savefig(out / "scores.png", dpi=80)
+    plt.close(fig)
+    if worst <= 0:
+        return
+    from deburr_env.tools.episode import stages_axes
+
+    bad = sorted(rows, key=lambda r: r["removed_burr_fraction"])[:worst]
+    fig, axes = plt.subplots(1, len(bad), figsize=(5 * len(bad), 4), squeeze=False)
+    for ax, r in zip(axes[0], bad):
+        env, _ = _env_for(r["planner"])
+        ep = Episode(r["seed"], r["family"], r["side"], r["lighting"])
+        env.reset(seed=ep.seed, options=ep.options)
+        stages_axes(env, ax)
+        ax.set_title(f"{r['planner']} seed {r['seed']}: {100 * r['removed_burr_fraction']:.0f} % removed", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "worst.png", dpi=80)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--planner", nargs="+", default=["pipeline"],
+                        help=f"registered: {', '.join(sorted(PLANNERS))} (name or name:argument)")
+    parser.add_argument("--suite", default="smoke", choices=sorted(SUITES))
+    parser.add_argument("--out", type=Path, default=Path("runs/bench"))
+    parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
+    parser.add_argument("--plugin", nargs="*", default=[], help="modules to import that register more planners")
+    parser.add_argument("--worst", type=int, default=4, help="episodes in the gallery of the worst (0: none)")
+    args = parser.parse_args(argv)
+    plugins = tuple(args.plugin)
+    rows = run_benchmark(args.planner, args.suite, args.workers, plugins)
+    summary = summarise(rows)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps({"suite": args.suite, "rows": rows, "summary": summary},
+                                                      indent=1))
+    board = leaderboard(summary, args.suite)
+    (args.out / "results.md").write_text(board)
+    _figures(rows, args.out, args.worst, plugins)
+    print(board)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""Fixed seed suites: every episode names its seed, outline family, side and lighting.
+
+Suites cycle through all (family, side, lighting) combinations, so even
+``smoke`` covers several families, both sides and all lighting levels.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from deburr_env.exceptions import ConfigError
+from deburr_env.geometry.outline import FAMILIES
+from deburr_env.geometry.workpiece import WorkpieceConfig
+
+__all__ = ["SUITES", "Episode", "suite"]
+
+#: Suite name -> (number of episodes, first seed). Seed ranges are disjoint.
+SUITES = {"smoke": (5, 700_000), "dev": (50, 710_000), "test": (200, 720_000)}
+LEVELS = ("standard", "brighter", "darker")
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One benchmark episode.
+
+    Attributes:
+        seed: Reset seed.
+        family: Outline family.
+        side: ``"left"`` or ``"right"``.
+        lighting: Lighting level.
+    """
+
+    seed: int
+    family: str
+    side: str
+    lighting: str
+
+    @property
+    def options(self) -> dict:
+        """``reset(options=...)`` of this episode."""
+        return {"workpiece_config": WorkpieceConfig(families=(self.family,), sides=(self.side,)),
+                "lighting": self.lighting}
+
+
+def suite(name: str) -> list[Episode]:
+    """The episodes of a named suite (see :data:`SUITES`)."""
+    if name not in SUITES:
+        raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}")
+    n, first = SUITES[name]
+    combos = list(itertools.product(sorted(FAMILIES), ("left", "right"), LEVELS))
+    # Step through the combinations with a stride coprime to their count, so short suites spread out.
+    stride = 7
+    return [Episode(first + i, *combos[(i * stride) % len(combos)]) for i in range(n)]

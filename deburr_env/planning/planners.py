@@ -1,0 +1,145 @@
+"""Planners: from what the cell knows at reset to a :class:`~deburr_env.planning.path.Path`.
+
+A planner gets a :class:`PlanningContext` (the scene and its calibration, the
+sole's CAD data, the tool's start pose, the planner settings) and returns a
+:class:`PlanResult`: the path and what its perception produced. The built-in
+planners are the two perception modes of ``SoleDeburr-v0``:
+
+* :class:`OraclePlanner` reads the simulator's truth (true outline, roots, clamps);
+* :class:`PipelinePlanner` renders the home image and runs every stage
+  (segment, reconstruct, match, identify), each swappable.
+
+Anything with a ``plan(context) -> PlanResult`` method is a planner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any, Protocol
+
+from deburr_env.geometry.workpiece import Workpiece
+from deburr_env.planning.path import Path
+from deburr_env.planning.planner import PlannerConfig, plan_clockwise_path
+from deburr_env.planning.targets import keep_out_from_mask, targets_from_detection, targets_from_workpiece
+from deburr_env.sim.camera import depth_ratio
+from deburr_env.sim.scene import Scene
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["OraclePlanner", "PipelinePlanner", "PlanResult", "Planner", "PlanningContext"]
+
+
+@dataclass(frozen=True)
+class PlanningContext:
+    """What a planner may use at reset.
+
+    Attributes:
+        scene: The cell, with the sole in place and the arm at home (render with it).
+        workpiece: The sole. Its ``nominal_mm`` is the CAD outline any planner may use;
+            its burrs are simulator truth, for oracles only.
+        T_world_sole: True pose of the sole [m] (truth: oracles only).
+        keep_out_truth: True clamp keep-out circles ``(x, y, r)`` [m] (truth: oracles only).
+        z_top: Height of the sole's top face [m] (fixture + CAD thickness).
+        z_cut: Height of the parting line [m] (fixture + CAD).
+        T_base_tcp_start: Tool pose at home [m].
+        config: Planner settings (speed, control period, wrist window).
+        rng: Random generator of this episode (sensor noise).
+    """
+
+    scene: Scene
+    workpiece: Workpiece
+    T_world_sole: NDArray[np.float64]
+    keep_out_truth: tuple[tuple[float, float, float], ...]
+    z_top: float
+    z_cut: float
+    T_base_tcp_start: NDArray[np.float64]
+    config: PlannerConfig
+    rng: np.random.Generator
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planner's answer.
+
+    Attributes:
+        path: The TCP path.
+        perception: What its perception produced (a
+            :class:`~deburr_env.perception.pipeline.PerceptionResult`), or None when it
+            used the truth (the env then reports the true masks).
+        home_image: The home image it looked at, if any.
+    """
+
+    path: Path
+    perception: Any = None
+    home_image: NDArray[np.uint8] | None = None
+
+
+class Planner(Protocol):
+    """Anything that turns a :class:`PlanningContext` into a :class:`PlanResult`."""
+
+    def plan(self, context: PlanningContext) -> PlanResult: ...
+
+
+@dataclass
+class OraclePlanner:
+    """The true outline, roots and clamps.
+
+    Attributes:
+        T_burr_tcp: TCP pose in the burr frame; None keeps the context's (R_final).
+    """
+
+    T_burr_tcp: NDArray[np.float64] | None = None
+
+    def plan(self, context: PlanningContext) -> PlanResult:
+        targets = targets_from_workpiece(context.workpiece, context.T_world_sole, context.keep_out_truth)
+        cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
+        return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg))
+
+
+class PipelinePlanner:
+    """Render the home image and run the perception stages (thesis chs. 3-4), then plan.
+
+    Args:
+        segmenter: Defaults to the shipped learned segmenter.
+        reconstructor: Defaults to the occlusion-aware reconstructor.
+        match_config: Template fit settings (depth ratio and scale are set per sole).
+        burr_config: Burr identification settings.
+        T_burr_tcp: TCP pose in the burr frame; None keeps the context's (R_final).
+        noise_std: Sensor noise added to the render (grey levels), as in the training data.
+    """
+
+    def __init__(self, segmenter=None, reconstructor=None, match_config=None, burr_config=None,
+                 T_burr_tcp: NDArray[np.float64] | None = None, noise_std: float = 2.0) -> None:
+        self._args = (segmenter, reconstructor, match_config, burr_config)
+        self._pipeline = None  # the networks load on first use (not in forked parents)
+        self.T_burr_tcp = T_burr_tcp
+        self.noise_std = noise_std
+
+    @property
+    def pipeline(self):
+        """The :class:`~deburr_env.perception.pipeline.PerceptionPipeline` (built on first use)."""
+        if self._pipeline is None:
+            from deburr_env.perception.pipeline import PerceptionPipeline
+
+            self._pipeline = PerceptionPipeline(*self._args)
+        return self._pipeline
+
+    def plan(self, context: PlanningContext) -> PlanResult:
+        from deburr_env.perception.template import Template
+
+        sc = context.scene
+        rgb = sc.render().astype(np.float32)
+        rgb += context.rng.normal(0.0, self.noise_std, rgb.shape).astype(np.float32)
+        rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
+        template = Template.from_outline(context.workpiece.nominal_mm)  # the sole's CAD outline
+        intr, cam = sc.config.intrinsics, sc.T_world_cam_home
+        result = self.pipeline.run(rgb, template, depth_ratio=depth_ratio(cam, context.z_top, sc.plate_z),
+                                   scale_px=template.scale_px_at(intr.fx, cam[2, 3] - context.z_top),
+                                   principal_point=(intr.cx, intr.cy))
+        layout = sc.config.layout
+        keep_out = keep_out_from_mask(result.clamps_mask, intr, cam, context.z_top + 2 * layout.clamp_minor_radius)
+        targets = targets_from_detection(result.match.contour_px, result.detection, intr, cam, context.z_top,
+                                         context.z_cut, keep_out)
+        cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
+        return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg), result, rgb)

@@ -1,0 +1,77 @@
+"""The planner benchmark on the smoke suite: planners, determinism, the zero planner, outputs."""
+
+from __future__ import annotations
+
+import json
+
+from deburr_env.benchmark import PLANNERS, BenchPlanner, make_planner, register_planner, suite
+from deburr_env.benchmark.run import SCORE_KEYS, leaderboard, main, run_benchmark, run_episode, summarise
+from deburr_env.exceptions import ConfigError
+from deburr_env.planning import OraclePlanner
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def smoke_rows():
+    return run_benchmark(["oracle", "pipeline", "none"], "smoke", progress=False)
+
+
+def test_suites_cover_families_sides_and_lighting():
+    eps = suite("dev")
+    assert len(eps) == 50 and len({e.seed for e in eps}) == 50
+    assert {e.family for e in eps} == {"sneaker", "dress", "boot", "sandal"}
+    assert {e.side for e in eps} == {"left", "right"} and {e.lighting for e in eps} == {"standard", "brighter",
+                                                                                         "darker"}
+    smoke = suite("smoke")
+    assert len(smoke) == 5 and len({e.lighting for e in smoke}) == 3 and len({e.side for e in smoke}) == 2
+    assert not {e.seed for e in smoke} & {e.seed for e in eps} & {e.seed for e in suite("test")}
+    with pytest.raises(ConfigError):
+        suite("huge")
+
+
+def test_oracle_beats_pipeline_and_the_zero_planner_scores_nothing(smoke_rows):
+    s = summarise(smoke_rows)
+    assert s["oracle"]["removed_burr_fraction"]["mean"] >= 0.95
+    assert s["oracle"]["removed_burr_fraction"]["mean"] >= s["pipeline"]["removed_burr_fraction"]["mean"]
+    for r in smoke_rows:
+        if r["planner"] == "none":
+            assert r["removed_burr_mm2"] == 0.0 and r["gouge_mm2"] == 0.0
+        assert r["failure"] == ""
+    board = leaderboard(s, "smoke")
+    assert board.index("`oracle`") < board.index("`none`")
+
+
+def test_deterministic(smoke_rows):
+    again = run_episode("oracle", suite("smoke")[2])
+    first = next(r for r in smoke_rows if r["planner"] == "oracle" and r["seed"] == suite("smoke")[2].seed)
+    for k in SCORE_KEYS:
+        assert again[k] == first[k]
+
+
+def test_a_planner_plugs_in_without_editing_the_benchmark():
+    name = "test-oracle-vertical"
+    if name not in PLANNERS:
+        @register_planner(name, "oracle with a vertical tool")
+        def _factory(arg=None):
+            from deburr_env.benchmark.registry import R_VERTICAL, _pose
+
+            return BenchPlanner(OraclePlanner(T_burr_tcp=_pose(R_VERTICAL)))
+
+    row = run_episode(name, suite("smoke")[0])
+    assert 0.0 <= row["removed_burr_fraction"] <= 1.0
+    with pytest.raises(ConfigError, match="registered"):
+        make_planner("no-such-planner")
+    with pytest.raises(ConfigError, match="already"):
+        register_planner("oracle")(lambda arg=None: None)
+    with pytest.raises(ConfigError, match="not found"):
+        make_planner("residual:/no/such/model.zip")
+
+
+def test_cli_writes_every_output_with_two_workers(tmp_path):
+    main(["--planner", "none", "--suite", "smoke", "--out", str(tmp_path), "--workers", "2", "--worst", "1"])
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert len(data["rows"]) == 5 and data["summary"]["none"]["episodes"] == 5
+    assert [r["seed"] for r in data["rows"]] == [e.seed for e in suite("smoke")]
+    assert "| rank | planner |" in (tmp_path / "results.md").read_text()
+    assert (tmp_path / "scores.png").stat().st_size > 1000 and (tmp_path / "worst.png").stat().st_size > 1000
