@@ -16,6 +16,7 @@ import importlib
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -26,8 +27,9 @@ import numpy as np
 
 __all__ = ["SCORE_KEYS", "leaderboard", "main", "run_benchmark", "run_episode", "summarise"]
 
-SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "removed_clamp_free_fraction",
-              "path_error_mm", "path_error_max_mm", "tracking_error_mm", "tracking_error_max_mm", "poa")
+SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "net_removed_mm2",
+              "removed_clamp_free_fraction", "path_error_mm", "path_error_max_mm", "tracking_error_mm",
+              "tracking_error_max_mm", "poa")
 
 _ENVS: dict[str, tuple] = {}  # per process: planner spec -> (env, policy)
 
@@ -56,7 +58,8 @@ def run_episode(spec: str, ep: Episode) -> dict:
             break
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
            "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"]}
-    row.update({k: float(info[k]) for k in SCORE_KEYS})
+    row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
+    row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
     return row
 
 
@@ -125,19 +128,20 @@ def summarise(rows: list[dict]) -> dict[str, dict]:
 
 
 def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
-    """Markdown leaderboard, best removal first."""
+    """Markdown leaderboard, ranked by net removed area: removed burr minus gouge [mm²] (the question:
+    which planner removes the most burr without gouging the sole)."""
     def cell(s, k, scale=1.0, digits=1):
         m, c = s[k]["mean"] * scale, s[k]["ci95"] * scale
         return f"{m:.{digits}f} ± {c:.{digits}f}" if math.isfinite(c) else f"{m:.{digits}f}"
 
     lines = [f"Suite `{suite_name}` ({next(iter(summary.values()))['episodes']} episodes a planner); "
              "mean ± 95 % confidence interval.", "",
-             "| rank | planner | removed burr [%] | clamp-free burr removed [%] | gouge [mm²] | path error [mm] "
-             "| POA [%] | failures |", "|---|---|---|---|---|---|---|---|"]
-    ranked = sorted(summary.items(), key=lambda kv: (-kv[1]["removed_burr_fraction"]["mean"],
-                                                     kv[1]["gouge_mm2"]["mean"]))
+             "| rank | planner | net removed [mm²] | removed burr [%] | clamp-free burr removed [%] | gouge [mm²] "
+             "| path error [mm] | POA [%] | failures |", "|---|---|---|---|---|---|---|---|---|"]
+    ranked = sorted(summary.items(), key=lambda kv: -kv[1]["net_removed_mm2"]["mean"])
     for i, (spec, s) in enumerate(ranked, 1):
-        lines.append(f"| {i} | `{spec}` | {cell(s, 'removed_burr_fraction', 100)} | "
+        lines.append(f"| {i} | `{spec}` | {cell(s, 'net_removed_mm2', 1, 0)} | "
+                     f"{cell(s, 'removed_burr_fraction', 100)} | "
                      f"{cell(s, 'removed_clamp_free_fraction', 100)} | {cell(s, 'gouge_mm2', 1, 2)} | "
                      f"{cell(s, 'path_error_mm', 1, 3)} | {cell(s, 'poa', 100, 2)} | {s['failures']} |")
     return "\n".join(lines) + "\n"
@@ -184,10 +188,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--suite", default="smoke", choices=sorted(SUITES))
     parser.add_argument("--out", type=Path, default=Path("runs/bench"))
     parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
-    parser.add_argument("--plugin", nargs="*", default=[], help="modules to import that register more planners")
+    parser.add_argument("--plugin", nargs="*", default=[],
+                        help="modules to import that register more planners (found from the current directory too)")
     parser.add_argument("--worst", type=int, default=4, help="episodes in the gallery of the worst (0: none)")
     args = parser.parse_args(argv)
     plugins = tuple(args.plugin)
+    if plugins and os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())  # plugin modules next to where the command runs
     rows = run_benchmark(args.planner, args.suite, args.workers, plugins)
     summary = summarise(rows)
     args.out.mkdir(parents=True, exist_ok=True)
