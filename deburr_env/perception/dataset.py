@@ -16,7 +16,7 @@ from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.sim.cell import BACKGROUNDS
 from deburr_env.sim.lighting import Lighting
 from deburr_env.sim.placement import sample_placement
-from deburr_env.sim.scene import Scene, clamp_centres_mm
+from deburr_env.sim.scene import Scene
 from deburr_env.sim.truth import image_truth
 
 import cv2
@@ -76,7 +76,7 @@ def render_sample(scene: Scene, seed: int, noise_std: float = 2.0) -> Sample:
     rgb = scene.render().astype(np.float32)
     rgb += rng.normal(0.0, noise_std, rgb.shape).astype(np.float32)
     rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
-    centres = clamp_centres_mm(wp, scene.config.layout.clamp_outset * 1e3) if has_clamps else None
+    centres = scene.clamp_centres_mm if has_clamps else None
     truth = image_truth(wp, pl.T_world_sole(scene.plate_z), scene.T_world_cam_home, scene.config.intrinsics,
                         clamp_centres_mm=centres, layout=scene.config.layout)
     return Sample(rgb, truth.visible_sole, truth.sole, truth.clamps, wp.side, level, background,

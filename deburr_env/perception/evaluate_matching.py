@@ -88,13 +88,11 @@ class SoleCase:
 
 def make_case(scene: Scene, seed: int, segmenter, reconstructor) -> SoleCase:
     """Render sample ``seed``, run Perception I on it and gather its truth."""
-    from deburr_env.sim.scene import clamp_centres_mm
-
     s = render_sample(scene, seed)
     wp, T = scene.workpiece, scene.T_world_sole
     seg = segmenter.segment(s.rgb)
     full = reconstructor.reconstruct(seg.mask, seg.clamps)
-    centres = clamp_centres_mm(wp, scene.config.layout.clamp_outset * 1e3) if s.has_clamps else None
+    centres = scene.clamp_centres_mm if s.has_clamps else None
     truth = image_truth(wp, T, scene.T_world_cam_home, scene.config.intrinsics,
                         clamp_centres_mm=centres, layout=scene.config.layout)
     # The thesis' template image: the same sole, no burrs, no clamps.
