@@ -127,7 +127,7 @@ the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path as FilePath
 from time import perf_counter
@@ -257,9 +257,8 @@ class SoleDeburrEnv(gym.Env):
         base = planner_config or PlannerConfig()
         self.scene = Scene()
         self.model, self.data = self.scene.model, self.scene.data
-        self.planner_config = PlannerConfig(**{**base.__dict__, "dt": self.dt,
-                                               "cutting_speed_mm_s": cutting_speed_mm_s,
-                                               "yaw_window_rad": base.yaw_window_rad or self._yaw_window()})
+        self.planner_config = replace(base, dt=self.dt, cutting_speed_mm_s=cutting_speed_mm_s,
+                                      yaw_window_rad=base.yaw_window_rad or self._yaw_window())
         self.cutting_config = cutting_config or CuttingConfig()
         if abs(self.model.opt.timestep - 1.0 / PHYSICS_HZ) > 1e-12:
             raise ConfigError(f"the cell model's timestep is {self.model.opt.timestep}, expected {1 / PHYSICS_HZ}")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from time import perf_counter
 
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
@@ -77,8 +77,7 @@ class PerceptionPipeline:
         t.append(perf_counter())
         cfg = self.match_config
         if cfg.method == "sdf":
-            cfg = MatchConfig(**{**cfg.__dict__, "depth_ratio": depth_ratio, "scale_px": scale_px,
-                                 "principal_point": principal_point})
+            cfg = replace(cfg, depth_ratio=depth_ratio, scale_px=scale_px, principal_point=principal_point)
         match = fit_nominal_template(full, template, cfg)
         t.append(perf_counter())
         det = identify_burrs(full, match.contour_px, self.burr_config,
