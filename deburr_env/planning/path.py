@@ -93,6 +93,24 @@ class Path:
             {"frame": "robot base", "units": {"position": "mm", "orientation": "quaternion wxyz"},
              "dt_s": self.dt, "cutting_speed_mm_s": self.speed_mm_s, "samples": self.rows_mm()}, indent=1))
 
+    def _corners(self, idx: NDArray[np.int64], min_turn_deg: float = 5.0) -> list[int]:
+        """``movel`` waypoints of a run of samples: where the motion turns, where the segment changes, the last."""
+        if len(idx) == 0:
+            return []
+        p = self.T_base_tcp[idx, :3, 3]
+        d = np.diff(p, axis=0)
+        n = np.linalg.norm(d, axis=1)
+        moving = np.flatnonzero(n > 1e-9)
+        keep = []
+        for a, b in zip(moving[:-1], moving[1:]):
+            cos = float(d[a] @ d[b] / (n[a] * n[b]))
+            if cos < np.cos(np.radians(min_turn_deg)):
+                keep.append(int(idx[b]))  # the sample where the new direction starts
+        seg = self.segment[idx]
+        keep += [int(i) for i in idx[:-1][seg[1:] != seg[:-1]]]
+        keep.append(int(idx[-1]))
+        return sorted(set(keep))
+
     def to_drl(self, path: str | FilePath, *, step_mm: float = 2.0, approach_speed_mm_s: float = 50.0) -> None:
         """Write a Doosan DRL script: ``movel`` to each stroke's start, ``movesx`` along it, ``movel`` out.
 
@@ -115,13 +133,20 @@ class Path:
             before = idx[idx < cut[0]]
             after = idx[idx > cut[-1]]
             lines.append(f"# stroke {k}")
-            for i in (before[0], before[-1]) if len(before) else ():
+            if len(before) > 1:
+                R = self.T_base_tcp[before, :3, :3]
+                steps = np.einsum("kij,kij->k", R[:-1], R[1:])  # trace(R_a^T R_b) = 1 + 2 cos(angle)
+                turned = float(np.sum(np.arccos(np.clip((steps - 1.0) / 2.0, -1.0, 1.0))))
+                if turned > np.pi + 0.1:  # a shortest turn never exceeds a half turn
+                    lines.append("# the simulated transit turns the tool a full extra turn here to unwind joint 6;"
+                                 " movel takes the short way: unwind with movej on the cell")
+            for i in self._corners(before):
                 lines.append(f"movel({posx(self.T_base_tcp[i])}, ref=DR_BASE)")
             spacing = max(int(round(step_mm / (v * self.dt))), 1)
             keep = np.r_[cut[::spacing], cut[-1]] if cut[-1] % spacing else cut[::spacing]
             pts = ",\n    ".join(posx(self.T_base_tcp[i]) for i in keep)
             lines.append(f"movesx([\n    {pts}],\n    vel=[{v:.1f}, 30.0], acc=[200.0, 60.0], ref=DR_BASE,"
                          " vel_opt=DR_MVS_VEL_CONST)")
-            for i in (after[0], after[-1]) if len(after) else ():
+            for i in self._corners(after):
                 lines.append(f"movel({posx(self.T_base_tcp[i])}, ref=DR_BASE)")
         FilePath(path).write_text("\n".join(lines) + "\n")
