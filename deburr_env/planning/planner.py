@@ -18,8 +18,8 @@ Each burr root, a stretch of the nominal contour, becomes one stroke:
    stroke's start, moves in, cuts, moves out and lifts; transits between
    strokes run at the safe height.
 5. No cut is planned inside a keep-out circle (a clamp). Where one splits a
-   stroke inside a root, the burr would stay attached under the clamp, so a
-   cross cut follows (or precedes) that piece: the tool turns a quarter turn,
+   stroke, the burr would stay attached under the clamp, so a cross cut
+   follows (or precedes) that piece: the tool turns a quarter turn,
    comes down just outside the contour and cuts straight outward across the
    burr, ``cross_mm`` long, which frees the part of the burr the root cut
    reached.
@@ -257,19 +257,19 @@ def _line(T0: NDArray[np.float64], T1: NDArray[np.float64], speed_m_s: float, cf
     return out
 
 
-def _split_keep_out(F: NDArray[np.float64], keep_out, min_len: int, lead: int
-                    ) -> list[tuple[NDArray[np.float64], bool, bool]]:
+def _split_keep_out(F: NDArray[np.float64], keep_out, min_len: int) -> list[tuple[NDArray[np.float64], bool, bool]]:
     """Pieces of a stroke ``(S, 4, 4)`` outside every keep-out circle, each at least ``min_len`` samples.
 
     Each piece comes with whether its start and its end were cut by a keep-out
-    inside the root (more than ``lead`` samples from the stroke's ends).
+    (rather than being the stroke's own ends).
     """
     ok = np.ones(len(F), bool)
     for x, y, r in keep_out:
         ok &= np.hypot(F[:, 0, 3] - x, F[:, 1, 3] - y) > r
     edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0])).reshape(-1, 2)
     n = len(F)
-    return [(F[a:b], lead < a < n - lead, lead < b < n - lead) for a, b in edges if b - a >= min_len]
+    # A cut made in the lead needs a cross cut too: perception may see a root shorter than it is.
+    return [(F[a:b], 0 < a, b < n) for a, b in edges if b - a >= min_len]
 
 
 def _cross_frames(F_root: NDArray[np.float64], cfg: PlannerConfig) -> NDArray[np.float64]:
@@ -300,12 +300,11 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
     cfg = config or PlannerConfig()
     strokes = _strokes(targets, cfg.lead_mm * 1e-3)
     min_len = max(int(cfg.min_stroke_mm / (cfg.cutting_speed_mm_s * cfg.dt)), 2)
-    lead_n = int(cfg.lead_mm / (cfg.cutting_speed_mm_s * cfg.dt))
     # (frames, segment kind) of every cut, in clockwise order; cross cuts sit next to the piece they free.
     items: list[tuple[NDArray[np.float64], int]] = []
     for a, b in strokes:
         for piece, cross_start, cross_end in _split_keep_out(_stroke_frames(targets, a, b, cfg), targets.keep_out,
-                                                             min_len, lead_n):
+                                                             min_len):
             if cross_start:
                 items.append((_cross_frames(piece[0], cfg), CROSS))
             items.append((piece, CUT))
