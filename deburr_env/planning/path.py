@@ -17,8 +17,7 @@ __all__ = ["SEGMENT_NAMES", "Path"]
 #: Meaning of :attr:`Path.segment` values: "cut" runs along a burr root, "cross" across a burr,
 #: outward, where a clamp stops the root cut.
 SEGMENT_NAMES = ("transit", "approach", "cut", "exit", "cross")
-CUT = 2
-CROSS = 4
+TRANSIT, APPROACH, CUT, EXIT, CROSS = range(5)
 
 
 @dataclass(frozen=True)

@@ -38,17 +38,15 @@ from deburr_env.exceptions import ConfigError, OutlineError
 from deburr_env.geometry.burrs import arclength_mm
 from deburr_env.geometry.frames import R_FINAL
 from deburr_env.geometry.polygon import polygon_area_mm2
-from deburr_env.planning.path import Path
+from deburr_env.planning.motion import line_poses, wind_transits
+from deburr_env.planning.path import APPROACH, CROSS, CUT, EXIT, TRANSIT, Path
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import BSpline
-from scipy.spatial.transform import Rotation
 
 __all__ = ["CutTargets", "PlannerConfig", "plan_clockwise_path"]
 
-TRANSIT, APPROACH, CUT, EXIT, CROSS = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -216,47 +214,6 @@ def _stroke_frames(targets: CutTargets, s0: float, s1: float, cfg: PlannerConfig
     return F
 
 
-def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    q = np.empty(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
-    return q
-
-
-def _slerp_matrices(R0: NDArray[np.float64], R1: NDArray[np.float64], f: NDArray[np.float64]
-                    ) -> tuple[NDArray[np.float64], float]:
-    """Rotations ``(len(f), 3, 3)`` slerped from R0 to R1 at fractions ``f``, and the angle between them [rad]."""
-    q0, q1 = _quat(R0), _quat(R1)
-    d = float(q0 @ q1)
-    if d < 0.0:  # the shorter way round
-        q1, d = -q1, -d
-    angle = 2.0 * math.acos(min(d, 1.0))
-    if d > 0.9999995:
-        q = q0[None] + f[:, None] * (q1 - q0)[None]
-    else:
-        th = math.acos(d)
-        q = (np.sin((1 - f) * th)[:, None] * q0 + np.sin(f * th)[:, None] * q1) / math.sin(th)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    R = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                  2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                  2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1).reshape(-1, 3, 3)
-    return R, angle
-
-
-def _line(T0: NDArray[np.float64], T1: NDArray[np.float64], speed_m_s: float, cfg: PlannerConfig,
-          include_start: bool = False) -> NDArray[np.float64]:
-    """Poses from ``T0`` to ``T1`` (positions linear, orientations slerped) at ``speed_m_s`` and the turn rate."""
-    dist = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
-    _, angle = _slerp_matrices(T0[:3, :3], T1[:3, :3], np.zeros(1))
-    n = max(int(math.ceil(max(dist / (speed_m_s * cfg.dt), math.degrees(angle) / (cfg.turn_speed_deg_s * cfg.dt)))), 1)
-    f = np.arange(0 if include_start else 1, n + 1) / n
-    out = np.zeros((len(f), 4, 4))
-    out[:, :3, :3], _ = _slerp_matrices(T0[:3, :3], T1[:3, :3], f)
-    out[:, :3, 3] = T0[:3, 3] + f[:, None] * (T1[:3, 3] - T0[:3, 3])
-    out[:, 3, 3] = 1.0
-    return out
-
-
 def _split_keep_out(F: NDArray[np.float64], keep_out, min_len: int) -> list[tuple[NDArray[np.float64], bool, bool]]:
     """Pieces of a stroke ``(S, 4, 4)`` outside every keep-out circle, each at least ``min_len`` samples.
 
@@ -282,16 +239,6 @@ def _cross_frames(F_root: NDArray[np.float64], cfg: PlannerConfig) -> NDArray[np
     C[:, :3, 1] = -F_root[:3, 0]  # [n, -t, z] stays right-handed
     C[:, :3, 3] = F_root[:3, 3] + along[:, None] * n
     return C
-
-
-def _wrist_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unwrapped yaw of the TCP x axes of poses ``(K, 4, 4)`` relative to their azimuth about the base [rad].
-
-    With the tool pointing down, the base joint follows the azimuth and the last
-    wrist joint turns against the rest: this difference is what that joint absorbs.
-    """
-    yaw = np.unwrap(np.arctan2(T[:, 1, 0], T[:, 0, 0]))
-    return yaw - np.unwrap(np.arctan2(T[:, 1, 3], T[:, 0, 3]))
 
 
 def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float64],
@@ -325,6 +272,10 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
 
     current = np.asarray(T_base_tcp_start, dtype=np.float64)
     v_app, v_tr = cfg.approach_speed_mm_s * 1e-3, cfg.transit_speed_mm_s * 1e-3
+
+    def move(T0, T1, speed):
+        return line_poses(T0, T1, speed, cfg.dt, cfg.turn_speed_deg_s)
+
     for k, (F, kind) in enumerate(items):
         tcp = F @ cfg.T_burr_tcp
         # Cross cuts start over the burr: straight down, straight up; root cuts come in from outside.
@@ -335,24 +286,24 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
         start_up, end_up = start_out.copy(), end_out.copy()
         start_up[:3, 3] += up
         end_up[:3, 3] += up
-        add(_line(current, start_up, v_tr, cfg), F[0], TRANSIT, k)
-        add(_line(start_up, start_out, v_app, cfg), F[0], APPROACH, k)
+        add(move(current, start_up, v_tr), F[0], TRANSIT, k)
+        add(move(start_up, start_out, v_app), F[0], APPROACH, k)
         if out:
-            add(_line(start_out, tcp[0], v_app, cfg), F[0], APPROACH, k)
+            add(move(start_out, tcp[0], v_app), F[0], APPROACH, k)
         dwell = int(round(cfg.dwell_s / cfg.dt))
         if dwell:
             add(np.repeat(tcp[:1], dwell, axis=0), F[0], APPROACH, k)
         add(tcp, F, kind, k)
         if out:
-            add(_line(tcp[-1], end_out, v_app, cfg), F[-1], EXIT, k)
-        add(_line(end_out, end_up, v_app, cfg), F[-1], EXIT, k)
+            add(move(tcp[-1], end_out, v_app), F[-1], EXIT, k)
+        add(move(end_out, end_up, v_app), F[-1], EXIT, k)
         current = end_up
     if not poses:
         empty = np.zeros((0, 4, 4))
         return Path(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), cfg.dt, cfg.cutting_speed_mm_s)
     if cfg.yaw_window_rad is not None:
         start = np.asarray(T_base_tcp_start, dtype=np.float64)
-        for j, turned in _wind_transits(poses, segs, start, cfg).items():
+        for j, turned in wind_transits(poses, segs, start, cfg.yaw_window_rad, cfg.dt, cfg.turn_speed_deg_s).items():
             n = len(turned)
             poses[j] = turned
             burr_frames[j] = np.broadcast_to(burr_frames[j][0], (n, 4, 4))
@@ -361,41 +312,3 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
                 np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)
 
 
-def _turned(transit: NDArray[np.float64], m: int, cfg: PlannerConfig) -> NDArray[np.float64]:
-    """A transit with ``m`` extra full turns about world z, slowed to the turn rate when needed."""
-    n = len(transit)
-    need = max(int(math.ceil(abs(2 * np.pi * m) / math.radians(cfg.turn_speed_deg_s) / cfg.dt)), n)
-    g = np.arange(1, need + 1) / need
-    base = transit[np.minimum((g * n).astype(int), n - 1)]
-    out = base.copy()
-    out[:, :3, :3] = Rotation.from_rotvec(np.outer(g * 2 * np.pi * m, [0.0, 0.0, 1.0])).as_matrix() @ base[:, :3, :3]
-    return out
-
-
-def _wind_transits(poses: list[NDArray[np.float64]], segs: list[NDArray[np.int8]], current: NDArray[np.float64],
-                   cfg: PlannerConfig) -> dict[int, NDArray[np.float64]]:
-    """Extra turns for transits so that the wrist yaw stays in ``cfg.yaw_window_rad``; returns the changed ones.
-
-    Going along the path, each transit may add a full turn either way when the
-    part up to the next transit would otherwise leave the window (least excess wins).
-    """
-    lo, hi = cfg.yaw_window_rad
-    seq = _wrist_yaw(np.concatenate([current[None], *poses]))
-    seq = seq[1:] - seq[0]
-    bounds = np.cumsum([0] + [len(p) for p in poses])
-    transits = [j for j, sg in enumerate(segs) if len(sg) and sg[0] == TRANSIT]
-    changed: dict[int, NDArray[np.float64]] = {}
-    offset = 0.0
-    for t, j in enumerate(transits):
-        end = bounds[transits[t + 1]] if t + 1 < len(transits) else bounds[-1]
-        block = seq[bounds[j]:end] + offset
-        best_m, best_excess = 0, np.inf
-        for m in (0, -1, 1):
-            shifted = block + 2 * np.pi * m
-            excess = max(float(shifted.max()) - hi, lo - float(shifted.min()), 0.0)
-            if excess < best_excess - 1e-9:
-                best_m, best_excess = m, excess
-        if best_m:
-            changed[j] = _turned(poses[j], best_m, cfg)
-            offset += 2 * np.pi * best_m
-    return changed

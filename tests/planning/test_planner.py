@@ -91,14 +91,14 @@ def test_keep_out_splits_a_stroke_and_cross_cuts_free_both_pieces():
 
 
 def test_yaw_window_unwinds_the_wrist_in_transits():
-    from deburr_env.planning.planner import _wrist_yaw
+    from deburr_env.planning.motion import wrist_yaw
 
     # A sole in front of the robot (the base at the origin), as in the cell; four strokes round a lap.
     targets = _circle_targets([(i, i + 40) for i in range(0, 400, 100)], centre=(0.0, 0.5))
     free = plan_clockwise_path(targets, _start())
 
     def rel_yaw(path):
-        return _wrist_yaw(np.concatenate([_start()[None], path.T_base_tcp]))[1:] - _wrist_yaw(_start()[None])[0]
+        return wrist_yaw(np.concatenate([_start()[None], path.T_base_tcp]))[1:] - wrist_yaw(_start()[None])[0]
 
     window = (-3.2, 3.2)
     y = rel_yaw(free)
