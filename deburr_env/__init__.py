@@ -1,7 +1,20 @@
 """SoleDeburr: simulation environment and benchmark for robotic deburring of shoe soles.
 
 Importing the package sets ``MUJOCO_GL=egl`` when it is unset, before MuJoCo
-is imported anywhere: the variable is read once, at MuJoCo's import.
+is imported anywhere (the variable is read once, at MuJoCo's import), and
+registers ``SoleDeburr-v0`` with Gymnasium. The subpackages follow the data
+flow and load on first use (``deburr_env.envs.SoleDeburrEnv`` works right
+after ``import deburr_env``):
+
+* ``geometry``: outlines, burrs, workpieces, meshes, rasters (no simulator);
+* ``sim``: the MuJoCo cell, episode draws, ground truth, the cutting model, scores;
+* ``perception``: segment, reconstruct, match, burr regions (``perception.offline``:
+  datasets, training, evaluation);
+* ``planning``: cut targets, the clockwise planner, tool paths and their exports;
+* ``control``: mink IK and the arm driver;
+* ``envs``: ``SoleDeburr-v0``;
+* ``benchmark``: named planners, seed suites, ``deburr-bench``;
+* ``viz``: figures; ``tools``: the other console scripts.
 """
 
 from __future__ import annotations
@@ -14,6 +27,7 @@ from deburr_env.exceptions import (  # noqa: E402  (MUJOCO_GL must be set first)
     ActionError,
     ConfigError,
     DeburrError,
+    InputError,
     OutlineError,
     PlacementError,
     ReachError,
@@ -21,7 +35,7 @@ from deburr_env.exceptions import (  # noqa: E402  (MUJOCO_GL must be set first)
     WeightsError,
 )
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 #: Steps of the registered time limit: 160 s at the default 50 Hz, above the longest planned path.
 MAX_EPISODE_STEPS = 8000
@@ -37,10 +51,23 @@ def _register() -> None:
 
 _register()
 
+_SUBPACKAGES = ("benchmark", "control", "envs", "geometry", "perception", "planning", "sim", "tools", "viz")
+
+
+def __getattr__(name: str):
+    # Subpackages import on first use: `import deburr_env` stays light (console scripts answer
+    # --help at once) and `deburr_env.envs.SoleDeburrEnv` still works without a second import.
+    if name in _SUBPACKAGES:
+        import importlib
+
+        return importlib.import_module(f"deburr_env.{name}")
+    raise AttributeError(f"module 'deburr_env' has no attribute {name!r}")
+
 __all__ = [
     "ActionError",
     "ConfigError",
     "DeburrError",
+    "InputError",
     "OutlineError",
     "PlacementError",
     "ReachError",

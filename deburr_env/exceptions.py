@@ -10,6 +10,7 @@ __all__ = [
     "ActionError",
     "ConfigError",
     "DeburrError",
+    "InputError",
     "OutlineError",
     "PlacementError",
     "ReachError",
@@ -28,6 +29,10 @@ class ConfigError(DeburrError, ValueError):
 
 class ActionError(DeburrError, ValueError):
     """An action has the wrong shape or holds NaN or inf."""
+
+
+class InputError(DeburrError, ValueError):
+    """An array handed to a stage has the wrong shape or dtype, or holds NaN or inf."""
 
 
 class OutlineError(DeburrError, ValueError):

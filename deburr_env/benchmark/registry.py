@@ -20,8 +20,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.planning.path import Path
+from deburr_env.planning.orientation import pose_from_rotation
 from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
+from deburr_env.planning.toolpath import ToolPath
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,18 +74,12 @@ def make_planner(spec: str) -> BenchPlanner:
     return PLANNERS[name].factory(arg or None)
 
 
-def _pose(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    T = np.eye(4)
-    T[:3, :3] = R
-    return T
-
-
 class _NoPlanner:
     """Plans nothing: the tool stays at home (the benchmark's zero)."""
 
     def plan(self, context: PlanningContext) -> PlanResult:
         empty = np.zeros((0, 4, 4))
-        return PlanResult(Path(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), context.config.dt,
+        return PlanResult(ToolPath(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), context.config.dt,
                                context.config.cutting_speed_mm_s))
 
 
@@ -115,7 +110,7 @@ def _threshold_seg(arg: str | None = None) -> BenchPlanner:
 
 @register_planner("constant-orientation", "pipeline with the tool vertical instead of the learned T'")
 def _constant_orientation(arg: str | None = None) -> BenchPlanner:
-    return BenchPlanner(PipelinePlanner(T_burr_tcp=_pose(R_VERTICAL)))
+    return BenchPlanner(PipelinePlanner(T_burr_tcp=pose_from_rotation(R_VERTICAL)))
 
 
 @register_planner("none", "plans nothing (scores zero)")
@@ -127,11 +122,11 @@ def _none(arg: str | None = None) -> BenchPlanner:
 def _residual(arg: str | None = None) -> BenchPlanner:
     if arg is None:
         return BenchPlanner(PipelinePlanner())  # zero residual
-    from pathlib import Path as FilePath
+    from pathlib import Path
 
     import stable_baselines3 as sb3
 
-    path = FilePath(arg)
+    path = Path(arg)
     if not path.is_file():
         raise ConfigError(f"residual policy file {path} not found")
     model = None

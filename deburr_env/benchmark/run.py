@@ -166,7 +166,7 @@ def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) 
     plt.close(fig)
     if worst <= 0:
         return
-    from deburr_env.tools.episode import stages_axes
+    from deburr_env.viz import stages_axes
 
     bad = sorted(rows, key=lambda r: r["removed_burr_fraction"])[:worst]
     fig, axes = plt.subplots(1, len(bad), figsize=(5 * len(bad), 4), squeeze=False)

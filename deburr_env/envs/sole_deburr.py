@@ -25,11 +25,15 @@ agent's residual in the burr frame, solves mink differential IK and runs the
 | 3 | offset along the outward normal (``"orientation+offset"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
 
 The residual rotation vector r acts as ``R_tcp = R_burr · Exp(r) · R_burr_tcp``.
+Actions are clipped to [-1, 1]; NaN, inf or a wrong shape raise ``ActionError``
+and leave the state unchanged.
 
 ## Observation Space
 
 ``Box(-inf, inf, (29,))`` (``(30,)`` with the offset), float32, in this order (with
-``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``):
+``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``).
+``env.unwrapped.observation_structure`` maps each block's name to its slice
+(:data:`~deburr_env.envs.observation.OBSERVATION_STRUCTURE`):
 
 | Num | Observation | Frame | Unit |
 |-----|-------------|-------|------|
@@ -66,7 +70,8 @@ The residual rotation vector r acts as ``R_tcp = R_burr · Exp(r) · R_burr_tcp`
 
 ## Rewards
 
-``reward = reward_removed + reward_gouge + reward_action``, each in ``info``:
+``reward = reward_removed + reward_gouge + reward_action``, each in ``info``
+(:meth:`SoleDeburrEnv._get_rew` returns the reward and its terms):
 
 - ``reward_removed = reward_scale * Δremoved_mm2`` (scored burr area cut off this step);
 - ``reward_gouge = -reward_scale * gouge_weight * Δgouge_mm2``;
@@ -107,17 +112,21 @@ the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
 | workpiece_config | WorkpieceConfig or None | None | distributions of the procedural soles |
 | max_residual_deg | float | 15.0 | bound of each residual rotation component [deg] |
 | max_offset_mm | float | 2.0 | bound of the normal offset [mm] |
-| control_hz | float | 50.0 | IK and control rate [Hz]; physics runs at 500 Hz |
-| cutting_speed_mm_s | float | 20.0 | speed along the burrs [mm/s] |
 | reward_scale | float | 0.01 | reward per mm² |
 | gouge_weight | float | 1.0 | weight of gouge against removed burr |
 | action_cost | float | 0.01 | weight of the squared action |
-| planner_config | PlannerConfig or None | None | planner settings (speed and dt are set from the arguments above) |
+| planner_config | PlannerConfig, dict or None | None | planner settings; control period and speed (below) |
 | ik_config | IKConfig or None | None | mink IK settings |
 | cutting_config | CuttingConfig or None | None | material-removal model settings |
 | image_obs | str or None | None | ``"wrist_cam"`` or ``"overview"``: a Dict observation, state + image |
 | image_size | (int, int) | (160, 120) | (width, height) of the image observation [px] |
 | planner | Planner or None | None | anything with ``plan(context) -> PlanResult``; None: the ``perception`` mode's |
+
+``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
+physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
+``planner_config.cutting_speed_mm_s`` the speed along the burrs (default 20 mm/s).
+A dict (e.g. ``env_kwargs`` from YAML) is passed on as ``PlannerConfig(**dict)``.
+A ``yaw_window_rad`` of None becomes the window joint 6 allows (:func:`yaw_window`).
 
 ## Version History
 
@@ -127,58 +136,38 @@ the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from functools import cached_property
-from pathlib import Path as FilePath
+from dataclasses import replace
+from pathlib import Path
 from time import perf_counter
 
-from deburr_env.control.ik import IKConfig, IKController, IKFailure
+from deburr_env.control.arm_driver import ArmDriver
+from deburr_env.control.ik import IKConfig
+from deburr_env.envs.observation import StateObservation, path_curvature
 from deburr_env.exceptions import ActionError, ConfigError
-from deburr_env.geometry.burrs import arclength_mm
-from deburr_env.geometry.polygon import resample_closed
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
-from deburr_env.planning.path import CROSS, CUT, Path
-from deburr_env.planning.planner import PlannerConfig
+from deburr_env.perception.pipeline import StageMasks
+from deburr_env.planning.clockwise import PlannerConfig
 from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext
 from deburr_env.planning.targets import clamp_keep_out
-from deburr_env.sim.cell import BACKGROUNDS
+from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
+from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
-from deburr_env.sim.placement import sample_placement
 from deburr_env.sim.scene import Scene
+from deburr_env.sim.scoring import episode_scores
 from deburr_env.sim.truth import image_truth
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-__all__ = ["EpisodeMasks", "SoleDeburrEnv"]
+__all__ = ["SoleDeburrEnv", "yaw_window"]
 
-LOOKAHEAD = (1, 5, 10, 20)
 _NO_CUT = CutDelta(0.0, 0.0, False)
-PHYSICS_HZ = 500.0
-
-
-@dataclass(frozen=True)
-class EpisodeMasks:
-    """Image masks of one episode's home view (``(480, 640)`` bool) and the fit's POA.
-
-    Attributes:
-        sole_mask: The sole with burrs as seen (clamps hide parts).
-        reconstructed_mask: The sole with burrs, occlusions filled.
-        nominal_mask: The nominal sole.
-        burr_mask: The burrs.
-        poa: POA of the nominal inside the reconstructed mask, in [0, 1].
-    """
-
-    sole_mask: NDArray[np.bool_]
-    reconstructed_mask: NDArray[np.bool_]
-    nominal_mask: NDArray[np.bool_]
-    burr_mask: NDArray[np.bool_]
-    poa: float
+#: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
+_DT_RANGE = (0.002, 0.1)
 
 
 def _rotvec(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -191,6 +180,36 @@ def _rotvec(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.flo
     return (2.0 * math.atan2(n, quat[0]) / n) * v
 
 
+def yaw_window(model: mujoco.MjModel, margin: float = 0.6) -> tuple[float, float]:
+    """Tool yaw range [rad] from home that joint 6 can follow.
+
+    With the tool pointing down, J6 turns against the tool's yaw, so its limits
+    and home angle bound the yaw (``margin`` [rad] is left for the other joints).
+    """
+    j6 = model.joint("joint_6").id
+    lo, hi = model.jnt_range[j6]
+    home = model.key("home").qpos[model.jnt_qposadr[j6]]
+    return float(home - hi + margin), float(home - lo - margin)
+
+
+def _planner_config(value: PlannerConfig | dict | None, model: mujoco.MjModel) -> PlannerConfig:
+    if value is None:
+        value = PlannerConfig()
+    elif isinstance(value, dict):
+        try:
+            value = PlannerConfig(**value)
+        except TypeError as exc:
+            raise ConfigError(f"planner_config: {exc}; the fields are those of PlannerConfig") from None
+    elif not isinstance(value, PlannerConfig):
+        raise ConfigError(f"planner_config must be a PlannerConfig, a dict or None, got {type(value).__name__}")
+    lo, hi = _DT_RANGE
+    if not lo <= value.dt <= hi:
+        raise ConfigError(f"planner_config.dt={value.dt} s is outside [{lo}, {hi}] s (control at 10-500 Hz)")
+    if value.yaw_window_rad is None:
+        value = replace(value, yaw_window_rad=yaw_window(model))
+    return value
+
+
 class SoleDeburrEnv(gym.Env):
     __doc__ = __doc__
 
@@ -200,18 +219,16 @@ class SoleDeburrEnv(gym.Env):
         self,
         perception: str = "oracle",
         action_mode: str = "orientation",
-        outline: str | FilePath | NDArray | None = None,
+        outline: str | Path | NDArray | None = None,
         lighting: Lighting | str | None = None,
         render_mode: str | None = None,
         workpiece_config: WorkpieceConfig | None = None,
         max_residual_deg: float = 15.0,
         max_offset_mm: float = 2.0,
-        control_hz: float = 50.0,
-        cutting_speed_mm_s: float = 20.0,
         reward_scale: float = 0.01,
         gouge_weight: float = 1.0,
         action_cost: float = 0.01,
-        planner_config: PlannerConfig | None = None,
+        planner_config: PlannerConfig | dict | None = None,
         ik_config: IKConfig | None = None,
         cutting_config: CuttingConfig | None = None,
         image_obs: str | None = None,
@@ -234,15 +251,12 @@ class SoleDeburrEnv(gym.Env):
             lighting = Lighting(lighting)  # type: ignore[arg-type]
         for name, v, lo, hi in (("max_residual_deg", max_residual_deg, 0.0, 90.0),
                                 ("max_offset_mm", max_offset_mm, 0.0, 10.0),
-                                ("control_hz", control_hz, 10.0, PHYSICS_HZ),
-                                ("cutting_speed_mm_s", cutting_speed_mm_s, 1.0, 200.0),
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
                                 ("action_cost", action_cost, 0.0, 1e3)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise ConfigError(f"{name}={v!r} must be a finite number in [{lo}, {hi}]")
-        n_sub = PHYSICS_HZ / control_hz
-        if abs(n_sub - round(n_sub)) > 1e-9:
-            raise ConfigError(f"control_hz={control_hz} must divide the {PHYSICS_HZ:.0f} Hz physics rate")
+        if planner is not None and not callable(getattr(planner, "plan", None)):
+            raise ConfigError(f"planner must have a plan(context) method, got {type(planner).__name__}")
         self.perception_mode = perception
         self.action_mode = action_mode
         self.render_mode = render_mode
@@ -251,41 +265,33 @@ class SoleDeburrEnv(gym.Env):
         self.workpiece_config = workpiece_config or WorkpieceConfig()
         self.max_residual = math.radians(max_residual_deg)
         self.max_offset = max_offset_mm * 1e-3
-        self.dt = 1.0 / control_hz
-        self.n_substeps = int(round(n_sub))
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
-        base = planner_config or PlannerConfig()
         self.scene = Scene()
         self.model, self.data = self.scene.model, self.scene.data
-        self.planner_config = replace(base, dt=self.dt, cutting_speed_mm_s=cutting_speed_mm_s,
-                                      yaw_window_rad=base.yaw_window_rad or self._yaw_window())
+        self.planner_config = _planner_config(planner_config, self.model)
+        #: Control period [s] (``planner_config.dt``).
+        self.dt = self.planner_config.dt
         self.cutting_config = cutting_config or CuttingConfig()
-        if abs(self.model.opt.timestep - 1.0 / PHYSICS_HZ) > 1e-12:
-            raise ConfigError(f"the cell model's timestep is {self.model.opt.timestep}, expected {1 / PHYSICS_HZ}")
-        self.ik = IKController(self.model, ik_config)
-        self._kp = self.model.actuator_gainprm[:, 0].copy()
-        self._kv = -self.model.actuator_biasprm[:, 2].copy()
-        self._tcp_site = self.model.site("tcp").id
-        if planner is None:
-            planner = OraclePlanner() if perception == "oracle" else PipelinePlanner()
-        elif not callable(getattr(planner, "plan", None)):
-            raise ConfigError(f"planner must have a plan(context) method, got {type(planner).__name__}")
-        self.planner = planner
+        self.driver = ArmDriver(self.model, self.data, self.dt, ik_config)
+        self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
 
         n_act = 3 if action_mode == "orientation" else 4
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        state = gym.spaces.Box(-np.inf, np.inf, (26 + n_act,), np.float32)
+        self._state_obs = StateObservation(with_offset=n_act == 4)
+        #: Name -> slice of the state vector (see the Observation Space table).
+        self.observation_structure = self._state_obs.structure
         self.image_obs, self.image_size = image_obs, tuple(image_size)
         if image_obs is None:
-            self.observation_space = state
+            self.observation_space = self._state_obs.space
         else:
             w, h = self.image_size
             self.observation_space = gym.spaces.Dict(
-                {"state": state, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
-        self._obs = np.zeros(26 + n_act, np.float32)
+                {"state": self._state_obs.space, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
         self._quat = np.zeros(4)
-        self.path: Path | None = None
+        self.path: ToolPath | None = None
         self.workpiece: Workpiece | None = None
+        self._truth: StageMasks | None = None
+        self._perception: StageMasks | None = None
 
     # -- episode set-up -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -305,94 +311,60 @@ class SoleDeburrEnv(gym.Env):
         if isinstance(fixed_light, str):
             fixed_light = Lighting(fixed_light)  # type: ignore[arg-type]
         wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
-        layout = sc.config.layout
-        placement = sample_placement(wp, rng, centre=layout.plate_centre, plate_z=sc.plate_z,
-                                     intrinsics=sc.config.intrinsics, T_world_cam=sc.T_world_cam_home)
-        lighting = fixed_light or Lighting(str(rng.choice(list(LEVEL_GAIN))), float(rng.uniform(0.85, 1.2)))
-        sc.set_lighting(lighting)
-        sc.set_background(str(rng.choice(BACKGROUNDS)))
-        sc.set_workpiece(wp, placement)
+        draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout,
+                         intrinsics=sc.config.intrinsics, lighting=fixed_light)
+        show_cell(sc, draw)
         sc.reset_robot()
-        self.workpiece, self.placement, self.episode_seed = wp, placement, episode_seed
-        self._T_world_sole = sc.T_world_sole
-        for name in ("truth", "perception"):
-            self.__dict__.pop(name, None)
+        self.workpiece, self.placement, self.episode_seed = wp, draw.placement, episode_seed
+        self._T_world_sole = T = sc.T_world_sole
+        self._truth = self._perception = None
 
         self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
         self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
-        ring_outer = layout.clamp_major_radius + layout.clamp_minor_radius
+        layout = sc.config.layout
         centres = sc.clamp_centres_mm * 1e-3
-        T = self._T_world_sole
         self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
-                                             ring_outer)
-        T_tcp = self._tcp_pose()
+                                             layout.clamp_major_radius + layout.clamp_minor_radius)
+        T_tcp = self.driver.tcp_pose()
         context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
                                   self.planner_config, rng)
         result = self.planner.plan(context)
         self.path = path = result.path
-        if result.perception is not None:
-            self.__dict__["perception"] = result.perception
+        self._perception = result.perception
         self.home_image = result.home_image
         # Residuals act in the burr frame: keep each target relative to its frame.
-        F_inv = np.linalg.inv(path.T_base_burr)
-        self._T_burr_tcp = F_inv @ path.T_base_tcp
-        self._curvature = self._path_curvature(path)
+        self._T_burr_tcp = np.linalg.inv(path.T_base_burr) @ path.T_base_tcp
+        self._curvature = path_curvature(path)
         self.cutting = CuttingModel(wp, self.cutting_config)
         self._slab_top = (wp.parting_z_mm + 0.5 * max((b.thickness_mm for b in wp.burrs), default=0.0) + 1.0) * 1e-3
         start = self.cutting.scores()
         self._scored_mm2 = start.scored_burr_mm2
         self._removed_mm2, self._gouge_mm2 = start.removed_mm2, start.gouge_mm2
         self._k = 0
-        self._q_prev = self.data.qpos[:6].copy()
         self._action = np.zeros(self.action_space.shape, np.float64)
         self._target = T_tcp
         self._err_mm: list[float] = []
         self._err_deg: list[float] = []
-        self._failure = ""
-        self._warnings0 = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        self.driver.reset()
         self.reset_seconds = perf_counter() - t0
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds}
         return self._full_observation(self._observation()), info
 
-    @cached_property
-    def truth(self) -> EpisodeMasks:
-        """The home view's masks from the simulator (computed on first access)."""
-        sc, wp = self.scene, self.workpiece
-        centres = sc.clamp_centres_mm if sc.clamps_visible else None
-        t = image_truth(wp, self._T_world_sole, sc.T_world_cam_home, sc.config.intrinsics,
-                        clamp_centres_mm=centres, layout=sc.config.layout)
-        return EpisodeMasks(t.visible_sole, t.sole, t.nominal, t.burrs, 1.0)
+    @property
+    def truth(self) -> StageMasks:
+        """The home view's masks from the simulator (computed on first access in each episode)."""
+        if self._truth is None:
+            sc = self.scene
+            centres = sc.clamp_centres_mm if sc.clamps_visible else None
+            t = image_truth(self.workpiece, self._T_world_sole, sc.T_world_cam_home, sc.config.intrinsics,
+                            clamp_centres_mm=centres, layout=sc.config.layout)
+            self._truth = StageMasks(t.visible_sole, t.clamps, t.sole, t.nominal, t.burrs, 1.0)
+        return self._truth
 
-    @cached_property
-    def perception(self) -> EpisodeMasks:
-        """What the perception stages produced; in ``"oracle"`` mode, the truth."""
-        return self.truth
-
-    @staticmethod
-    def _path_curvature(path: Path) -> NDArray[np.float64]:
-        """Signed curvature [1/m] at each sample, positive where the clockwise path turns right (convex)."""
-        kappa = np.zeros(len(path))
-        if len(path) > 1:
-            t = path.T_base_burr[:, :2, 0]
-            turn = t[:-1, 0] * t[1:, 1] - t[:-1, 1] * t[1:, 0]
-            ds = np.linalg.norm(np.diff(path.T_base_burr[:, :2, 3], axis=0), axis=1)
-            kappa[:-1] = np.where(ds > 1e-6, -turn / np.maximum(ds, 1e-6), 0.0)
-        return kappa
-
-    def _yaw_window(self, margin: float = 0.6) -> tuple[float, float]:
-        """Tool yaw range [rad] from home that joint 6 can follow: with the tool pointing down, J6 turns
-        against the tool's yaw, so its limits and home angle bound the yaw (``margin`` for the other joints)."""
-        m = self.model
-        j6 = m.joint("joint_6").id
-        lo, hi = m.jnt_range[j6]
-        home = m.key("home").qpos[m.jnt_qposadr[j6]]
-        return float(home - hi + margin), float(home - lo - margin)
-
-    def _tcp_pose(self) -> NDArray[np.float64]:
-        T = np.eye(4)
-        T[:3, :3] = self.data.site_xmat[self._tcp_site].reshape(3, 3)
-        T[:3, 3] = self.data.site_xpos[self._tcp_site]
-        return T
+    @property
+    def perception(self) -> StageMasks:
+        """What the planner's perception produced; the truth when it used the truth (``"oracle"``)."""
+        return self.truth if self._perception is None else self._perception
 
     # -- stepping ---------------------------------------------------------------------------
     def _check_action(self, action) -> NDArray[np.float64]:
@@ -413,6 +385,24 @@ class SoleDeburrEnv(gym.Env):
             rel[1, 3] += a[3] * self.max_offset  # along the burr frame's outward normal
         return F @ rel
 
+    def _get_rew(self, delta: CutDelta, a: NDArray[np.float64]) -> tuple[float, dict[str, float]]:
+        """The step's reward and its terms (see Rewards); the reward is their sum."""
+        terms = {"reward_removed": self.reward_scale * delta.removed_mm2,
+                 "reward_gouge": -self.reward_scale * self.gouge_weight * delta.gouge_mm2,
+                 "reward_action": -self.action_cost * float(a @ a)}
+        return terms["reward_removed"] + terms["reward_gouge"] + terms["reward_action"], terms
+
+    def _cut(self, k: int) -> tuple[CutDelta, int]:
+        """Advance the cutting model with the blade's new pose; the delta and the path segment of ``k``."""
+        segment = int(self.path.segment[k]) if len(self.path) else 0
+        if segment not in (CUT, CROSS) and k > 0 and self.path.segment[k - 1] in (CUT, CROSS):
+            self.cutting.lift()
+        tip, heel = self.scene.blade_edge_sole()
+        if min(tip[2], heel[2]) > self._slab_top:
+            self.cutting.lift()  # the whole edge is above every burr slab: nothing to sweep
+            return _NO_CUT, segment
+        return self.cutting.step(tip, heel), segment
+
     def step(self, action):
         if self.path is None:
             raise ConfigError("call reset() before step()")
@@ -420,36 +410,13 @@ class SoleDeburrEnv(gym.Env):
         k = min(self._k, len(self.path) - 1)
         target = self._target_pose(k, a) if len(self.path) else self._target
         info: dict = {"failure": ""}
-        m, d = self.model, self.data
-        try:
-            q_target = self.ik.solve(d.qpos, target, self.dt)[:6]
-        except IKFailure as exc:
-            self._failure = "ik"
-            info["failure_message"] = str(exc)
-            q_target = self._q_prev
-            self.ik.velocity[:] = 0.0
-        # Feed-forwards: gravity (the servo's steady droop) and the damping term's lag at the IK velocity,
-        # since a position servo pushes kp (ctrl - q) - kv qdot.
-        bias = d.qfrc_bias[:6] / self._kp + self._kv / self._kp * self.ik.velocity[:6]
-        for i in range(self.n_substeps):
-            d.ctrl[:6] = self._q_prev + (i + 1) / self.n_substeps * (q_target - self._q_prev) + bias
-            mujoco.mj_step(m, d)
-        self._q_prev = q_target
-        if not np.all(np.isfinite(d.qpos)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._warnings0:
-            self._failure = self._failure or "physics"
-        segment = int(self.path.segment[k]) if len(self.path) else 0
-        cutting_now = segment in (CUT, CROSS)
-        if not cutting_now and k > 0 and self.path.segment[k - 1] in (CUT, CROSS):
-            self.cutting.lift()
-        tip, heel = self.scene.blade_edge_sole()
-        if min(tip[2], heel[2]) > self._slab_top:
-            self.cutting.lift()  # the whole edge is above every burr slab: nothing to sweep
-            delta = _NO_CUT
-        else:
-            delta = self.cutting.step(tip, heel)
+        message = self.driver.step(target)
+        if message:
+            info["failure_message"] = message
+        delta, segment = self._cut(k)
         self._removed_mm2 += delta.removed_mm2
         self._gouge_mm2 += delta.gouge_mm2
-        T_now = self._tcp_pose()
+        T_now = self.driver.tcp_pose()
         e_pos = (target[:3, 3] - T_now[:3, 3]) * 1e3
         e_rot = _rotvec(T_now[:3, :3].T @ target[:3, :3], self._quat)
         if segment == CUT:
@@ -458,15 +425,13 @@ class SoleDeburrEnv(gym.Env):
         self._action = a
         self._target = target
         self._k += 1
-        r_removed = self.reward_scale * delta.removed_mm2
-        r_gouge = -self.reward_scale * self.gouge_weight * delta.gouge_mm2
-        r_action = -self.action_cost * float(a @ a)
-        reward = r_removed + r_gouge + r_action
-        info.update({"reward_removed": r_removed, "reward_gouge": r_gouge, "reward_action": r_action,
-                     "removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
+        reward, terms = self._get_rew(delta, a)
+        info.update(terms)
+        info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
                      "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos))})
-        terminated = self._k >= len(self.path) and not self._failure
-        truncated = bool(self._failure)
+        failure = self.driver.failure
+        terminated = self._k >= len(self.path) and not failure
+        truncated = bool(failure)
         if terminated or truncated:
             info.update(self.episode_scores())
         obs = self._full_observation(self._observation(e_pos, e_rot, delta.cutting))
@@ -486,79 +451,21 @@ class SoleDeburrEnv(gym.Env):
         return {"state": state, "image": img}
 
     def _observation(self, e_pos=None, e_rot=None, cutting: bool = False) -> NDArray[np.float32]:
-        o = self._obs
-        o[:] = 0.0
         path = self.path
-        if len(path) == 0:
-            o[25] = 1.0
-            return o.copy()
-        T_now = self._tcp_pose()
-        R_T = T_now[:3, :3].T
         k = min(self._k, len(path) - 1)
-        idx = np.minimum(k + np.array(LOOKAHEAD) - 1, len(path) - 1)
-        rel = (path.T_base_tcp[idx, :3, 3] - T_now[:3, 3]) @ R_T.T
-        o[0:12] = (rel * 100.0).ravel()
-        if e_pos is not None:
-            o[12:15] = R_T @ e_pos
-            o[15:18] = e_rot
-        o[18:21] = R_T @ path.T_base_burr[k, :3, 1]
-        o[21] = self._curvature[k] * 0.01
-        o[22:25] = self._action[:3]
-        o[25] = self._k / len(path)
-        o[26] = float(cutting)
-        o[27] = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
-        o[28] = self._gouge_mm2 * 0.01
-        if len(self._action) == 4:
-            o[29] = self._action[3]
-        return o.copy()
-
-    def path_errors_mm(self) -> NDArray[np.float64]:
-        """In-plane distance [mm] to the true outline of each planned cut point that lies along a true burr root."""
-        pts = self.path.cut_points_m
-        if len(pts) == 0 or not self.workpiece.burrs:
-            return np.zeros(0)
-        T = self._T_world_sole
-        sole_mm = ((pts - T[:3, 3]) @ T[:3, :3])[:, :2] * 1e3
-        dense = resample_closed(self.workpiece.nominal_mm, 20_000)
-        d, i = cKDTree(dense).query(sole_mm)
-        perimeter = float(arclength_mm(self.workpiece.nominal_mm)[-1])
-        s = i * perimeter / len(dense)
-        on_root = np.zeros(len(s), bool)
-        for b in self.workpiece.burrs:
-            on_root |= np.mod(s - b.s0_mm, perimeter) <= b.s1_mm - b.s0_mm
-        return d[on_root]
-
-    def clamp_free_burrs(self) -> NDArray[np.bool_]:
-        """``(n_burrs,)``: burrs whose whole root lies outside every clamp's keep-out circle (truth)."""
-        from deburr_env.geometry.burrs import points_on_outline
-
-        wp, T = self.workpiece, self._T_world_sole
-        free = np.ones(len(wp.burrs), bool)
-        for k, b in enumerate(wp.burrs):
-            p, _ = points_on_outline(wp.nominal_mm, np.linspace(b.s0_mm, b.s1_mm, 50))
-            xy = (np.c_[p * 1e-3, np.zeros(len(p))] @ T[:3, :3].T + T[:3, 3])[:, :2]
-            for x, y, r in self._true_keep_out:
-                free[k] &= bool(np.all(np.hypot(xy[:, 0] - x, xy[:, 1] - y) > r))
-        return free
+        removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
+        progress = self._k / len(path) if len(path) else 1.0
+        return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
+                                     float(self._curvature[k]) if len(path) else 0.0, self._action, removed,
+                                     self._gouge_mm2, e_pos, e_rot, cutting)
 
     def episode_scores(self) -> dict:
-        """End-of-episode scores (see the class docstring)."""
-        sc = self.cutting.scores()
-        pe = self.path_errors_mm()
-        free = self.clamp_free_burrs()
-        free_mm2 = float(sc.per_burr_mm2[free].sum())
-        return {
-            "removed_burr_fraction": sc.removed_fraction, "removed_burr_mm2": sc.removed_mm2,
-            "burr_mm2": sc.scored_burr_mm2, "gouge_mm2": sc.gouge_mm2,
-            "clamp_free_burr_mm2": free_mm2,
-            "removed_clamp_free_fraction": float(sc.per_burr_removed_mm2[free].sum() / free_mm2) if free_mm2 else 1.0,
-            "path_error_mm": float(pe.mean()) if len(pe) else 0.0,
-            "path_error_max_mm": float(pe.max()) if len(pe) else 0.0,
-            "tracking_error_mm": float(np.mean(self._err_mm)) if self._err_mm else 0.0,
-            "tracking_error_max_mm": float(np.max(self._err_mm)) if self._err_mm else 0.0,
-            "tracking_error_deg": float(np.mean(self._err_deg)) if self._err_deg else 0.0,
-            "poa": self.perception.poa, "failure": self._failure, "episode_seed": self.episode_seed,
-        }
+        """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`), the POA and the failure."""
+        scores = episode_scores(self.cutting.scores(), self.workpiece, self._T_world_sole, self._true_keep_out,
+                                self.path.cut_points_m, self._err_mm, self._err_deg)
+        scores.update({"poa": self.perception.poa, "failure": self.driver.failure,
+                       "episode_seed": self.episode_seed})
+        return scores
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -1,4 +1,4 @@
-"""Burr local frames and the demonstrated tool orientation (thesis §6.2, eq. 6.4).
+"""Burr local frames (thesis §6.2): the frame the tool orientation T' is expressed in.
 
 The burr frame at an outline point has columns [tangent, normal, z]: normal
 out of the sole, z up, so for a counter-clockwise outline the tangent runs
@@ -12,16 +12,7 @@ from deburr_env.geometry.burrs import points_on_outline
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["R_FINAL", "burr_frames_sole"]
-
-# TCP orientation in the burr frame learned from the demonstrations, as printed
-# (3 decimals), then projected on SO(3). Intrinsic Euler XYZ: (178.72, -9.60,
-# -178.78) deg, the thesis' "[178.70 - 9.61 - 178.77]" read with minus signs.
-_R_PRINTED = np.array([[-0.986, 0.021, -0.167], [0.025, 0.999, -0.022], [0.166, -0.026, -0.986]])
-_u, _, _vt = np.linalg.svd(_R_PRINTED)
-#: Expert TCP orientation in the burr frame (nearest rotation to the thesis' printed matrix).
-R_FINAL: NDArray[np.float64] = _u @ _vt
-del _u, _vt
+__all__ = ["burr_frames_sole"]
 
 
 def burr_frames_sole(outline_mm: NDArray[np.float64], s_mm: NDArray[np.float64], z_mm: float) -> NDArray:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from deburr_env.exceptions import OutlineError
 from deburr_env.geometry.polygon import outward_normals, polygon_area_mm2
 
 import mapbox_earcut
@@ -68,7 +69,7 @@ def prism_mesh(ring_mm: NDArray[np.float64], z0_mm: float, z1_mm: float) -> Pris
     k = len(ring)
     caps = mapbox_earcut.triangulate_float64(ring, np.array([k], dtype=np.uint32)).reshape(-1, 3)
     if len(caps) != k - 2:
-        raise ValueError(f"ring of {k} vertices triangulated into {len(caps)} triangles; is it simple?")
+        raise OutlineError(f"ring of {k} vertices triangulated into {len(caps)} triangles; is it simple?")
     a, b, c = ring[caps[:, 0]], ring[caps[:, 1]], ring[caps[:, 2]]
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     caps = np.where((cross < 0)[:, None], caps[:, ::-1], caps)

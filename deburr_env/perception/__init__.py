@@ -5,7 +5,7 @@ Each stage works on its own: an RGB home image or masks in, masks out.
 
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, BurrRegion, identify_burrs
 from deburr_env.perception.match import MatchConfig, MatchResult, fit_nominal_template, overlap_poa
-from deburr_env.perception.pipeline import PerceptionPipeline, PerceptionResult
+from deburr_env.perception.pipeline import PerceptionPipeline, PerceptionResult, StageMasks
 from deburr_env.perception.reconstruct import Reconstructor
 from deburr_env.perception.segment import (
     AdaptiveThresholdSegmenter,
@@ -33,6 +33,7 @@ __all__ = [
     "SegmentResult",
     "Segmenter",
     "SimilarityPose",
+    "StageMasks",
     "Template",
     "fit_nominal_template",
     "identify_burrs",

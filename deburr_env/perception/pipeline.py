@@ -14,24 +14,23 @@ from deburr_env.perception.template import Template
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["PerceptionPipeline", "PerceptionResult"]
+__all__ = ["PerceptionPipeline", "PerceptionResult", "StageMasks"]
 
 
 @dataclass(frozen=True)
-class PerceptionResult:
-    """What each stage produced (all masks ``(H, W)`` bool).
+class StageMasks:
+    """The masks of one home view, stage by stage (all ``(H, W)`` bool), and the fit's POA.
+
+    The same type holds what perception produced and what the simulator knows
+    (``SoleDeburrEnv.perception`` and ``SoleDeburrEnv.truth``).
 
     Attributes:
-        sole_mask: Segmented sole with burrs, as seen (clamps hide parts).
-        clamps_mask: Segmented clamps.
-        reconstructed_mask: The sole with its occlusions filled.
-        nominal_mask: The fitted nominal silhouette.
-        burr_mask: The identified burrs.
-        poa: Percentage of overlapping area of the fit, in [0, 1].
-        side: Sole side from the classifier.
-        match: The fitted template (None for the oracle).
-        detection: The identified burrs (None for the oracle).
-        seconds: Wall time per stage [s].
+        sole_mask: The sole with burrs as seen (clamps hide parts).
+        clamps_mask: The clamps.
+        reconstructed_mask: The sole with burrs, occlusions filled.
+        nominal_mask: The nominal (fitted, or true) silhouette.
+        burr_mask: The burrs.
+        poa: POA of the nominal inside the reconstructed mask, in [0, 1] (1 for the truth).
     """
 
     sole_mask: NDArray[np.bool_]
@@ -40,7 +39,20 @@ class PerceptionResult:
     nominal_mask: NDArray[np.bool_]
     burr_mask: NDArray[np.bool_]
     poa: float
-    side: str
+
+
+@dataclass(frozen=True)
+class PerceptionResult(StageMasks):
+    """What each stage produced: the :class:`StageMasks` and the stages' own results.
+
+    Attributes:
+        side: Sole side from the classifier.
+        match: The fitted template.
+        detection: The identified burrs.
+        seconds: Wall time per stage [s].
+    """
+
+    side: str = ""
     match: MatchResult | None = None
     detection: BurrDetection | None = None
     seconds: dict | None = None

@@ -15,8 +15,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
+from deburr_env.exceptions import ConfigError, InputError
 from deburr_env.perception.models.unet import UNet
-from deburr_env.perception.weights import load_weights
+from deburr_env.perception.weights import load_weights, shipped_weights
 
 import cv2
 import numpy as np
@@ -54,7 +55,7 @@ class Reconstructor:
 
     Args:
         variant: ``"aware"`` (default) or ``"thesis"``.
-        weights: Generator weights; defaults to ``reconstruct_<variant>.safetensors``.
+        weights: Generator weights; None: the shipped ``reconstruct_<variant>.safetensors``.
         occluder_dilation_px: Growth of the occluder mask before use (aware only); 0 measured best,
             since the segmented clamps, upsampled from 160x120, already cover the rings.
     """
@@ -62,10 +63,10 @@ class Reconstructor:
     def __init__(self, variant: Variant = "aware", weights: str | Path | None = None,
                  occluder_dilation_px: int = 0) -> None:
         if variant not in ("aware", "thesis"):
-            raise ValueError(f"variant must be 'aware' or 'thesis', got {variant!r}")
+            raise ConfigError(f"variant must be 'aware' or 'thesis', got {variant!r}")
         self.variant = variant
         self.net = UNet(2 if variant == "aware" else 1, 1, GENERATOR_WIDTHS, dropout=0.5)
-        self.manifest = load_weights(self.net, weights or f"reconstruct_{variant}.safetensors")
+        self.manifest = load_weights(self.net, weights or shipped_weights(f"reconstruct_{variant}.safetensors"))
         self.net.eval()
         self.dilation = occluder_dilation_px
 
@@ -81,11 +82,11 @@ class Reconstructor:
         """The un-occluded sole mask ``(480, 640)`` bool from the visible one (and the occluders)."""
         visible = np.asarray(visible, dtype=bool)
         if visible.shape != (480, 640):
-            raise ValueError(f"expected a (480, 640) mask, got {visible.shape}")
+            raise InputError(f"expected a (480, 640) mask, got {visible.shape}")
         occ = None
         if self.variant == "aware":
             if occluder is None:
-                raise ValueError("the aware variant needs the occluder mask (e.g. the segmented clamps)")
+                raise InputError("the aware variant needs the occluder mask (e.g. the segmented clamps)")
             occ = np.asarray(occluder, dtype=bool)
             if self.dilation:
                 k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * self.dilation + 1,) * 2)

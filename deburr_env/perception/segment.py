@@ -11,8 +11,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
+from deburr_env.exceptions import InputError
 from deburr_env.perception.models.unet import UNet
-from deburr_env.perception.weights import load_weights
+from deburr_env.perception.weights import load_weights, shipped_weights
 
 import cv2
 import numpy as np
@@ -65,12 +66,12 @@ class Segmenter(Protocol):
 
 
 def check_image(rgb: NDArray) -> NDArray[np.uint8]:
-    """Validate a home image: ``(480, 640, 3)`` uint8 RGB; raise ValueError naming the fix otherwise."""
+    """Validate a home image: ``(480, 640, 3)`` uint8 RGB; raise InputError naming the fix otherwise."""
     arr = np.asarray(rgb)
     if arr.shape != IMAGE_SHAPE:
-        raise ValueError(f"expected an RGB image of shape {IMAGE_SHAPE}, got {arr.shape}; resize to 640x480")
+        raise InputError(f"expected an RGB image of shape {IMAGE_SHAPE}, got {arr.shape}; resize to 640x480")
     if arr.dtype != np.uint8:
-        raise ValueError(f"expected dtype uint8 (0-255), got {arr.dtype}")
+        raise InputError(f"expected dtype uint8 (0-255), got {arr.dtype}")
     return arr
 
 
@@ -192,18 +193,18 @@ class LearnedSegmenter:
     """U-Net at 160x120 (background / sole / clamp), edge found at 640x480, side from the mask shape.
 
     Args:
-        weights: Segmenter weights (safetensors; relative names resolve in ``assets/weights``).
-        side_weights: Side classifier weights.
+        weights: Segmenter weights (safetensors with its manifest); None: the shipped ones.
+        side_weights: Side classifier weights; None: the shipped ones.
         min_area_px: Smaller pieces of the mask are dropped (noise).
     """
 
-    def __init__(self, weights: str | Path = "segmenter.safetensors",
-                 side_weights: str | Path = "side_classifier.safetensors", min_area_px: int = 20) -> None:
+    def __init__(self, weights: str | Path | None = None, side_weights: str | Path | None = None,
+                 min_area_px: int = 20) -> None:
         self.net = UNet(3, 3, SEGMENTER_WIDTHS)
-        self.manifest = load_weights(self.net, weights)
+        self.manifest = load_weights(self.net, weights or shipped_weights("segmenter.safetensors"))
         self.net.eval()
         self.side_net = SideClassifier()
-        self.side_manifest = load_weights(self.side_net, side_weights)
+        self.side_manifest = load_weights(self.side_net, side_weights or shipped_weights("side_classifier.safetensors"))
         self.side_net.eval()
         self.min_area_px = min_area_px
 

@@ -16,7 +16,12 @@ from deburr_env.paths import WEIGHTS_DIR
 import torch
 from safetensors.torch import load_file, save_file
 
-__all__ = ["load_weights", "manifest_path", "save_weights"]
+__all__ = ["load_weights", "manifest_path", "save_weights", "shipped_weights"]
+
+
+def shipped_weights(name: str) -> Path:
+    """The shipped weights file ``name`` (e.g. ``"segmenter.safetensors"``) in the package's assets."""
+    return WEIGHTS_DIR / name
 
 
 def manifest_path(path: Path) -> Path:
@@ -40,15 +45,16 @@ def save_weights(path: Path, module: torch.nn.Module, manifest: dict) -> Path:
 
 
 def load_weights(module: torch.nn.Module, path: Path | str) -> dict:
-    """Load ``path`` (relative names resolve in ``assets/weights``) into ``module``; return the manifest.
+    """Load ``path`` into ``module``; return the manifest.
+
+    ``path`` is taken as given (a relative path from the working directory);
+    the shipped files are :func:`shipped_weights`, which the stages use by default.
 
     Raises :class:`WeightsError` when the file or its manifest is missing, the
     checksum does not match (a corrupt or replaced file), or the tensors do
     not fit the network.
     """
     path = Path(path)
-    if not path.is_absolute() and not path.exists():
-        path = WEIGHTS_DIR / path
     mpath = manifest_path(path)
     if not path.is_file():
         raise WeightsError(f"weights file {path} not found; train it (see its manifest's command) or restore it")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from deburr_env.planning.path import TRANSIT
+from deburr_env.planning.toolpath import TRANSIT
 
 import mujoco
 import numpy as np

@@ -1,4 +1,4 @@
-"""Planners: from what the cell knows at reset to a :class:`~deburr_env.planning.path.Path`.
+"""Planners: from what the cell knows at reset to a :class:`~deburr_env.planning.toolpath.ToolPath`.
 
 A planner gets a :class:`PlanningContext` (the scene and its calibration, the
 sole's CAD data, the tool's start pose, the planner settings) and returns a
@@ -18,9 +18,9 @@ from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 from deburr_env.geometry.workpiece import Workpiece
-from deburr_env.planning.path import Path
-from deburr_env.planning.planner import PlannerConfig, plan_clockwise_path
+from deburr_env.planning.clockwise import PlannerConfig, plan_clockwise_path
 from deburr_env.planning.targets import keep_out_from_mask, targets_from_detection, targets_from_workpiece
+from deburr_env.planning.toolpath import ToolPath
 from deburr_env.sim.camera import depth_ratio
 from deburr_env.sim.scene import Scene
 
@@ -70,7 +70,7 @@ class PlanResult:
         home_image: The home image it looked at, if any.
     """
 
-    path: Path
+    path: ToolPath
     perception: Any = None
     home_image: NDArray[np.uint8] | None = None
 

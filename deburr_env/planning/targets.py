@@ -5,7 +5,7 @@ from __future__ import annotations
 from deburr_env.geometry.burrs import arclength_mm
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.perception.burr_regions import BurrDetection
-from deburr_env.planning.planner import CutTargets
+from deburr_env.planning.clockwise import CutTargets
 from deburr_env.sim.camera import CameraIntrinsics, backproject_to_plane
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Material-removal model: a straight blade edge cuts burr slabs; separated burr falls off (DESIGN.md §3).
+"""Material-removal model: a straight blade edge cuts burr slabs; separated burr falls off (docs/design.md §4).
 
 Material lives in *outline coordinates*. Column c is the normal line of the
 nominal outline at arclength s_c (spacing ``res_mm``); a point on it is
@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from deburr_env.exceptions import ConfigError
+from deburr_env.exceptions import ConfigError, InputError
 from deburr_env.geometry.burrs import BURR_CHUNKS, arclength_mm, points_on_outline
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.sim import cutting_kernels as kern
@@ -276,7 +276,7 @@ class CuttingModel:
         """
         edge = np.array([tip_sole, heel_sole], dtype=np.float64) * 1e3
         if edge.shape != (2, 3) or not np.all(np.isfinite(edge)):
-            raise ValueError(f"blade tip and heel must be finite 3-vectors in metres, got {edge.tolist()}")
+            raise InputError(f"blade tip and heel must be finite 3-vectors in metres, got {edge.tolist()}")
         prev, self._prev_edge = self._prev_edge, edge
         if prev is None:
             return CutDelta(0.0, 0.0, False)

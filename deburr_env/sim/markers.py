@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from deburr_env.exceptions import DeburrError
 from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, project_points
 from deburr_env.sim.cell import build_cell_spec
 
@@ -38,6 +39,6 @@ def projection_errors_px(pts_world: NDArray[np.float64] = MARKER_POINTS, radius:
     uv = project_points(intr, T_world_cam_from_data(model, data, "wrist_cam"), pts_world)
     labels, n = ndimage.label(weight > 5)
     if n != len(pts_world):
-        raise RuntimeError(f"expected {len(pts_world)} markers in the image, found {n}")
+        raise DeburrError(f"expected {len(pts_world)} markers in the image, found {n}")
     centres = np.array(ndimage.center_of_mass(weight, labels, range(1, n + 1)))[:, ::-1] + 0.5
     return np.array([np.linalg.norm(centres - c, axis=1).min() for c in uv])

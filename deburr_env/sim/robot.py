@@ -5,7 +5,7 @@ joint origins and joint rotations,
 
 .. math:: T_{base,flange}(q) = \\prod_{i=1}^{6} T_{origin,i} \\, R_z(q_i),
 
-with exact pi/2 and d1 = 0.1555 m (``shared/research/a0509_facts.md``, section 1).
+with exact pi/2 and d1 = 0.1555 m (``docs/a0509_kinematics.md``, joint table).
 """
 
 from __future__ import annotations

@@ -183,8 +183,13 @@ class Scene:
         m.geom_quat[geom_id] = (1.0, 0.0, 0.0, 0.0)
         self._dirty_meshes.add(int(mesh_id))
 
-    def set_workpiece(self, workpiece: Workpiece, placement: Placement) -> None:
-        """Bring a new sole into the scene at ``placement`` (in place; the renderer is kept)."""
+    def set_workpiece(self, workpiece: Workpiece, placement: Placement,
+                      clamp_centres: NDArray[np.float64] | None = None) -> None:
+        """Bring a new sole into the scene at ``placement`` (in place; the renderer is kept).
+
+        ``clamp_centres`` ``(4, 2)`` [mm, sole frame] places the ring clamps; None places them
+        with :func:`clamp_centres_mm`.
+        """
         m = self.model
         self._write_mesh(m.geom_dataid[self._sole_geom], self._sole_geom,
                          prism_mesh(workpiece.nominal_mm, 0.0, workpiece.thickness_mm))
@@ -200,7 +205,9 @@ class Scene:
                 self._write_mesh(m.geom_dataid[g], g, pm)
             m.geom_group[geoms] = _VISIBLE_GROUP
         #: ``(4, 2)`` clamp centres of the current workpiece in its sole frame [mm].
-        self.clamp_centres_mm = clamp_centres_mm(workpiece, self.config.layout.clamp_outset * 1e3)
+        if clamp_centres is None:
+            clamp_centres = clamp_centres_mm(workpiece, self.config.layout.clamp_outset * 1e3)
+        self.clamp_centres_mm = np.asarray(clamp_centres, dtype=np.float64).reshape(4, 2)
         centres = self.clamp_centres_mm * 1e-3
         for body, c in zip(self._clamp_bodies, centres):
             m.body_pos[body] = (c[0], c[1], workpiece.thickness_mm * 1e-3)

@@ -17,31 +17,18 @@ import time
 from pathlib import Path
 
 import deburr_env  # noqa: F401  (MUJOCO_GL before mujoco)
-from deburr_env.geometry.frames import R_FINAL, burr_frames_sole
 from deburr_env.geometry.workpiece import Workpiece, make_workpiece
+from deburr_env.planning.orientation import R_FINAL
 from deburr_env.sim.cutting import CuttingConfig, CuttingModel, CuttingScores
+from deburr_env.sim.expert import STEP_MM, expert_burr_frames, expert_edges
 
 import mujoco
 import numpy as np
 
-STEP_MM = 0.2
-EDGE_MM = 10.0  # tip -> heel, as in assets/deburr_blade
-
-
-def stroke_s_mm(wp: Workpiece, burr_index: int) -> np.ndarray:
-    """Arclengths of a clockwise stroke over one burr (s decreases: the outline runs counter-clockwise)."""
-    b = wp.burrs[burr_index]
-    return np.arange(b.s1_mm + 3.0, b.s0_mm - 3.0, -STEP_MM)
-
-
-def expert_edges(wp: Workpiece, burr_index: int) -> np.ndarray:
-    """Blade (tip, heel) in the sole frame [m], ``(S, 2, 3)``, along one burr's root with R_final."""
-    s = stroke_s_mm(wp, burr_index)
-    T = burr_frames_sole(wp.nominal_mm, s, wp.parting_z_mm)
-    R_tcp = T[:, :3, :3] @ R_FINAL
-    tip = T[:, :3, 3]
-    heel = tip - EDGE_MM * 1e-3 * R_tcp[:, :, 0]
-    return np.stack([tip, heel], axis=1)
+#: Speed of the expert strokes [m/s]: 0.2 mm a step at 100 Hz.
+SPEED_M_S = 0.020
+#: Time the arm gets to settle over and onto each stroke's start [s].
+SETTLE_S = 1.5
 
 
 def run_strokes(wp: Workpiece, config: CuttingConfig, times: list[float] | None = None) -> CuttingScores:
@@ -58,56 +45,59 @@ def run_strokes(wp: Workpiece, config: CuttingConfig, times: list[float] | None 
 
 
 def partly_cut_figure(path: Path, seed: int = 0, n_burrs: int = 2) -> dict[str, float]:
-    """Drive the arm with mink along the first ``n_burrs`` burrs, then render; returns tracking errors."""
-    from deburr_env.sim.placement import sample_placement
-    from deburr_env.sim.robot import JOINT_NAMES
+    """Drive the arm (mink IK, servos, physics) along the first ``n_burrs`` burrs, then render.
+
+    Returns the TCP tracking errors over the strokes and the scores so far.
+    """
+    from deburr_env.control.arm_driver import ArmDriver
+    from deburr_env.sim.episode import draw_cell, show_cell
     from deburr_env.sim.scene import Scene
 
-    import mink
     from PIL import Image
 
     scene = Scene()
     wp = make_workpiece(seed)
-    pl = sample_placement(wp, np.random.default_rng([seed, 1]), centre=scene.config.layout.plate_centre,
-                          plate_z=scene.plate_z, intrinsics=scene.config.intrinsics,
-                          T_world_cam=scene.T_world_cam_home)
-    scene.set_workpiece(wp, pl)
+    draw = draw_cell(wp, np.random.default_rng([seed, 1]), T_world_cam=scene.T_world_cam_home,
+                     lighting=scene.lighting)
+    show_cell(scene, draw)
+    scene.set_background("aluminium")
     model, data = scene.model, scene.data
     # Burrs in red for the picture, so that what was cut off shows.
     model.geom_matid[scene.burr_chunk_geoms] = -1
     model.geom_rgba[scene.burr_chunk_geoms] = (0.75, 0.12, 0.1, 1.0)
+    scene.reset_robot()
+    control_dt = STEP_MM * 1e-3 / SPEED_M_S
+    driver = ArmDriver(model, data, control_dt)
     cutting = CuttingModel(wp)
-    config = mink.Configuration(model)
-    config.update(data.qpos)
-    tcp = mink.FrameTask("tcp", "site", position_cost=1.0, orientation_cost=1.0, lm_damping=1e-6)
-    posture = mink.PostureTask(model, cost=1e-3)
-    posture.set_target(data.qpos.copy())
-    vmax = {name: v for name, v in zip(JOINT_NAMES, [np.pi] * 3 + [2 * np.pi] * 3)}
-    limits = [mink.ConfigurationLimit(model, min_distance_from_limits=0.02), mink.VelocityLimit(model, vmax)]
     T_ws = scene.T_world_sole
     errors_mm, errors_deg, overview = [], [], None
     for k in range(min(n_burrs, len(wp.burrs))):
-        T_sb = burr_frames_sole(wp.nominal_mm, stroke_s_mm(wp, k), wp.parting_z_mm)
+        targets = T_ws @ expert_burr_frames(wp, k)
+        targets[:, :3, :3] = targets[:, :3, :3] @ R_FINAL
+        lifted = targets[0].copy()
+        lifted[2, 3] += 0.03
+        for _ in range(int(SETTLE_S / control_dt)):  # over the stroke's start, then down onto it
+            driver.step(lifted)
+        for _ in range(int(SETTLE_S / control_dt)):
+            driver.step(targets[0])
         cutting.lift()
-        for i, T in enumerate(T_sb):
-            target = T_ws @ T
-            target[:3, :3] = target[:3, :3] @ R_FINAL
-            tcp.set_target(mink.SE3.from_matrix(target))
-            for _ in range(60 if i == 0 else 8):
-                vel = mink.solve_ik(configuration=config, tasks=[tcp, posture], dt=0.01, solver="daqp",
-                                    limits=limits)
-                config.integrate_inplace(vel, 0.01)
-            data.qpos[:] = config.q
-            mujoco.mj_kinematics(model, data)
-            err = tcp.compute_error(config)
-            errors_mm.append(float(np.linalg.norm(err[:3]) * 1e3))
-            errors_deg.append(float(np.degrees(np.linalg.norm(err[3:]))))
-            tip, heel = scene.blade_edge_sole()
-            cutting.step(tip, heel)
-            if k == n_burrs - 1 and i == len(T_sb) // 2:
+        for i, target in enumerate(targets):
+            driver.step(target)
+            T = driver.tcp_pose()
+            errors_mm.append(float(np.linalg.norm(T[:3, 3] - target[:3, 3]) * 1e3))
+            cos = np.clip((np.trace(T[:3, :3].T @ target[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
+            errors_deg.append(float(np.degrees(np.arccos(cos))))
+            cutting.step(*scene.blade_edge_sole())
+            if k == n_burrs - 1 and i == len(targets) // 2:
                 mujoco.mj_camlight(model, data)
                 scene.hide_burr_chunks(cutting.chunk_removed())
                 overview = scene.render("overview").copy()
+        up = targets[-1].copy()
+        up[2, 3] += 0.03
+        for _ in range(int(SETTLE_S / control_dt)):
+            driver.step(up)
+    if driver.failure:
+        raise RuntimeError(f"the arm failed ({driver.failure}) while drawing the figure")
     scene.hide_burr_chunks(cutting.chunk_removed())
     scene.reset_robot()
     home = scene.render("wrist_cam").copy()

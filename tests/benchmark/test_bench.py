@@ -54,9 +54,10 @@ def test_a_planner_plugs_in_without_editing_the_benchmark():
     if name not in PLANNERS:
         @register_planner(name, "oracle with a vertical tool")
         def _factory(arg=None):
-            from deburr_env.benchmark.registry import R_VERTICAL, _pose
+            from deburr_env.benchmark.registry import R_VERTICAL
+            from deburr_env.planning import pose_from_rotation
 
-            return BenchPlanner(OraclePlanner(T_burr_tcp=_pose(R_VERTICAL)))
+            return BenchPlanner(OraclePlanner(T_burr_tcp=pose_from_rotation(R_VERTICAL)))
 
     row = run_episode(name, suite("smoke")[0])
     assert 0.0 <= row["removed_burr_fraction"] <= 1.0

@@ -7,6 +7,7 @@ import re
 import deburr_env  # noqa: F401
 from deburr_env.envs.sole_deburr import SoleDeburrEnv
 from deburr_env.exceptions import ActionError, ConfigError
+from deburr_env.sim.scoring import path_errors_mm
 
 import gymnasium as gym
 import numpy as np
@@ -105,7 +106,7 @@ def test_pipeline_reset_fills_every_stage():
     inter = (per.reconstructed_mask & truth.reconstructed_mask).sum()
     assert inter / (per.reconstructed_mask | truth.reconstructed_mask).sum() > 0.98
     assert per.poa > 0.98
-    assert u.path_errors_mm().mean() < 1.0
+    assert path_errors_mm(u.path.cut_points_m, u.workpiece, u.scene.T_world_sole).mean() < 1.0
     e.close()
 
 
@@ -116,8 +117,9 @@ def test_bad_actions_and_arguments(env):
     with pytest.raises(ActionError, match="shape"):
         env.step(np.zeros(4, np.float32))
     for bad in ({"perception": "camera"}, {"action_mode": "position"}, {"render_mode": "human"},
-                {"lighting": "dim"}, {"max_residual_deg": -1.0}, {"control_hz": 33.0},
-                {"cutting_speed_mm_s": float("nan")}):
+                {"lighting": "dim"}, {"max_residual_deg": -1.0}, {"planner_config": {"dt": 1 / 33}},
+                {"planner_config": {"cutting_speed_mm_s": float("nan")}}, {"planner_config": {"speed": 1.0}},
+                {"planner_config": {"dt": 0.5}}, {"planner_config": 0.02}):
         with pytest.raises(ConfigError):
             SoleDeburrEnv(**bad)
 

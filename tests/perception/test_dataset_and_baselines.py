@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 from deburr_env.exceptions import WeightsError
-from deburr_env.perception.dataset import SPLIT_SEEDS, load_split, render_sample, write_split
-from deburr_env.perception.evaluate import iou
+from deburr_env.perception.metrics import iou
 from deburr_env.perception.models.unet import PatchDiscriminator, UNet
+from deburr_env.perception.offline.dataset import SPLIT_SEEDS, load_split, render_sample, write_split
 from deburr_env.perception.segment import (
     AdaptiveThresholdSegmenter,
     GlobalThresholdSegmenter,
@@ -51,7 +51,7 @@ def test_split_files_and_coco_annotations(tmp_path, scene):
 def test_classical_baselines_find_the_sole_under_standard_light(scene):
     from deburr_env.sim.lighting import Lighting
 
-    s = render_sample(scene, 3)
+    s = next(s for s in (render_sample(scene, seed) for seed in range(3, 40)) if s.lighting == "standard")
     for seg in (GlobalThresholdSegmenter(110), OtsuSegmenter(), AdaptiveThresholdSegmenter()):
         r = seg.segment(s.rgb)
         assert r.mask.shape == (480, 640)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from deburr_env.perception.dataset import SPLIT_SEEDS, render_sample
-from deburr_env.perception.evaluate import iou
+from deburr_env.perception.metrics import iou
+from deburr_env.perception.offline.dataset import SPLIT_SEEDS, occluded_set, render_sample
 from deburr_env.perception.reconstruct import Reconstructor
 from deburr_env.perception.segment import LearnedSegmenter
-from deburr_env.perception.train_reconstructor import build_set
 
 import numpy as np
 import pytest
@@ -40,7 +39,7 @@ def test_learned_segmenter_on_fresh_images(fresh, segmenter):
 
 
 def test_occlusion_aware_reconstruction_on_synthetic_masks(scene):
-    full, occ = build_set(range(SPLIT_SEEDS["test"] + 60_000, SPLIT_SEEDS["test"] + 60_006), scene.T_world_cam_home)
+    full, occ = occluded_set(range(SPLIT_SEEDS["test"] + 60_000, SPLIT_SEEDS["test"] + 60_006), scene.T_world_cam_home)
     rec = Reconstructor("aware")
     ious = [iou(rec.reconstruct(f & ~o, o), f) for f, o in zip(full, occ)]
     assert np.mean(ious) >= MIN_RECON_IOU_AWARE, ious
@@ -57,15 +56,15 @@ def test_aware_reconstruction_needs_the_occluders():
 
 
 def test_a_few_training_steps_run(scene):
-    from deburr_env.perception.train_reconstructor import train as train_pix2pix
-    from deburr_env.perception.train_segmenter import train_side, train_unet
+    from deburr_env.perception.offline.train_reconstructor import train as train_pix2pix
+    from deburr_env.perception.offline.train_segmenter import train_side, train_unet
 
     x = np.random.default_rng(0).normal(size=(4, 3, 120, 160)).astype(np.float32)
     y = np.zeros((4, 120, 160), np.int64)
     y[:, 40:80, 50:110] = 1
     net = train_unet(x, y, epochs=1, batch=2, seed=0, max_minutes=1.0, log=lambda *_: None)
     assert net(__import__("torch").from_numpy(x[:1])).shape == (1, 3, 120, 160)
-    full, occ = build_set(range(3), scene.T_world_cam_home)
+    full, occ = occluded_set(range(3), scene.T_world_cam_home)
     g = train_pix2pix("aware", full, occ, steps=2, batch=2, seed=0, max_minutes=1.0, log=lambda *_: None)
     assert g is not None
     side = train_side(full, np.array([0, 1, 0]), seed=0, epochs=1)

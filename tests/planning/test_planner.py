@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 from deburr_env.exceptions import ConfigError, OutlineError
-from deburr_env.geometry.frames import R_FINAL
 from deburr_env.planning import CutTargets, PlannerConfig, plan_clockwise_path, targets_from_workpiece
-from deburr_env.planning.path import CUT, SEGMENT_NAMES
+from deburr_env.planning.orientation import R_FINAL
+from deburr_env.planning.toolpath import CUT, SEGMENT_NAMES
 
 import numpy as np
 import pytest
@@ -59,10 +59,10 @@ def test_segments_order_and_safe_height():
     path = plan_clockwise_path(_circle_targets([(50, 100), (250, 300)]), _start())
     assert path.n_strokes == 2
     for k in range(2):
-        segs = path.segment[path.burr == k]
+        segs = path.segment[path.stroke == k]
         names = [SEGMENT_NAMES[s] for s in segs[np.r_[True, np.diff(segs) != 0]]]
         assert names == ["transit", "approach", "cut", "exit"]
-    transit = path.T_base_tcp[(path.segment == 0) & (path.burr == 1), 2, 3]
+    transit = path.T_base_tcp[(path.segment == 0) & (path.stroke == 1), 2, 3]
     assert np.allclose(transit, 0.02 + 0.03)
     assert np.all(np.linalg.norm(np.diff(path.T_base_tcp[:, :3, 3], axis=0), axis=1) <= 0.15 * 0.02 + 1e-9)
 
@@ -73,18 +73,18 @@ def test_overlapping_roots_merge_and_wrap():
 
 
 def test_keep_out_splits_a_stroke_and_cross_cuts_free_both_pieces():
-    from deburr_env.planning.path import CROSS
+    from deburr_env.planning.toolpath import CROSS
 
     a = -2 * np.pi * 75 / 400
     centre = np.array([R * np.cos(a), R * np.sin(a)])
     path = plan_clockwise_path(_circle_targets([(50, 100)], [(*centre, 0.01)]), _start())
-    kinds = [int(path.segment[path.burr == k][np.isin(path.segment[path.burr == k], (CUT, CROSS))][0])
+    kinds = [int(path.segment[path.stroke == k][np.isin(path.segment[path.stroke == k], (CUT, CROSS))][0])
              for k in range(path.n_strokes)]
     assert sorted(kinds) == [CUT, CUT, CROSS, CROSS]
     p = path.cut_points_m[:, :2]
     assert np.all(np.hypot(*(p - centre).T) > 0.01)
     for k in np.flatnonzero(np.array(kinds) == CROSS):
-        F = path.T_base_burr[(path.burr == k) & (path.segment == CROSS)]
+        F = path.T_base_burr[(path.stroke == k) & (path.segment == CROSS)]
         r = np.linalg.norm(F[:, :2, 3], axis=1)
         assert np.all(np.diff(r) > 0) and r[-1] - R == pytest.approx(0.014, abs=5e-4)  # straight outward
         assert np.allclose(F[:, :2, 0], F[:, :2, 3] / r[:, None], atol=1e-6)  # tangent = outward normal

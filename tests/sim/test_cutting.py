@@ -219,10 +219,10 @@ def test_invalid_inputs_are_rejected(straight):
 
 
 def test_expert_strokes_remove_burrs_and_the_render_loses_them(scene):
+    from deburr_env.sim.expert import expert_edges
     from deburr_env.sim.placement import sample_placement
     from deburr_env.sim.scene import clamp_centres_mm
     from deburr_env.sim.truth import image_truth
-    from deburr_env.tools.bench_cutting import expert_edges
 
     wp = make_workpiece(0)
     pl = sample_placement(wp, np.random.default_rng(0), centre=scene.config.layout.plate_centre,
@@ -263,7 +263,7 @@ def test_a_transit_over_the_sole_between_strokes_does_not_lose_the_blade():
     # Regression: the nearest-column search kept a window around its last answer; a transit
     # straight across the sole left it on a wrong local minimum and later cuts missed.
     from deburr_env.envs.sole_deburr import SoleDeburrEnv
-    from deburr_env.planning.path import CUT
+    from deburr_env.planning.toolpath import CUT
 
     env = SoleDeburrEnv()
     env.reset(seed=1)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from pathlib import Path as FilePath
+from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
 
@@ -12,16 +12,16 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["SEGMENT_NAMES", "Path"]
+__all__ = ["SEGMENT_NAMES", "ToolPath"]
 
-#: Meaning of :attr:`Path.segment` values: "cut" runs along a burr root, "cross" across a burr,
+#: Meaning of :attr:`ToolPath.segment` values: "cut" runs along a burr root, "cross" across a burr,
 #: outward, where a clamp stops the root cut.
 SEGMENT_NAMES = ("transit", "approach", "cut", "exit", "cross")
 TRANSIT, APPROACH, CUT, EXIT, CROSS = range(5)
 
 
 @dataclass(frozen=True)
-class Path:
+class ToolPath:
     """TCP targets in the robot base frame (= world), one per control step.
 
     Attributes:
@@ -30,7 +30,7 @@ class Path:
             tangent, outward normal, z up) [m]; outside cuts, the frame of the
             nearest cut sample. Residual actions act in it.
         segment: ``(K,)`` int8, an index into :data:`SEGMENT_NAMES`.
-        burr: ``(K,)`` int16, the stroke each sample belongs to.
+        stroke: ``(K,)`` int16, the stroke each sample belongs to.
         dt: Time between samples [s].
         speed_mm_s: Cutting speed [mm/s].
     """
@@ -38,7 +38,7 @@ class Path:
     T_base_tcp: NDArray[np.float64]
     T_base_burr: NDArray[np.float64]
     segment: NDArray[np.int8]
-    burr: NDArray[np.int16]
+    stroke: NDArray[np.int16]
     dt: float
     speed_mm_s: float
 
@@ -46,8 +46,8 @@ class Path:
         k = len(self.T_base_tcp)
         if self.T_base_tcp.shape != (k, 4, 4) or self.T_base_burr.shape != (k, 4, 4):
             raise ConfigError(f"path poses must be (K, 4, 4), got {self.T_base_tcp.shape} / {self.T_base_burr.shape}")
-        if self.segment.shape != (k,) or self.burr.shape != (k,):
-            raise ConfigError("path segment and burr arrays must have one entry per pose")
+        if self.segment.shape != (k,) or self.stroke.shape != (k,):
+            raise ConfigError("path segment and stroke arrays must have one entry per pose")
         if not np.all(np.isfinite(self.T_base_tcp)):
             raise ConfigError("path poses contain NaN or inf")
 
@@ -57,7 +57,7 @@ class Path:
     @property
     def n_strokes(self) -> int:
         """Number of cutting strokes."""
-        return int(self.burr.max()) + 1 if len(self) else 0
+        return int(self.stroke.max()) + 1 if len(self) else 0
 
     @property
     def cut_points_m(self) -> NDArray[np.float64]:
@@ -75,20 +75,20 @@ class Path:
         p = self.T_base_tcp[:, :3, 3] * 1e3
         return [{"t_s": round(i * self.dt, 6), "x_mm": p[i, 0], "y_mm": p[i, 1], "z_mm": p[i, 2],
                  "qw": q[i, 0], "qx": q[i, 1], "qy": q[i, 2], "qz": q[i, 3],
-                 "segment": SEGMENT_NAMES[self.segment[i]], "stroke": int(self.burr[i])} for i in range(len(self))]
+                 "segment": SEGMENT_NAMES[self.segment[i]], "stroke": int(self.stroke[i])} for i in range(len(self))]
 
-    def to_csv(self, path: str | FilePath) -> None:
+    def to_csv(self, path: str | Path) -> None:
         """Write :meth:`rows_mm` as CSV."""
         rows = self.rows_mm()
         keys = list(rows[0]) if rows else ["t_s"]
         lines = [",".join(keys)]
         for r in rows:
             lines.append(",".join(f"{r[k]:.6f}" if isinstance(r[k], float) else str(r[k]) for k in keys))
-        FilePath(path).write_text("\n".join(lines) + "\n")
+        Path(path).write_text("\n".join(lines) + "\n")
 
-    def to_json(self, path: str | FilePath) -> None:
+    def to_json(self, path: str | Path) -> None:
         """Write the path as JSON: units, dt, speed and :meth:`rows_mm`."""
-        FilePath(path).write_text(json.dumps(
+        Path(path).write_text(json.dumps(
             {"frame": "robot base", "units": {"position": "mm", "orientation": "quaternion wxyz"},
              "dt_s": self.dt, "cutting_speed_mm_s": self.speed_mm_s, "samples": self.rows_mm()}, indent=1))
 
@@ -110,7 +110,7 @@ class Path:
         keep.append(int(idx[-1]))
         return sorted(set(keep))
 
-    def to_drl(self, path: str | FilePath, *, step_mm: float = 2.0, approach_speed_mm_s: float = 50.0) -> None:
+    def to_drl(self, path: str | Path, *, step_mm: float = 2.0, approach_speed_mm_s: float = 50.0) -> None:
         """Write a Doosan DRL script: ``movel`` to each stroke's start, ``movesx`` along it, ``movel`` out.
 
         Waypoints are ``posx(x, y, z, A, B, C)`` in mm and degrees, ZYZ Euler
@@ -125,7 +125,7 @@ class Path:
         lines = ["# SoleDeburr path: generated, do not edit. Base frame, mm and deg (ZYZ).",
                  f"set_velx({approach_speed_mm_s:.1f}, 30.0)", "set_accx(200.0, 60.0)"]
         for k in range(self.n_strokes):
-            idx = np.flatnonzero(self.burr == k)
+            idx = np.flatnonzero(self.stroke == k)
             cut = idx[np.isin(self.segment[idx], (CUT, CROSS))]
             if len(cut) == 0:
                 continue
@@ -148,4 +148,4 @@ class Path:
                          " vel_opt=DR_MVS_VEL_CONST)")
             for i in self._corners(after):
                 lines.append(f"movel({posx(self.T_base_tcp[i])}, ref=DR_BASE)")
-        FilePath(path).write_text("\n".join(lines) + "\n")
+        Path(path).write_text("\n".join(lines) + "\n")

@@ -38,8 +38,8 @@ from pathlib import Path
 from deburr_env.geometry.polygon import resample_closed
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
-from deburr_env.perception.dataset import SPLIT_SEEDS, render_sample
 from deburr_env.perception.match import MatchConfig, fit_nominal_template, overlap_poa
+from deburr_env.perception.offline.dataset import SPLIT_SEEDS, render_sample
 from deburr_env.perception.template import Template
 from deburr_env.sim.camera import backproject_to_plane, depth_ratio, project_points
 from deburr_env.sim.scene import Scene

@@ -36,10 +36,10 @@ from dataclasses import dataclass, field
 
 from deburr_env.exceptions import ConfigError, OutlineError
 from deburr_env.geometry.burrs import arclength_mm
-from deburr_env.geometry.frames import R_FINAL
 from deburr_env.geometry.polygon import polygon_area_mm2
 from deburr_env.planning.motion import line_poses, wind_transits
-from deburr_env.planning.path import APPROACH, CROSS, CUT, EXIT, TRANSIT, Path
+from deburr_env.planning.orientation import R_FINAL, pose_from_rotation
+from deburr_env.planning.toolpath import APPROACH, CROSS, CUT, EXIT, TRANSIT, ToolPath
 
 import numpy as np
 from numpy.typing import NDArray
@@ -116,7 +116,7 @@ class PlannerConfig:
     transit_speed_mm_s: float = 150.0
     turn_speed_deg_s: float = 90.0
     dt: float = 0.02
-    T_burr_tcp: NDArray[np.float64] = field(default_factory=lambda: _pose(R_FINAL))
+    T_burr_tcp: NDArray[np.float64] = field(default_factory=lambda: pose_from_rotation(R_FINAL))
     lead_offset_mm: float = 0.6
     cross_mm: float = 14.0
     dwell_s: float = 0.2
@@ -139,14 +139,6 @@ class PlannerConfig:
         T = np.asarray(self.T_burr_tcp)
         if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
             raise ConfigError("T_burr_tcp must be a 4x4 pose with an orthonormal rotation")
-
-
-def _pose(R: NDArray[np.float64], p: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-    T = np.eye(4)
-    T[:3, :3] = R
-    if p is not None:
-        T[:3, 3] = p
-    return T
 
 
 def _strokes(targets: CutTargets, lead_m: float) -> list[tuple[float, float]]:
@@ -242,7 +234,7 @@ def _cross_frames(F_root: NDArray[np.float64], cfg: PlannerConfig) -> NDArray[np
 
 
 def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float64],
-                        config: PlannerConfig | None = None) -> Path:
+                        config: PlannerConfig | None = None) -> ToolPath:
     """Plan every stroke of ``targets`` clockwise, starting from the tool pose ``T_base_tcp_start`` [m]."""
     cfg = config or PlannerConfig()
     strokes = _strokes(targets, cfg.lead_mm * 1e-3)
@@ -300,7 +292,7 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
         current = end_up
     if not poses:
         empty = np.zeros((0, 4, 4))
-        return Path(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), cfg.dt, cfg.cutting_speed_mm_s)
+        return ToolPath(empty, empty, np.zeros(0, np.int8), np.zeros(0, np.int16), cfg.dt, cfg.cutting_speed_mm_s)
     if cfg.yaw_window_rad is not None:
         start = np.asarray(T_base_tcp_start, dtype=np.float64)
         for j, turned in wind_transits(poses, segs, start, cfg.yaw_window_rad, cfg.dt, cfg.turn_speed_deg_s).items():
@@ -308,7 +300,7 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
             poses[j] = turned
             burr_frames[j] = np.broadcast_to(burr_frames[j][0], (n, 4, 4))
             segs[j], ids[j] = np.full(n, TRANSIT, np.int8), np.full(n, ids[j][0], np.int16)
-    return Path(np.concatenate(poses), np.ascontiguousarray(np.concatenate(burr_frames)), np.concatenate(segs),
+    return ToolPath(np.concatenate(poses), np.ascontiguousarray(np.concatenate(burr_frames)), np.concatenate(segs),
                 np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import deburr_env  # noqa: F401
 from deburr_env.paths import WEIGHTS_DIR
-from deburr_env.perception.dataset import SPLIT_SEEDS, load_split
 from deburr_env.perception.models.unet import UNet
+from deburr_env.perception.offline.dataset import SIDE_SEEDS_START, SPLIT_SEEDS, load_split, procedural_side_set
 from deburr_env.perception.segment import (
     COARSE,
     SEGMENTER_WIDTHS,
@@ -88,34 +88,6 @@ def train_unet(x: np.ndarray, y: np.ndarray, epochs: int, batch: int, seed: int,
     return net.eval()
 
 
-#: Seeds of the procedural masks the side classifier also learns from (no split uses them).
-SIDE_SEEDS_START = 3_000_000
-
-
-def procedural_side_set(n: int, T_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Visible sole masks (clamps hide parts 3 times in 4) and sides of ``n`` procedural soles, from geometry."""
-    from deburr_env.geometry.workpiece import make_workpiece
-    from deburr_env.sim.camera import CameraIntrinsics
-    from deburr_env.sim.cell import CellLayout
-    from deburr_env.sim.placement import sample_placement
-    from deburr_env.sim.scene import clamp_centres_mm
-    from deburr_env.sim.truth import image_truth
-
-    layout, intr = CellLayout(), CameraIntrinsics()
-    masks, sides = [], []
-    for seed in range(SIDE_SEEDS_START, SIDE_SEEDS_START + n):
-        rng = np.random.default_rng([seed, 0x51DE])
-        wp = make_workpiece(seed)
-        pl = sample_placement(wp, rng, centre=layout.plate_centre, plate_z=layout.plate_top_z,
-                              intrinsics=intr, T_world_cam=T_world_cam)
-        centres = clamp_centres_mm(wp, layout.clamp_outset * 1e3) if rng.uniform() < 0.75 else None
-        t = image_truth(wp, pl.T_world_sole(layout.plate_top_z), T_world_cam, intr, clamp_centres_mm=centres,
-                        layout=layout)
-        masks.append(t.visible_sole)
-        sides.append(0 if wp.side == "left" else 1)
-    return np.stack(masks), np.array(sides)
-
-
 def train_side(masks: np.ndarray, sides: np.ndarray, seed: int, epochs: int = 12) -> SideClassifier:
     """Side classifier on canonical masks, each also turned by half a turn.
 
@@ -181,7 +153,7 @@ def main(argv: list[str] | None = None) -> None:
 
     metrics = {}
     try:  # metrics of the shipped pipeline on the val split
-        from deburr_env.perception.evaluate import segmentation_ious
+        from deburr_env.perception.offline.evaluate_segmentation import segmentation_ious
 
         metrics = segmentation_ious(args.data, "val", net, side_net)
     except FileNotFoundError:

@@ -21,47 +21,17 @@ import time
 from pathlib import Path
 
 import deburr_env  # noqa: F401
-from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.paths import WEIGHTS_DIR
-from deburr_env.perception.dataset import SPLIT_SEEDS
-from deburr_env.perception.evaluate import iou
+from deburr_env.perception.metrics import iou
 from deburr_env.perception.models.unet import PatchDiscriminator, UNet
-from deburr_env.perception.reconstruct import GENERATOR_WIDTHS, HALF, Reconstructor, circle_occlusions
+from deburr_env.perception.offline.dataset import SPLIT_SEEDS, occluded_set
+from deburr_env.perception.reconstruct import GENERATOR_WIDTHS, HALF, Reconstructor
 from deburr_env.perception.weights import save_weights
-from deburr_env.sim.camera import CameraIntrinsics
-from deburr_env.sim.cell import CellLayout
-from deburr_env.sim.placement import sample_placement
-from deburr_env.sim.scene import clamp_centres_mm
-from deburr_env.sim.truth import image_truth
 
 import cv2
 import numpy as np
 import torch
 from torch import nn
-
-
-def occluded_masks(seed: int, T_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(full, occluder) masks ``(480, 640)`` bool of one procedural sample."""
-    rng = np.random.default_rng([seed, 0x0CC1])
-    layout, intr = CellLayout(), CameraIntrinsics()
-    wp = make_workpiece(seed)
-    pl = sample_placement(wp, rng, centre=layout.plate_centre, plate_z=layout.plate_top_z, intrinsics=intr,
-                          T_world_cam=T_world_cam)
-    use_clamps = rng.uniform() < 0.5
-    centres = clamp_centres_mm(wp, layout.clamp_outset * 1e3) if use_clamps else None
-    t = image_truth(wp, pl.T_world_sole(layout.plate_top_z), T_world_cam, intr, clamp_centres_mm=centres,
-                    layout=layout)
-    if use_clamps:
-        occ = t.clamps | circle_occlusions(t.sole, rng, n=int(rng.integers(0, 4)))
-    else:
-        occ = circle_occlusions(t.sole, rng)
-    return t.sole, occ
-
-
-def build_set(seeds: range, T_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Full and occluder masks of many samples, ``(n, 480, 640)`` bool each."""
-    fulls, occs = zip(*(occluded_masks(s, T_world_cam) for s in seeds))
-    return np.stack(fulls), np.stack(occs)
 
 
 def _half(m: np.ndarray) -> np.ndarray:
@@ -149,10 +119,10 @@ def main(argv: list[str] | None = None) -> None:
     T_world_cam = Scene().T_world_cam_home
     train_seeds = range(SPLIT_SEEDS["train"], SPLIT_SEEDS["train"] + args.n_train)
     val_seeds = range(SPLIT_SEEDS["val"], SPLIT_SEEDS["val"] + args.n_val)
-    full, occ = build_set(train_seeds, T_world_cam)
+    full, occ = occluded_set(train_seeds, T_world_cam)
     net = train(args.variant, full, occ, args.steps, args.batch, args.seed, args.max_minutes)
     wall = time.perf_counter() - t0
-    vfull, vocc = build_set(val_seeds, T_world_cam)
+    vfull, vocc = occluded_set(val_seeds, T_world_cam)
     metrics = {"iou_synthetic_val": synthetic_iou(net, args.variant, vfull, vocc),
                "iou_occluded_input_val": float(np.mean([iou(f & ~o, f) for f, o in zip(vfull, vocc)]))}
     command = " ".join(["deburr-train-reconstructor", *(sys.argv[1:] if argv is None else argv)])

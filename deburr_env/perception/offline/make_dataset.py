@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import deburr_env  # noqa: F401
-from deburr_env.perception.dataset import write_split
+from deburr_env.perception.offline.dataset import write_split
 from deburr_env.sim.scene import Scene
 
 

@@ -4,18 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from deburr_env.perception.dataset import load_split
+from deburr_env.perception.metrics import iou
+from deburr_env.perception.offline.dataset import load_split
 
 import numpy as np
-from numpy.typing import NDArray
 
-__all__ = ["iou", "segmentation_ious"]
-
-
-def iou(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> float:
-    """Intersection over union of two masks (1 when both are empty)."""
-    union = np.logical_or(a, b).sum()
-    return float(np.logical_and(a, b).sum() / union) if union else 1.0
+__all__ = ["coco_ap", "main", "segmentation_ious", "tune_global_threshold"]
 
 
 def segmentation_ious(data: Path, split: str, net, side_net) -> dict[str, float]:
@@ -130,12 +124,11 @@ def main(argv: list[str] | None = None) -> None:
     side_acc = float(np.mean([r.side == m["side"] for r, m in zip(learned_out, meta)]))
 
     # Reconstruction (a): synthetic occluded masks; (b): the learned segmenter on clamped soles.
-    from deburr_env.perception.dataset import SPLIT_SEEDS
-    from deburr_env.perception.train_reconstructor import build_set
+    from deburr_env.perception.offline.dataset import SPLIT_SEEDS, occluded_set
     from deburr_env.sim.scene import Scene
 
     T_world_cam = Scene().T_world_cam_home
-    sfull, socc = build_set(range(SPLIT_SEEDS["test"], SPLIT_SEEDS["test"] + args.n_synthetic), T_world_cam)
+    sfull, socc = occluded_set(range(SPLIT_SEEDS["test"], SPLIT_SEEDS["test"] + args.n_synthetic), T_world_cam)
     recs = {v: Reconstructor(v) for v in ("thesis", "aware")}
     rec_a = {"no reconstruction": float(np.mean([iou(f & ~o, f) for f, o in zip(sfull, socc)]))}
     for v, rec in recs.items():

@@ -1,8 +1,11 @@
 """Synthetic segmentation data: home-view images with ground truth, and COCO annotations.
 
 One seed fixes one sample (sole, placement, lighting, background, clamps,
-sensor noise). Splits use disjoint seed ranges, so they never share a sole.
-Datasets are regenerated (``deburr-make-seg-data``), never committed.
+sensor noise), drawn as the env draws its cells. Splits use disjoint seed
+ranges, so they never share a sole. Datasets are regenerated
+(``deburr-make-seg-data``), never committed. The procedural mask sets of the
+reconstructors and the side classifier come from the same draws, without
+rendering.
 """
 
 from __future__ import annotations
@@ -13,23 +16,25 @@ from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.workpiece import make_workpiece
-from deburr_env.sim.cell import BACKGROUNDS
-from deburr_env.sim.lighting import Lighting
-from deburr_env.sim.placement import sample_placement
+from deburr_env.perception.reconstruct import circle_occlusions
+from deburr_env.sim.episode import cell_truth, draw_cell, show_cell
 from deburr_env.sim.scene import Scene
-from deburr_env.sim.truth import image_truth
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CATEGORIES", "SPLIT_SEEDS", "Sample", "load_split", "render_sample", "write_split"]
+__all__ = ["CATEGORIES", "CLAMP_PROBABILITY", "SIDE_SEEDS_START", "SPLIT_SEEDS", "Sample", "load_split",
+           "occluded_masks", "occluded_set", "procedural_side_set", "render_sample", "write_split"]
 
 #: First seed of each split; a split of n samples uses seeds [start, start + n).
 SPLIT_SEEDS = {"train": 0, "val": 1_000_000, "test": 2_000_000}
 #: COCO categories.
 CATEGORIES = [{"id": 1, "name": "left_sole"}, {"id": 2, "name": "right_sole"}]
-LEVELS = ("standard", "brighter", "darker")
+#: Share of the samples with the fixture's clamps mounted.
+CLAMP_PROBABILITY = 0.75
+#: Seeds of the procedural masks the side classifier also learns from (no split uses them).
+SIDE_SEEDS_START = 3_000_000
 
 
 @dataclass(frozen=True)
@@ -60,27 +65,58 @@ class Sample:
 
 
 def render_sample(scene: Scene, seed: int, noise_std: float = 2.0) -> Sample:
-    """Render the sample of ``seed`` in ``scene`` (its looks are changed in place)."""
+    """Render the sample of ``seed`` in ``scene`` (its looks are changed in place).
+
+    The cell is drawn as the env draws it (:func:`~deburr_env.sim.episode.draw_cell`), with the
+    clamps mounted in :data:`CLAMP_PROBABILITY` of the samples.
+    """
     rng = np.random.default_rng([seed, 0xDA7A])
-    level = str(rng.choice(LEVELS))
-    exposure = float(rng.uniform(0.85, 1.2))
-    background = str(rng.choice(BACKGROUNDS))
-    has_clamps = bool(rng.uniform() < 0.75)
-    wp = make_workpiece(seed)
-    pl = sample_placement(wp, rng, centre=scene.config.layout.plate_centre, plate_z=scene.plate_z,
-                          intrinsics=scene.config.intrinsics, T_world_cam=scene.T_world_cam_home)
-    scene.set_lighting(Lighting(level, exposure))  # type: ignore[arg-type]
-    scene.set_background(background)
-    scene.set_clamps_visible(has_clamps)
-    scene.set_workpiece(wp, pl)
+    draw = draw_cell(make_workpiece(seed), rng, T_world_cam=scene.T_world_cam_home, layout=scene.config.layout,
+                     intrinsics=scene.config.intrinsics, clamp_probability=CLAMP_PROBABILITY)
+    show_cell(scene, draw)
     rgb = scene.render().astype(np.float32)
     rgb += rng.normal(0.0, noise_std, rgb.shape).astype(np.float32)
     rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
-    centres = scene.clamp_centres_mm if has_clamps else None
-    truth = image_truth(wp, pl.T_world_sole(scene.plate_z), scene.T_world_cam_home, scene.config.intrinsics,
-                        clamp_centres_mm=centres, layout=scene.config.layout)
-    return Sample(rgb, truth.visible_sole, truth.sole, truth.clamps, wp.side, level, background,
-                  has_clamps, int(seed))
+    truth = cell_truth(draw, scene.T_world_cam_home, scene.config.intrinsics)
+    return Sample(rgb, truth.visible_sole, truth.sole, truth.clamps, draw.workpiece.side, draw.lighting.level,
+                  draw.background, draw.clamps, int(seed))
+
+
+def occluded_masks(seed: int, T_world_cam: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """(full, occluder) masks ``(480, 640)`` bool of one procedural sample, from geometry (no rendering).
+
+    The occluders are the cell's ring clamps (half of the samples, plus up to three of the
+    thesis' random discs) or the thesis' ten random discs on the contour.
+    """
+    rng = np.random.default_rng([seed, 0x0CC1])
+    draw = draw_cell(make_workpiece(seed), rng, T_world_cam=T_world_cam, clamp_probability=0.5)
+    t = cell_truth(draw, T_world_cam)
+    if draw.clamps:
+        occ = t.clamps | circle_occlusions(t.sole, rng, n=int(rng.integers(0, 4)))
+    else:
+        occ = circle_occlusions(t.sole, rng)
+    return t.sole, occ
+
+
+def occluded_set(seeds: range, T_world_cam: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Full and occluder masks of many samples, ``(n, 480, 640)`` bool each."""
+    fulls, occs = zip(*(occluded_masks(s, T_world_cam) for s in seeds))
+    return np.stack(fulls), np.stack(occs)
+
+
+def procedural_side_set(n: int, T_world_cam: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """Visible sole masks and sides (0 left, 1 right) of ``n`` procedural soles, from geometry.
+
+    Seeds start at :data:`SIDE_SEEDS_START`, which no split uses; the clamps hide
+    parts in :data:`CLAMP_PROBABILITY` of them.
+    """
+    masks, sides = [], []
+    for seed in range(SIDE_SEEDS_START, SIDE_SEEDS_START + n):
+        draw = draw_cell(make_workpiece(seed), np.random.default_rng([seed, 0x51DE]), T_world_cam=T_world_cam,
+                         clamp_probability=CLAMP_PROBABILITY)
+        masks.append(cell_truth(draw, T_world_cam).visible_sole)
+        sides.append(0 if draw.workpiece.side == "left" else 1)
+    return np.stack(masks), np.array(sides)
 
 
 def _coco_annotation(sample: Sample, image_id: int) -> dict:

@@ -1,0 +1,103 @@
+"""The arm driver: a TCP pose target in, joint servo commands and physics substeps, failures out.
+
+One control step (``control_dt``) of the simulated A0509:
+
+1. mink differential IK (:class:`~deburr_env.control.ik.IKController`) gives joint
+   targets ``q*`` and the joint velocity ``q̇*`` that reach the target in ``control_dt``;
+2. over the ``n_substeps`` physics steps the servo command ramps linearly from the
+   last target to ``q*``, plus two feed-forwards: gravity, ``qfrc_bias / kp`` (the
+   position servo's steady droop), and the damping lag at the IK velocity,
+   ``kv / kp · q̇*``, since a MuJoCo position servo pushes ``kp (ctrl − q) − kv q̇``;
+3. the state is checked: a non-finite ``qpos`` or a rise of MuJoCo's bad-acceleration
+   warning counter is a ``"physics"`` failure.
+
+Every consumer that moves the arm (the env, the figure tools) drives it through
+this class, so they share the same servo model and failure rules.
+"""
+
+from __future__ import annotations
+
+from deburr_env.control.ik import IKConfig, IKController, IKFailure
+from deburr_env.exceptions import ConfigError
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["FAILURES", "ArmDriver"]
+
+#: Values of :attr:`ArmDriver.failure`: none yet, the IK had no answer, the physics went wrong.
+FAILURES = ("", "ik", "physics")
+_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+
+
+class ArmDriver:
+    """Drive the cell's six arm joints to TCP pose targets.
+
+    Args:
+        model: The cell model (actuators 0-5 are the arm's position servos).
+        data: Its data, stepped in place.
+        control_dt: Control period [s]; a whole multiple of the model's timestep.
+        ik_config: mink IK settings.
+
+    Raises:
+        ConfigError: ``control_dt`` is not a positive whole multiple of the physics timestep.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, control_dt: float,
+                 ik_config: IKConfig | None = None) -> None:
+        n_sub = control_dt / model.opt.timestep if control_dt > 0 else 0.0
+        if not (np.isfinite(n_sub) and n_sub >= 1 and abs(n_sub - round(n_sub)) < 1e-9):
+            raise ConfigError(f"control period {control_dt} s must be a whole multiple of the "
+                              f"{model.opt.timestep} s physics step")
+        self.model, self.data = model, data
+        self.control_dt = float(control_dt)
+        #: Physics steps per control step.
+        self.n_substeps = int(round(n_sub))
+        self.ik = IKController(model, ik_config)
+        self._kp = model.actuator_gainprm[:6, 0].copy()
+        self._kv = -model.actuator_biasprm[:6, 2].copy()
+        self._bias = np.zeros(6)
+        self._tcp = model.site("tcp").id
+        self.reset()
+
+    def reset(self) -> None:
+        """Start a new run from the arm's current state (call after putting it at home)."""
+        self._q_prev = self.data.qpos[:6].copy()
+        self._warnings0 = int(self.data.warning[_BADQACC].number)
+        #: ``""`` until a step fails, then the first failure's kind (one of :data:`FAILURES`).
+        self.failure = ""
+
+    def step(self, T_world_tcp: NDArray[np.float64]) -> str:
+        """Run one control step toward the TCP target ``T_world_tcp`` (4x4, world frame [m]).
+
+        Returns:
+            The IK's error message when it failed this step (the arm then holds its last
+            target), else ``""``. :attr:`failure` keeps the first failure of the run.
+        """
+        m, d = self.model, self.data
+        message = ""
+        try:
+            q_target = self.ik.solve(d.qpos, T_world_tcp, self.control_dt)[:6]
+        except IKFailure as exc:
+            self.failure = self.failure or "ik"
+            message = str(exc)
+            q_target = self._q_prev
+            self.ik.velocity[:] = 0.0
+        np.divide(d.qfrc_bias[:6], self._kp, out=self._bias)
+        self._bias += self._kv / self._kp * self.ik.velocity[:6]
+        n = self.n_substeps
+        for i in range(n):
+            d.ctrl[:6] = self._q_prev + (i + 1) / n * (q_target - self._q_prev) + self._bias
+            mujoco.mj_step(m, d)
+        self._q_prev = q_target
+        if not np.all(np.isfinite(d.qpos)) or d.warning[_BADQACC].number > self._warnings0:
+            self.failure = self.failure or "physics"
+        return message
+
+    def tcp_pose(self) -> NDArray[np.float64]:
+        """Current 4x4 pose of the ``tcp`` site in the world [m]."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.site_xmat[self._tcp].reshape(3, 3)
+        T[:3, 3] = self.data.site_xpos[self._tcp]
+        return T

@@ -1,0 +1,102 @@
+"""The state observation of ``SoleDeburr-v0``: named slices of one float32 vector, filled in place.
+
+:data:`OBSERVATION_STRUCTURE` names each block (its rows are the table of the
+env's docstring); :class:`StateObservation` fills a preallocated buffer once
+per step and hands out a copy.
+"""
+
+from __future__ import annotations
+
+from deburr_env.planning.toolpath import ToolPath
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["LOOKAHEAD", "OBSERVATION_STRUCTURE", "StateObservation", "path_curvature"]
+
+#: Steps ahead on the path of the target positions in the observation.
+LOOKAHEAD = (1, 5, 10, 20)
+
+#: Block name -> slice of the state vector (``"offset"`` only with ``action_mode="orientation+offset"``).
+OBSERVATION_STRUCTURE: dict[str, slice] = {
+    "targets_ahead_cm": slice(0, 12),        # path targets 1, 5, 10, 20 steps ahead (x, y, z each), TCP frame
+    "tracking_error_mm": slice(12, 15),      # target - TCP position, TCP frame
+    "tracking_error_rad": slice(15, 18),     # rotation vector from the TCP to the target, TCP frame
+    "burr_normal": slice(18, 21),            # outward burr normal at the target, TCP frame
+    "curvature_per_cm": slice(21, 22),       # signed path curvature at the target (positive: convex)
+    "residual": slice(22, 25),               # the residual rotation being applied (scaled action)
+    "progress": slice(25, 26),               # fraction of the path done
+    "cutting": slice(26, 27),                # 1 while the blade cuts
+    "removed_fraction": slice(27, 28),       # scored burr removed so far
+    "gouge_cm2": slice(28, 29),              # gouge so far
+    "offset": slice(29, 30),                 # the normal offset being applied (scaled action)
+}
+
+
+def path_curvature(path: ToolPath) -> NDArray[np.float64]:
+    """Signed curvature [1/m] at each sample, positive where the clockwise path turns right (convex)."""
+    kappa = np.zeros(len(path))
+    if len(path) > 1:
+        t = path.T_base_burr[:, :2, 0]
+        turn = t[:-1, 0] * t[1:, 1] - t[:-1, 1] * t[1:, 0]
+        ds = np.linalg.norm(np.diff(path.T_base_burr[:, :2, 3], axis=0), axis=1)
+        kappa[:-1] = np.where(ds > 1e-6, -turn / np.maximum(ds, 1e-6), 0.0)
+    return kappa
+
+
+class StateObservation:
+    """Builds the state vector of one env.
+
+    Args:
+        with_offset: Whether the action has the normal offset (one more entry).
+    """
+
+    def __init__(self, with_offset: bool) -> None:
+        self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if with_offset or k != "offset"}
+        self.size = max(s.stop for s in self.structure.values())
+        self.space = gym.spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
+        self._o = np.zeros(self.size, np.float32)
+        self._lookahead = np.array(LOOKAHEAD) - 1
+
+    def build(self, path: ToolPath, k: int, progress: float, T_world_tcp: NDArray[np.float64],
+              curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
+              e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,
+              cutting: bool = False) -> NDArray[np.float32]:
+        """The observation at path sample ``k`` (a copy; the buffer is reused).
+
+        Args:
+            path: The episode's path.
+            k: Index of the current target sample.
+            progress: Fraction of the path done.
+            T_world_tcp: Current 4x4 TCP pose [m].
+            curvature: Signed path curvature at ``k`` [1/m].
+            action: The action being applied, in [-1, 1].
+            removed_fraction: Scored burr removed so far.
+            gouge_mm2: Gouge so far [mm²].
+            e_pos_mm: Target minus TCP position, world frame [mm] (None before the first step).
+            e_rot: Rotation vector from the TCP to the target, TCP frame [rad].
+            cutting: Whether the blade cut this step.
+        """
+        o, s = self._o, self.structure
+        o[:] = 0.0
+        if len(path) == 0:
+            o[s["progress"]] = 1.0
+            return o.copy()
+        R_T = T_world_tcp[:3, :3].T
+        idx = np.minimum(k + self._lookahead, len(path) - 1)
+        rel = (path.T_base_tcp[idx, :3, 3] - T_world_tcp[:3, 3]) @ R_T.T
+        o[s["targets_ahead_cm"]] = (rel * 100.0).ravel()
+        if e_pos_mm is not None:
+            o[s["tracking_error_mm"]] = R_T @ e_pos_mm
+            o[s["tracking_error_rad"]] = e_rot
+        o[s["burr_normal"]] = R_T @ path.T_base_burr[k, :3, 1]
+        o[s["curvature_per_cm"]] = curvature * 0.01
+        o[s["residual"]] = action[:3]
+        o[s["progress"]] = progress
+        o[s["cutting"]] = float(cutting)
+        o[s["removed_fraction"]] = removed_fraction
+        o[s["gouge_cm2"]] = gouge_mm2 * 0.01
+        if "offset" in s:
+            o[s["offset"]] = action[3]
+        return o.copy()
