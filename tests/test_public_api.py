@@ -40,3 +40,14 @@ def test_import_registers_the_env():
     import gymnasium as gym
 
     assert "SoleDeburr-v0" in gym.registry
+
+
+def test_subpackages_load_on_first_use_and_help_works_right_after_import():
+    code = ("import sys, pydoc, deburr_env\n"
+            "assert 'deburr_env.envs' not in sys.modules and 'torch' not in sys.modules\n"
+            "text = pydoc.render_doc(deburr_env.envs.SoleDeburrEnv)\n"
+            "assert 'Action Space' in text and 'Observation Space' in text\n"
+            "from deburr_env.sim import *  # noqa: F403\n"
+            "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]

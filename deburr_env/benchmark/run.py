@@ -11,7 +11,6 @@ episodes with their pipeline stages). Same suite and planner, same numbers.
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import json
 import math
@@ -20,7 +19,6 @@ import sys
 import time
 from pathlib import Path
 
-from deburr_env.benchmark.registry import PLANNERS, make_planner
 from deburr_env.benchmark.suites import SUITES, Episode, suite
 
 import numpy as np
@@ -36,6 +34,7 @@ _ENVS: dict[str, tuple] = {}  # per process: planner spec -> (env, policy)
 
 def _env_for(spec: str):
     if spec not in _ENVS:
+        from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
 
         bench = make_planner(spec)
@@ -79,6 +78,8 @@ def _task(args: tuple[str, Episode, tuple[str, ...]]) -> dict:
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
                   progress: bool = True) -> list[dict]:
     """Every episode of the suite with every planner; rows sorted by planner, then seed."""
+    from deburr_env.benchmark.registry import PLANNERS, make_planner
+
     for module in plugins:
         importlib.import_module(module)
     for spec in planners:
@@ -181,21 +182,45 @@ def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) 
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--planner", nargs="+", default=["pipeline"],
-                        help=f"registered: {', '.join(sorted(PLANNERS))} (name or name:argument)")
-    parser.add_argument("--suite", default="smoke", choices=sorted(SUITES))
-    parser.add_argument("--out", type=Path, default=Path("runs/bench"))
+def build_parser():
+    from deburr_env.cli import make_parser
+
+    parser = make_parser("deburr-bench", __doc__)
+    parser.add_argument("--planner", nargs="+", action="extend", default=None, metavar="NAME[:ARG]",
+                        help="planners to score, registered by name (see --list) or name:argument; "
+                             "repeat the option or list several (default: pipeline)")
+    parser.add_argument("--suite", default="smoke", choices=sorted(SUITES), help="fixed seed suite")
+    parser.add_argument("--out", type=Path, default=Path("runs/bench"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
-    parser.add_argument("--plugin", nargs="*", default=[],
+    parser.add_argument("--plugin", nargs="+", action="extend", default=None, metavar="MODULE",
                         help="modules to import that register more planners (found from the current directory too)")
     parser.add_argument("--worst", type=int, default=4, help="episodes in the gallery of the worst (0: none)")
-    args = parser.parse_args(argv)
-    plugins = tuple(args.plugin)
+    parser.add_argument("--list", action="store_true", help="list the registered planners and exit")
+    return parser
+
+
+def _bench(args) -> None:
+    from deburr_env.benchmark.registry import PLANNERS
+    from deburr_env.exceptions import ConfigError
+
+    plugins = tuple(args.plugin or ())
     if plugins and os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())  # plugin modules next to where the command runs
-    rows = run_benchmark(args.planner, args.suite, args.workers, plugins)
+    for module in plugins:
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            raise ConfigError(f"plugin {module!r} does not import: {exc}") from None
+    if args.list:
+        for name, entry in sorted(PLANNERS.items()):
+            print(f"{name:22s} {entry.description}")
+        return
+    if args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
+    if args.worst < 0:
+        raise ConfigError(f"--worst must be >= 0, got {args.worst}")
+    planners = list(dict.fromkeys(args.planner or ["pipeline"]))
+    rows = run_benchmark(planners, args.suite, args.workers, plugins)
     summary = summarise(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps({"suite": args.suite, "rows": rows, "summary": summary},
@@ -204,6 +229,12 @@ def main(argv: list[str] | None = None) -> None:
     (args.out / "results.md").write_text(board)
     _figures(rows, args.out, args.worst, plugins)
     print(board)
+
+
+def main(argv: list[str] | None = None) -> None:
+    from deburr_env.cli import run
+
+    run(build_parser(), _bench, argv)
 
 
 if __name__ == "__main__":

@@ -10,8 +10,6 @@ import itertools
 from dataclasses import dataclass
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.geometry.outline import FAMILIES
-from deburr_env.geometry.workpiece import WorkpieceConfig
 
 __all__ = ["SUITES", "Episode", "suite"]
 
@@ -39,6 +37,8 @@ class Episode:
     @property
     def options(self) -> dict:
         """``reset(options=...)`` of this episode."""
+        from deburr_env.geometry.workpiece import WorkpieceConfig
+
         return {"workpiece_config": WorkpieceConfig(families=(self.family,), sides=(self.side,)),
                 "lighting": self.lighting}
 
@@ -47,6 +47,8 @@ def suite(name: str) -> list[Episode]:
     """The episodes of a named suite (see :data:`SUITES`)."""
     if name not in SUITES:
         raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}")
+    from deburr_env.geometry.outline import FAMILIES
+
     n, first = SUITES[name]
     combos = list(itertools.product(sorted(FAMILIES), ("left", "right"), LEVELS))
     # Step through the combinations with a stride coprime to their count, so short suites spread out.

@@ -8,8 +8,10 @@ One control step (``control_dt``) of the simulated A0509:
    last target to ``q*``, plus two feed-forwards: gravity, ``qfrc_bias / kp`` (the
    position servo's steady droop), and the damping lag at the IK velocity,
    ``kv / kp · q̇*``, since a MuJoCo position servo pushes ``kp (ctrl − q) − kv q̇``;
-3. the state is checked: a non-finite ``qpos`` or a rise of MuJoCo's bad-acceleration
-   warning counter is a ``"physics"`` failure.
+3. the state is checked: a non-finite ``qpos``, a rise of any MuJoCo warning counter
+   (MuJoCo resets a diverging state to ``qpos0`` and only counts a warning), or a joint
+   that moved farther in one control step than twice its speed limit allows is a
+   ``"physics"`` failure.
 
 Every consumer that moves the arm (the env, the figure tools) drives it through
 this class, so they share the same servo model and failure rules.
@@ -17,7 +19,7 @@ this class, so they share the same servo model and failure rules.
 
 from __future__ import annotations
 
-from deburr_env.control.ik import IKConfig, IKController, IKFailure
+from deburr_env.control.ik import A0509_JOINT_SPEED_RAD_S, IKConfig, IKController, IKFailure
 from deburr_env.exceptions import ConfigError
 
 import mujoco
@@ -28,7 +30,6 @@ __all__ = ["FAILURES", "ArmDriver"]
 
 #: Values of :attr:`ArmDriver.failure`: none yet, the IK had no answer, the physics went wrong.
 FAILURES = ("", "ik", "physics")
-_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
 
 
 class ArmDriver:
@@ -58,13 +59,16 @@ class ArmDriver:
         self._kp = model.actuator_gainprm[:6, 0].copy()
         self._kv = -model.actuator_biasprm[:6, 2].copy()
         self._bias = np.zeros(6)
+        self._q_before = np.zeros(6)
+        #: Largest plausible joint travel in one control step [rad] (twice the speed limits).
+        self._max_travel = 2.0 * np.asarray(A0509_JOINT_SPEED_RAD_S) * self.control_dt
         self._tcp = model.site("tcp").id
         self.reset()
 
     def reset(self) -> None:
         """Start a new run from the arm's current state (call after putting it at home)."""
         self._q_prev = self.data.qpos[:6].copy()
-        self._warnings0 = int(self.data.warning[_BADQACC].number)
+        self._warnings0 = self._warnings()
         #: ``""`` until a step fails, then the first failure's kind (one of :data:`FAILURES`).
         self.failure = ""
 
@@ -86,14 +90,21 @@ class ArmDriver:
             self.ik.velocity[:] = 0.0
         np.divide(d.qfrc_bias[:6], self._kp, out=self._bias)
         self._bias += self._kv / self._kp * self.ik.velocity[:6]
+        q_before = self._q_before
+        q_before[:] = d.qpos[:6]
         n = self.n_substeps
         for i in range(n):
             d.ctrl[:6] = self._q_prev + (i + 1) / n * (q_target - self._q_prev) + self._bias
             mujoco.mj_step(m, d)
         self._q_prev = q_target
-        if not np.all(np.isfinite(d.qpos)) or d.warning[_BADQACC].number > self._warnings0:
+        if (not np.all(np.isfinite(d.qpos)) or self._warnings() > self._warnings0
+                or np.any(np.abs(d.qpos[:6] - q_before) > self._max_travel)):
             self.failure = self.failure or "physics"
         return message
+
+    def _warnings(self) -> int:
+        """Sum of MuJoCo's warning counters."""
+        return int(sum(w.number for w in self.data.warning))
 
     def tcp_pose(self) -> NDArray[np.float64]:
         """Current 4x4 pose of the ``tcp`` site in the world [m]."""

@@ -131,6 +131,10 @@ A ``yaw_window_rad`` of None becomes the window joint 6 allows (:func:`yaw_windo
 ## Version History
 
 - v0: first version.
+
+This file is long because its docstring is the env's reference (the
+Gymnasium v5 tables); observation, arm driver and scores live in their own
+modules (``envs/observation.py``, ``control/arm_driver.py``, ``sim/scoring.py``).
 """
 
 from __future__ import annotations

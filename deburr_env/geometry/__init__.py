@@ -1,10 +1,6 @@
 """Simulator-free geometry: outlines, burrs, workpieces, meshes, rasters (SI inside, mm at the edges)."""
 
-from deburr_env.geometry.burrs import Burr
-from deburr_env.geometry.outline import FAMILIES, make_outline, sole_length_mm
-from deburr_env.geometry.polygon import load_outline, validate_outline
-from deburr_env.geometry.raster import SoleRaster, rasterize_polygons
-from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
+from deburr_env._lazy import lazy_exports
 
 __all__ = [
     "FAMILIES",
@@ -19,3 +15,17 @@ __all__ = [
     "sole_length_mm",
     "validate_outline",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "FAMILIES": "outline",
+    "Burr": "burrs",
+    "SoleRaster": "raster",
+    "Workpiece": "workpiece",
+    "WorkpieceConfig": "workpiece",
+    "load_outline": "polygon",
+    "make_outline": "outline",
+    "make_workpiece": "workpiece",
+    "rasterize_polygons": "raster",
+    "sole_length_mm": "outline",
+    "validate_outline": "polygon",
+})

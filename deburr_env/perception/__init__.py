@@ -3,19 +3,7 @@
 Each stage works on its own: an RGB home image or masks in, masks out.
 """
 
-from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, BurrRegion, identify_burrs
-from deburr_env.perception.match import MatchConfig, MatchResult, fit_nominal_template, overlap_poa
-from deburr_env.perception.pipeline import PerceptionPipeline, PerceptionResult, StageMasks
-from deburr_env.perception.reconstruct import Reconstructor
-from deburr_env.perception.segment import (
-    AdaptiveThresholdSegmenter,
-    GlobalThresholdSegmenter,
-    LearnedSegmenter,
-    OtsuSegmenter,
-    Segmenter,
-    SegmentResult,
-)
-from deburr_env.perception.template import SimilarityPose, Template
+from deburr_env._lazy import lazy_exports
 
 __all__ = [
     "AdaptiveThresholdSegmenter",
@@ -39,3 +27,26 @@ __all__ = [
     "identify_burrs",
     "overlap_poa",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "AdaptiveThresholdSegmenter": "segment",
+    "BurrConfig": "burr_regions",
+    "BurrDetection": "burr_regions",
+    "BurrRegion": "burr_regions",
+    "GlobalThresholdSegmenter": "segment",
+    "LearnedSegmenter": "segment",
+    "MatchConfig": "match",
+    "MatchResult": "match",
+    "OtsuSegmenter": "segment",
+    "PerceptionPipeline": "pipeline",
+    "PerceptionResult": "pipeline",
+    "Reconstructor": "reconstruct",
+    "SegmentResult": "segment",
+    "Segmenter": "segment",
+    "SimilarityPose": "template",
+    "StageMasks": "pipeline",
+    "Template": "template",
+    "fit_nominal_template": "match",
+    "identify_burrs": "burr_regions",
+    "overlap_poa": "match",
+})

@@ -16,12 +16,40 @@ from deburr_env.paths import WEIGHTS_DIR
 import torch
 from safetensors.torch import load_file, save_file
 
-__all__ = ["load_weights", "manifest_path", "save_weights", "shipped_weights"]
+__all__ = ["load_weights", "manifest_path", "save_weights", "shipped_weights", "training_out_dir", "weights_from"]
 
 
 def shipped_weights(name: str) -> Path:
     """The shipped weights file ``name`` (e.g. ``"segmenter.safetensors"``) in the package's assets."""
     return WEIGHTS_DIR / name
+
+
+def weights_from(folder: Path | None, name: str) -> Path:
+    """``folder/name`` when ``folder`` holds it (weights you trained), else the shipped file ``name``."""
+    if folder is not None:
+        if not Path(folder).is_dir():
+            raise WeightsError(f"weights folder {folder} does not exist")
+        if (Path(folder) / name).is_file():
+            return Path(folder) / name
+    return shipped_weights(name)
+
+
+def training_out_dir(out: Path | None, install: bool, run_name: str) -> Path:
+    """Where a training command writes: ``out``, else ``runs/<run_name>``; the shipped folder only with ``install``.
+
+    Raises:
+        ConfigError: ``out`` is the shipped weights folder without ``install``, or both are given.
+    """
+    from deburr_env.exceptions import ConfigError
+
+    if install:
+        if out is not None:
+            raise ConfigError("--install writes into the shipped weights folder; drop --out")
+        return WEIGHTS_DIR
+    out = Path(out) if out is not None else Path("runs") / run_name
+    if out.resolve() == WEIGHTS_DIR.resolve():
+        raise ConfigError(f"{out} holds the shipped weights; pass --install (and no --out) to overwrite them")
+    return out
 
 
 def manifest_path(path: Path) -> Path:

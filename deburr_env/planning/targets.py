@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from deburr_env.geometry.burrs import arclength_mm
 from deburr_env.geometry.workpiece import Workpiece
-from deburr_env.perception.burr_regions import BurrDetection
 from deburr_env.planning.clockwise import CutTargets
 from deburr_env.sim.camera import CameraIntrinsics, backproject_to_plane
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # planning needs no perception module at run time
+    from deburr_env.perception.burr_regions import BurrDetection
 
 __all__ = ["CLAMP_CLEARANCE_M", "clamp_keep_out", "targets_from_detection", "targets_from_workpiece"]
 

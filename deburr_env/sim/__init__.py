@@ -1,14 +1,6 @@
 """The simulated cell: robot, tool, camera, fixture, workpiece, lighting, ground truth."""
 
-from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data, project_points
-from deburr_env.sim.cell import BACKGROUNDS, CellLayout, build_cell_spec
-from deburr_env.sim.episode import CellDraw, cell_truth, draw_cell, show_cell
-from deburr_env.sim.lighting import Lighting
-from deburr_env.sim.placement import Placement, ReachModel, check_placement, sample_placement
-from deburr_env.sim.robot import JOINT_NAMES, urdf_flange_pose
-from deburr_env.sim.scene import Scene, SceneConfig, clamp_centres_mm
-from deburr_env.sim.scoring import clamp_free_burrs, episode_scores, path_errors_mm
-from deburr_env.sim.truth import ImageTruth, image_truth
+from deburr_env._lazy import lazy_exports
 
 __all__ = [
     "BACKGROUNDS",
@@ -37,3 +29,31 @@ __all__ = [
     "show_cell",
     "urdf_flange_pose",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "BACKGROUNDS": "cell",
+    "CameraIntrinsics": "camera",
+    "CellDraw": "episode",
+    "CellLayout": "cell",
+    "ImageTruth": "truth",
+    "JOINT_NAMES": "robot",
+    "Lighting": "lighting",
+    "Placement": "placement",
+    "ReachModel": "placement",
+    "Scene": "scene",
+    "SceneConfig": "scene",
+    "T_world_cam_from_data": "camera",
+    "build_cell_spec": "cell",
+    "cell_truth": "episode",
+    "clamp_free_burrs": "scoring",
+    "check_placement": "placement",
+    "clamp_centres_mm": "scene",
+    "draw_cell": "episode",
+    "episode_scores": "scoring",
+    "image_truth": "truth",
+    "path_errors_mm": "scoring",
+    "project_points": "camera",
+    "sample_placement": "placement",
+    "show_cell": "episode",
+    "urdf_flange_pose": "robot",
+})

@@ -15,15 +15,13 @@ import argparse
 import platform
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import deburr_env  # noqa: F401  (MUJOCO_GL before mujoco)
-from deburr_env.geometry.workpiece import Workpiece, make_workpiece
-from deburr_env.planning.orientation import R_FINAL
-from deburr_env.sim.cutting import CuttingConfig, CuttingModel, CuttingScores
-from deburr_env.sim.expert import STEP_MM, expert_burr_frames, expert_edges
+from deburr_env.cli import make_parser, run
 
-import mujoco
-import numpy as np
+if TYPE_CHECKING:
+    from deburr_env.geometry.workpiece import Workpiece
+    from deburr_env.sim.cutting import CuttingConfig, CuttingScores
 
 #: Speed of the expert strokes [m/s]: 0.2 mm a step at 100 Hz.
 SPEED_M_S = 0.020
@@ -33,6 +31,9 @@ SETTLE_S = 1.5
 
 def run_strokes(wp: Workpiece, config: CuttingConfig, times: list[float] | None = None) -> CuttingScores:
     """Cut every burr of ``wp`` with an expert stroke; append each step's cost to ``times`` [s]."""
+    from deburr_env.sim.cutting import CuttingModel
+    from deburr_env.sim.expert import expert_edges
+
     model = CuttingModel(wp, config)
     for k in range(len(wp.burrs)):
         model.lift()
@@ -50,9 +51,15 @@ def partly_cut_figure(path: Path, seed: int = 0, n_burrs: int = 2) -> dict[str, 
     Returns the TCP tracking errors over the strokes and the scores so far.
     """
     from deburr_env.control.arm_driver import ArmDriver
+    from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.planning.orientation import R_FINAL
+    from deburr_env.sim.cutting import CuttingModel
     from deburr_env.sim.episode import draw_cell, show_cell
+    from deburr_env.sim.expert import STEP_MM, expert_burr_frames
     from deburr_env.sim.scene import Scene
 
+    import mujoco
+    import numpy as np
     from PIL import Image
 
     scene = Scene()
@@ -109,11 +116,15 @@ def partly_cut_figure(path: Path, seed: int = 0, n_burrs: int = 2) -> dict[str, 
             "removed_fraction": sc.removed_fraction, "gouge_mm2": sc.gouge_mm2}
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--figure", type=Path, default=None, help="write the partly cut sole picture here")
-    args = parser.parse_args(argv)
+def _bench(args: argparse.Namespace) -> None:
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.sim.cutting import CuttingConfig
+
+    import numpy as np
+
+    if args.seeds < 2:
+        raise ConfigError(f"--seeds must be >= 2, got {args.seeds}")
 
     workpieces = [make_workpiece(s) for s in range(args.seeds)]
     for wp in workpieces[:2]:
@@ -140,6 +151,13 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\nfigure {args.figure}: mink tracking max {info['tracking_mm_max']:.3f} mm / "
               f"{info['tracking_deg_max']:.3f} deg; after 2 burrs removed {info['removed_fraction']:.3f} "
               f"of the sole's burr, gouge {info['gouge_mm2']:.2f} mm²")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = make_parser("deburr-bench-cutting", __doc__)
+    parser.add_argument("--seeds", type=int, default=10, help="soles (seeds 0..n-1) cut with expert strokes")
+    parser.add_argument("--figure", type=Path, default=None, help="write the partly cut sole picture here")
+    run(parser, _bench, argv)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ import platform
 import time
 from pathlib import Path
 
-import deburr_env  # noqa: F401  (registers the env, sets MUJOCO_GL)
+from deburr_env.cli import make_parser, run
 
 import gymnasium as gym
 import numpy as np
@@ -86,13 +86,12 @@ def summary_table(results: dict[str, list[dict]]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=50)
-    parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"])
-    parser.add_argument("--throughput-steps", type=int, default=20_000)
-    parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
-    args = parser.parse_args(argv)
+def _bench(args: argparse.Namespace) -> None:
+    from deburr_env.exceptions import ConfigError
+
+    if args.seeds < 1 or args.throughput_steps < 0:
+        raise ConfigError(f"--seeds must be >= 1 and --throughput-steps >= 0, got {args.seeds}, "
+                          f"{args.throughput_steps}")
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
     results = {mode: run_episodes(mode, args.seeds) for mode in args.modes}
     print(summary_table(results))
@@ -104,6 +103,16 @@ def main(argv: list[str] | None = None) -> None:
         pusher = throughput("Pusher-v5", args.throughput_steps)
         print(f"\nthroughput (oracle, no render, 1 process): SoleDeburr-v0 {ours:.0f} steps/s, "
               f"Pusher-v5 {pusher:.0f} steps/s, ratio {ours / pusher:.3f}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = make_parser("deburr-bench-env", __doc__)
+    parser.add_argument("--seeds", type=int, default=50, help="zero-residual episodes a mode (reset seeds 0..n-1)")
+    parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"],
+                        help="perception modes to run")
+    parser.add_argument("--throughput-steps", type=int, default=20_000, help="steps of the throughput run (0: skip)")
+    parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
+    run(parser, _bench, argv)
 
 
 if __name__ == "__main__":

@@ -11,21 +11,16 @@ import argparse
 import platform
 import time
 
-import deburr_env  # noqa: F401
-from deburr_env.geometry.workpiece import make_workpiece
-from deburr_env.paths import A0509_XML
-from deburr_env.sim.cell import build_cell_spec
-from deburr_env.sim.placement import sample_placement
-from deburr_env.sim.robot import urdf_flange_pose
-from deburr_env.sim.scene import Scene, clamp_centres_mm
-from deburr_env.sim.truth import image_truth
-
-import mujoco
-import numpy as np
+from deburr_env.cli import make_parser, run
 
 
 def _fk_error() -> tuple[float, float]:
     """Max position / angle error of MuJoCo's flange pose vs the URDF product (1000 configurations)."""
+    from deburr_env.paths import A0509_XML
+    from deburr_env.sim.robot import urdf_flange_pose
+
+    import mujoco
+    import numpy as np
     from scipy.spatial.transform import Rotation
 
     model = mujoco.MjModel.from_xml_path(str(A0509_XML))
@@ -43,11 +38,19 @@ def _fk_error() -> tuple[float, float]:
     return dp, da
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    args = parser.parse_args(argv)
+def _bench(args: argparse.Namespace) -> None:
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.sim.cell import build_cell_spec
+    from deburr_env.sim.episode import cell_truth, draw_cell, show_cell
+    from deburr_env.sim.lighting import Lighting
+    from deburr_env.sim.scene import Scene
 
+    import mujoco
+    import numpy as np
+
+    if args.seeds < 1:
+        raise ConfigError(f"--seeds must be >= 1, got {args.seeds}")
     t = time.perf_counter()
     for _ in range(5):
         build_cell_spec().compile()
@@ -61,19 +64,18 @@ def main(argv: list[str] | None = None) -> None:
     new_sole, upload, render, ious = [], [], [], []
     for seed in range(args.seeds):
         t0 = time.perf_counter()
-        wp = make_workpiece(seed)
-        pl = sample_placement(wp, np.random.default_rng(seed), centre=scene.config.layout.plate_centre,
-                              plate_z=scene.plate_z, intrinsics=scene.config.intrinsics, T_world_cam=Tc)
+        # Standard light on the aluminium plate: the condition the dark-pixel IoU target is set for.
+        draw = draw_cell(make_workpiece(seed), np.random.default_rng(seed), T_world_cam=Tc, lighting=Lighting())
         t1 = time.perf_counter()
-        scene.set_workpiece(wp, pl)
+        show_cell(scene, draw)
+        scene.set_background("aluminium")
         t2 = time.perf_counter()
         img = scene.render()
         t3 = time.perf_counter()
         new_sole.append((t2 - t0) * 1e3)
         upload.append((t2 - t1) * 1e3)
         render.append((t3 - t2) * 1e3)
-        tr = image_truth(wp, pl.T_world_sole(scene.plate_z), Tc, scene.config.intrinsics,
-                         clamp_centres_mm=clamp_centres_mm(wp, scene.config.layout.clamp_outset * 1e3))
+        tr = cell_truth(draw, Tc, scene.config.intrinsics)
         dark = img.mean(axis=2) < 128
         keep = ~tr.clamps
         ious.append(((dark & tr.visible_sole) & keep).sum() / ((dark | tr.visible_sole) & keep).sum())
@@ -99,6 +101,12 @@ def main(argv: list[str] | None = None) -> None:
     print(f"| home camera position error vs T_cam | {cam_err:.2e} mm |")
     print(f"| home image dark pixels vs projected truth, IoU min / mean ({args.seeds} seeds) | "
           f"{np.min(ious):.4f} / {np.mean(ious):.4f} |")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = make_parser("deburr-bench-foundation", __doc__)
+    parser.add_argument("--seeds", type=int, default=20, help="soles to place, render and compare with the truth")
+    run(parser, _bench, argv)
 
 
 if __name__ == "__main__":

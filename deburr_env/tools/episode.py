@@ -1,6 +1,6 @@
 """Run one scored episode of SoleDeburr-v0 and draw it.
 
-    deburr-episode [--seed 0] [--perception pipeline] [--out runs/episode]
+    deburr-episode [--seed 0] [--perception pipeline] [--outline my_sole.csv] [--out runs/episode]
 
 Prints the end-of-episode scores and writes ``stages.png`` (home image,
 segmented and reconstructed masks, fitted template, burrs, the planned path
@@ -15,23 +15,30 @@ import argparse
 import json
 from pathlib import Path
 
-import deburr_env  # noqa: F401  (registers the env, sets MUJOCO_GL)
-from deburr_env.viz import stages_figure
-
-import gymnasium as gym
-import numpy as np
+from deburr_env.cli import make_parser, run
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--perception", default="pipeline", choices=["oracle", "pipeline"])
-    parser.add_argument("--out", type=Path, default=Path("runs/episode"))
+def build_parser() -> argparse.ArgumentParser:
+    parser = make_parser("deburr-episode", __doc__)
+    parser.add_argument("--seed", type=int, default=0, help="reset seed of the episode")
+    parser.add_argument("--perception", default="pipeline", choices=["oracle", "pipeline"],
+                        help="where the planner's outline and burrs come from: the truth or the pipeline")
+    parser.add_argument("--outline", type=Path, default=None,
+                        help="a user outline: CSV of x,y rows in mm (closed simple polygon); none: procedural soles")
+    parser.add_argument("--out", type=Path, default=Path("runs/episode"), help="output folder")
     parser.add_argument("--gif-every", type=int, default=25, help="control steps between GIF frames (0: no GIF)")
-    args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("SoleDeburr-v0", perception=args.perception, render_mode="rgb_array")
+    return parser
+
+
+def _episode(args: argparse.Namespace) -> None:
+    from deburr_env.viz import stages_figure
+
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("SoleDeburr-v0", perception=args.perception, outline=args.outline, render_mode="rgb_array")
     _, info = env.reset(seed=args.seed)
+    args.out.mkdir(parents=True, exist_ok=True)
     u = env.unwrapped
     stages_figure(env, args.out / "stages.png")
     u.path.to_csv(args.out / "path.csv")
@@ -57,6 +64,10 @@ def main(argv: list[str] | None = None) -> None:
     print(json.dumps({"seed": args.seed, "perception": args.perception, "steps": n, **scores}, indent=1))
     (args.out / "scores.json").write_text(json.dumps(scores, indent=1))
     env.close()
+
+
+def main(argv: list[str] | None = None) -> None:
+    run(build_parser(), _episode, argv)
 
 
 if __name__ == "__main__":

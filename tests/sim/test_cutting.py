@@ -219,18 +219,13 @@ def test_invalid_inputs_are_rejected(straight):
 
 
 def test_expert_strokes_remove_burrs_and_the_render_loses_them(scene):
+    from deburr_env.sim.episode import cell_truth, draw_cell
     from deburr_env.sim.expert import expert_edges
-    from deburr_env.sim.placement import sample_placement
-    from deburr_env.sim.scene import clamp_centres_mm
-    from deburr_env.sim.truth import image_truth
 
     wp = make_workpiece(0)
-    pl = sample_placement(wp, np.random.default_rng(0), centre=scene.config.layout.plate_centre,
-                          plate_z=scene.plate_z, intrinsics=scene.config.intrinsics,
-                          T_world_cam=scene.T_world_cam_home)
-    scene.set_workpiece(wp, pl)
-    truth = image_truth(wp, pl.T_world_sole(scene.plate_z), scene.T_world_cam_home, scene.config.intrinsics,
-                        clamp_centres_mm=clamp_centres_mm(wp, 6.0))
+    draw = draw_cell(wp, np.random.default_rng(0), T_world_cam=scene.T_world_cam_home)
+    scene.set_workpiece(wp, draw.placement, clamp_centres=draw.clamp_centres_mm)
+    truth = cell_truth(draw, scene.T_world_cam_home)
     before = scene.render().mean(axis=2) < 128
     model = CuttingModel(wp)
     for tip, heel in expert_edges(wp, 0):

@@ -5,28 +5,23 @@ from __future__ import annotations
 import deburr_env  # noqa: F401
 from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.workpiece import make_workpiece
+from deburr_env.sim.episode import cell_truth, draw_cell
 from deburr_env.sim.lighting import Lighting
-from deburr_env.sim.placement import sample_placement
-from deburr_env.sim.scene import Scene, SceneConfig, clamp_centres_mm
-from deburr_env.sim.truth import image_truth
+from deburr_env.sim.scene import Scene, SceneConfig
 
 import numpy as np
 import pytest
 
 
 def place(scene, seed):
-    wp = make_workpiece(seed)
-    layout = scene.config.layout
-    pl = sample_placement(wp, np.random.default_rng(seed), centre=layout.plate_centre, plate_z=scene.plate_z,
-                          intrinsics=scene.config.intrinsics, T_world_cam=scene.T_world_cam_home)
-    scene.set_workpiece(wp, pl)
-    return wp, pl
+    """The seed's sole and placement in the scene; its looks stay as the test set them."""
+    draw = draw_cell(make_workpiece(seed), np.random.default_rng(seed), T_world_cam=scene.T_world_cam_home)
+    scene.set_workpiece(draw.workpiece, draw.placement, clamp_centres=draw.clamp_centres_mm)
+    return draw.workpiece, draw
 
 
-def truth(scene, wp, pl):
-    return image_truth(wp, pl.T_world_sole(scene.plate_z), scene.T_world_cam_home, scene.config.intrinsics,
-                       clamp_centres_mm=clamp_centres_mm(wp, scene.config.layout.clamp_outset * 1e3),
-                       layout=scene.config.layout)
+def truth(scene, wp, draw):
+    return cell_truth(draw, scene.T_world_cam_home, scene.config.intrinsics)
 
 
 def test_renderer_is_created_lazily_and_kept_across_new_soles():

@@ -33,13 +33,12 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 from deburr_env.geometry.polygon import resample_closed
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
 from deburr_env.perception.match import MatchConfig, fit_nominal_template, overlap_poa
-from deburr_env.perception.offline.dataset import SPLIT_SEEDS, render_sample
+from deburr_env.perception.offline.dataset import render_sample
 from deburr_env.perception.template import Template
 from deburr_env.sim.camera import backproject_to_plane, depth_ratio, project_points
 from deburr_env.sim.scene import Scene
@@ -50,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["SoleCase", "contour_error_mm", "main", "make_case", "score_burrs"]
+__all__ = ["SoleCase", "contour_error_mm", "eval_matching_command", "make_case", "score_burrs"]
 
 #: The thesis' single example (§4.4).
 THESIS_POA = (94.57, 99.63)
@@ -233,23 +232,21 @@ def _table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """``deburr-eval-matching``: score matching and burr identification on ``--n`` test soles."""
-    import argparse
-
+def eval_matching_command(args) -> None:
+    """``deburr-eval-matching``: score matching and burr identification on ``args.n`` soles."""
+    from deburr_env.exceptions import ConfigError
     from deburr_env.perception.reconstruct import Reconstructor
     from deburr_env.perception.segment import LearnedSegmenter
+    from deburr_env.perception.weights import weights_from
 
     from tqdm import tqdm
 
-    parser = argparse.ArgumentParser(description="Score template matching and burr identification (thesis ch. 4).")
-    parser.add_argument("--n", type=int, default=200, help="soles, from the test seed range")
-    parser.add_argument("--first-seed", type=int, default=SPLIT_SEEDS["test"])
-    parser.add_argument("--out", type=Path, default=None, help="write per-sole rows and the summary as JSON")
-    args = parser.parse_args(argv)
-
+    if args.n < 1:
+        raise ConfigError(f"--n must be >= 1, got {args.n}")
     scene = Scene()
-    segmenter, reconstructor = LearnedSegmenter(), Reconstructor("aware")
+    segmenter = LearnedSegmenter(weights_from(args.weights, "segmenter.safetensors"),
+                                 weights_from(args.weights, "side_classifier.safetensors"))
+    reconstructor = Reconstructor("aware", weights_from(args.weights, "reconstruct_aware.safetensors"))
     runs: dict[str, list[dict]] = {}
     for seed in tqdm(range(args.first_seed, args.first_seed + args.n), desc="soles"):
         case = make_case(scene, seed, segmenter, reconstructor)

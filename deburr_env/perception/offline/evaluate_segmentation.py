@@ -9,7 +9,7 @@ from deburr_env.perception.offline.dataset import load_split
 
 import numpy as np
 
-__all__ = ["coco_ap", "main", "segmentation_ious", "tune_global_threshold"]
+__all__ = ["coco_ap", "eval_perception_command", "segmentation_ious", "tune_global_threshold"]
 
 
 def segmentation_ious(data: Path, split: str, net, side_net) -> dict[str, float]:
@@ -75,9 +75,8 @@ def coco_ap(gt_json: Path, results: list[dict]) -> dict[str, float]:
     return out
 
 
-def main(argv: list[str] | None = None) -> None:
-    """``deburr-eval-perception``: print the thesis' tables beside ours on the test split."""
-    import argparse
+def eval_perception_command(args) -> None:
+    """``deburr-eval-perception``: print the thesis' tables beside ours on a split."""
     import json
     import time
 
@@ -88,21 +87,20 @@ def main(argv: list[str] | None = None) -> None:
         LearnedSegmenter,
         OtsuSegmenter,
     )
+    from deburr_env.perception.weights import weights_from
 
     from pycocotools import mask as mask_utils
 
-    parser = argparse.ArgumentParser(description="Score segmentation and reconstruction on the test split.")
-    parser.add_argument("--data", type=Path, default=Path("data/seg"))
-    parser.add_argument("--split", default="test")
-    parser.add_argument("--out", type=Path, default=None, help="write the scores as JSON here")
-    parser.add_argument("--n-synthetic", type=int, default=100)
-    args = parser.parse_args(argv)
+    weights = {name: weights_from(args.weights, name) for name in (
+        "segmenter.safetensors", "side_classifier.safetensors", "reconstruct_thesis.safetensors",
+        "reconstruct_aware.safetensors")}
+    print("weights: " + ", ".join(str(p) for p in weights.values()))
 
     meta_tr, imgs_tr, masks_tr = load_split(args.data, "train")
     std = [i for i, m in enumerate(meta_tr) if m["lighting"] == "standard"][:150]
     t_global = tune_global_threshold(imgs_tr[std], masks_tr[std])
     meta, imgs, masks = load_split(args.data, args.split)
-    learned = LearnedSegmenter()
+    learned = LearnedSegmenter(weights["segmenter.safetensors"], weights["side_classifier.safetensors"])
     methods = {"learned": learned, "global_threshold": GlobalThresholdSegmenter(t_global),
                "otsu": OtsuSegmenter(), "adaptive_mean": AdaptiveThresholdSegmenter()}
     ious: dict[str, dict[str, list[float]]] = {k: {} for k in methods}
@@ -129,7 +127,7 @@ def main(argv: list[str] | None = None) -> None:
 
     T_world_cam = Scene().T_world_cam_home
     sfull, socc = occluded_set(range(SPLIT_SEEDS["test"], SPLIT_SEEDS["test"] + args.n_synthetic), T_world_cam)
-    recs = {v: Reconstructor(v) for v in ("thesis", "aware")}
+    recs = {v: Reconstructor(v, weights[f"reconstruct_{v}.safetensors"]) for v in ("thesis", "aware")}
     rec_a = {"no reconstruction": float(np.mean([iou(f & ~o, f) for f, o in zip(sfull, socc)]))}
     for v, rec in recs.items():
         rec_a[v] = float(np.mean([iou(rec.reconstruct(f & ~o, o), f) for f, o in zip(sfull, socc)]))

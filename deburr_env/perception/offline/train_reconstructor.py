@@ -8,8 +8,10 @@ time by the thesis' ten random discs on the contour and half of the time by
 the cell's four ring clamps (plus up to three discs). Adam (lr 2e-4, beta1
 0.5), L1 weight 100, PatchGAN. To fit a 2-core CPU the networks train on
 96x96 crops (at 320x240) centred on occluded pixels, where all the signal is;
-the fully convolutional generator then runs on whole frames. Writes ``assets/weights/reconstruct_<variant>.safetensors``
-and its manifest with the IoU on held-out synthetic masks.
+the fully convolutional generator then runs on whole frames. Writes
+``reconstruct_<variant>.safetensors`` and its manifest (with the IoU on held-out
+synthetic masks) into ``runs/train-reconstructor`` (``--out``; ``--install``: the
+shipped weights folder).
 """
 
 from __future__ import annotations
@@ -18,15 +20,12 @@ import argparse
 import json
 import sys
 import time
-from pathlib import Path
 
-import deburr_env  # noqa: F401
-from deburr_env.paths import WEIGHTS_DIR
 from deburr_env.perception.metrics import iou
 from deburr_env.perception.models.unet import PatchDiscriminator, UNet
 from deburr_env.perception.offline.dataset import SPLIT_SEEDS, occluded_set
 from deburr_env.perception.reconstruct import GENERATOR_WIDTHS, HALF, Reconstructor
-from deburr_env.perception.weights import save_weights
+from deburr_env.perception.weights import save_weights, training_out_dir
 
 import cv2
 import numpy as np
@@ -102,19 +101,15 @@ def synthetic_iou(net: UNet, variant: str, full: np.ndarray, occ: np.ndarray) ->
     return float(np.mean([iou(rec.reconstruct(f & ~o, o), f) for f, o in zip(full, occ)]))
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--variant", choices=["aware", "thesis"], default="aware")
-    parser.add_argument("--n-train", type=int, default=1000)
-    parser.add_argument("--n-val", type=int, default=100)
-    parser.add_argument("--steps", type=int, default=1500)
-    parser.add_argument("--batch", type=int, default=16)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-minutes", type=float, default=20.0)
-    parser.add_argument("--out", type=Path, default=WEIGHTS_DIR)
-    args = parser.parse_args(argv)
+def train_reconstructor_command(args: argparse.Namespace) -> None:
+    """Train, score and save one reconstructor (``deburr-train-reconstructor``)."""
+    from deburr_env.exceptions import ConfigError
     from deburr_env.sim.scene import Scene
 
+    for name in ("n_train", "n_val", "steps", "batch"):
+        if getattr(args, name) < 1:
+            raise ConfigError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    out = training_out_dir(args.out, args.install, "train-reconstructor")
     t0 = time.perf_counter()
     T_world_cam = Scene().T_world_cam_home
     train_seeds = range(SPLIT_SEEDS["train"], SPLIT_SEEDS["train"] + args.n_train)
@@ -125,17 +120,14 @@ def main(argv: list[str] | None = None) -> None:
     vfull, vocc = occluded_set(val_seeds, T_world_cam)
     metrics = {"iou_synthetic_val": synthetic_iou(net, args.variant, vfull, vocc),
                "iou_occluded_input_val": float(np.mean([iou(f & ~o, f) for f, o in zip(vfull, vocc)]))}
-    command = " ".join(["deburr-train-reconstructor", *(sys.argv[1:] if argv is None else argv)])
-    save_weights(args.out / f"reconstruct_{args.variant}.safetensors", net, {
+    command = " ".join(["deburr-train-reconstructor", *sys.argv[1:]])
+    path = save_weights(out / f"reconstruct_{args.variant}.safetensors", net, {
         "command": command, "model": f"Pix2Pix generator UNet({2 if args.variant == 'aware' else 1}, 1, "
                                      f"widths={GENERATOR_WIDTHS}, dropout=0.5) at 320x240; PatchGAN width 16",
-        "data": {"source": "procedural masks (make_workpiece + image_truth)",
+        "data": {"source": "procedural masks (draw_cell + cell_truth)",
                  "train_seeds": [train_seeds.start, train_seeds.stop], "val_seeds": [val_seeds.start, val_seeds.stop]},
         "train_seed": args.seed, "steps": args.steps, "wall_time_s": round(wall, 1),
         "machine": "2-core x86_64 CPU", "metrics_val": metrics,
     })
-    print(json.dumps({"wall_time_s": round(wall, 1), **metrics}, indent=2))
+    print(json.dumps({"weights": str(path), "wall_time_s": round(wall, 1), **metrics}, indent=2))
 
-
-if __name__ == "__main__":
-    main()

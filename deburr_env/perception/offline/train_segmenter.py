@@ -2,8 +2,9 @@
 
     deburr-train-segmenter --data data/seg --epochs 20
 
-Writes ``assets/weights/segmenter.safetensors`` and ``side_classifier.safetensors``
-with manifests (command, data seeds, metrics on the val split, wall time, sha256).
+Writes ``segmenter.safetensors`` and ``side_classifier.safetensors`` with
+manifests (command, data seeds, metrics on the val split, wall time, sha256)
+into ``runs/train-segmenter`` (``--out``; ``--install``: the shipped weights folder).
 """
 
 from __future__ import annotations
@@ -12,10 +13,7 @@ import argparse
 import json
 import sys
 import time
-from pathlib import Path
 
-import deburr_env  # noqa: F401
-from deburr_env.paths import WEIGHTS_DIR
 from deburr_env.perception.models.unet import UNet
 from deburr_env.perception.offline.dataset import SIDE_SEEDS_START, SPLIT_SEEDS, load_split, procedural_side_set
 from deburr_env.perception.segment import (
@@ -26,7 +24,7 @@ from deburr_env.perception.segment import (
     canonical_mask,
     network_input,
 )
-from deburr_env.perception.weights import save_weights
+from deburr_env.perception.weights import load_weights, save_weights, shipped_weights, training_out_dir
 
 import cv2
 import numpy as np
@@ -112,30 +110,24 @@ def train_side(masks: np.ndarray, sides: np.ndarray, seed: int, epochs: int = 12
     return net.eval()
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=Path, default=Path("data/seg"))
-    parser.add_argument("--out", type=Path, default=WEIGHTS_DIR)
-    parser.add_argument("--epochs", type=int, default=20)
-    parser.add_argument("--batch", type=int, default=16)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-minutes", type=float, default=30.0)
-    parser.add_argument("--limit", type=int, default=0, help="use only the first N training images (smoke tests)")
-    parser.add_argument("--side-procedural", type=int, default=6000,
-                        help="extra procedural masks for the side classifier (geometry only, no rendering)")
-    parser.add_argument("--side-only", action="store_true",
-                        help="keep the shipped segmenter, retrain the side classifier only")
-    args = parser.parse_args(argv)
+def train_segmenter_command(args: argparse.Namespace) -> None:
+    """Train (or, with ``--side-only``, keep) the segmenter and train the side classifier; save both."""
+    from deburr_env.exceptions import ConfigError
+
+    for name in ("epochs", "batch"):
+        if getattr(args, name) < 1:
+            raise ConfigError(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if args.segmenter is not None and not args.side_only:
+        raise ConfigError("--segmenter names the segmenter to keep: it needs --side-only")
+    out = training_out_dir(args.out, args.install, "train-segmenter")
     torch.set_num_threads(max(torch.get_num_threads(), 1))
     t0 = time.perf_counter()
     meta, imgs, masks = load_split(args.data, "train")
     if args.limit:
         meta, imgs, masks = meta[: args.limit], imgs[: args.limit], masks[: args.limit]
     if args.side_only:
-        from deburr_env.perception.weights import load_weights
-
         net = UNet(3, 3, SEGMENTER_WIDTHS)
-        seg_manifest = load_weights(net, args.out / "segmenter.safetensors")
+        seg_manifest = load_weights(net, args.segmenter or shipped_weights("segmenter.safetensors"))
         net.eval()
     else:
         x = np.stack([network_input(im) for im in imgs]).astype(np.float32)
@@ -152,32 +144,27 @@ def main(argv: list[str] | None = None) -> None:
     wall = time.perf_counter() - t0
 
     metrics = {}
-    try:  # metrics of the shipped pipeline on the val split
+    try:  # metrics of the trained pair on the val split
         from deburr_env.perception.offline.evaluate_segmentation import segmentation_ious
 
         metrics = segmentation_ious(args.data, "val", net, side_net)
     except FileNotFoundError:
         pass
     common = {
-        "command": " ".join(["deburr-train-segmenter", *sys.argv[1:]]) if argv is None else
-        " ".join(["deburr-train-segmenter", *argv]),
+        "command": " ".join(["deburr-train-segmenter", *sys.argv[1:]]),
         "data": {"generator": "deburr-make-seg-data", "train_seeds": [SPLIT_SEEDS["train"],
                  SPLIT_SEEDS["train"] + len(meta)], "val_seeds_start": SPLIT_SEEDS["val"],
                  "side_procedural_seeds": [SIDE_SEEDS_START, SIDE_SEEDS_START + args.side_procedural]},
         "train_seed": args.seed, "wall_time_s": round(wall, 1),
         "machine": "2-core x86_64 CPU (torch threads: %d)" % torch.get_num_threads(),
     }
-    if args.side_only:  # the segmenter file stays; refresh its metrics, keep its training record
-        seg_manifest["metrics_val"] = metrics
-        (args.out / "segmenter.json").write_text(json.dumps(seg_manifest, indent=2, sort_keys=True) + "\n")
+    if args.side_only:  # the kept segmenter, with its own training record and fresh val metrics
+        seg_meta = {k: v for k, v in seg_manifest.items() if k not in ("file", "sha256")}
+        save_weights(out / "segmenter.safetensors", net, dict(seg_meta, metrics_val=metrics))
     else:
-        save_weights(args.out / "segmenter.safetensors", net,
+        save_weights(out / "segmenter.safetensors", net,
                      dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
-    save_weights(args.out / "side_classifier.safetensors", side_net,
+    save_weights(out / "side_classifier.safetensors", side_net,
                  dict(common, model="SideClassifier on canonical 32x64 masks",
                       metrics_val={k: v for k, v in metrics.items() if k.startswith("side")}))
-    print(json.dumps({"wall_time_s": round(wall, 1), **metrics}, indent=2))
-
-
-if __name__ == "__main__":
-    main()
+    print(json.dumps({"weights": str(out), "wall_time_s": round(wall, 1), **metrics}, indent=2))

@@ -1,0 +1,109 @@
+"""Every console script: help on every option with its default, --version, one-line errors with exit 2,
+light --help (no torch, no renderer), repeatable options, and training that never overwrites the shipped
+weights unless asked."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import deburr_env
+import deburr_env.cli
+from deburr_env.paths import WEIGHTS_DIR
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+
+
+def _entry(name: str):
+    module, func = SCRIPTS[name].split(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def _parser_of(name: str, monkeypatch):
+    """The parser a script builds (its body is not run)."""
+    seen = {}
+    monkeypatch.setattr(deburr_env.cli, "run", lambda parser, body, argv=None: seen.setdefault("p", parser))
+    for module in {SCRIPTS[n].split(":")[0] for n in SCRIPTS}:
+        mod = importlib.import_module(module)
+        if hasattr(mod, "run"):
+            monkeypatch.setattr(mod, "run", deburr_env.cli.run)
+    _entry(name)([])
+    return seen["p"]
+
+
+@pytest.mark.parametrize("name", sorted(SCRIPTS))
+def test_every_option_has_help_and_the_help_shows_defaults(name, monkeypatch):
+    parser = _parser_of(name, monkeypatch)
+    for action in parser._actions:
+        assert action.help, f"{name}: option {action.option_strings} has no help"
+    text = parser.format_help()
+    assert "--version" in text
+    if any(a.default not in (None, False) and a.option_strings for a in parser._actions if a.dest != "help"):
+        assert "(default:" in text
+
+
+@pytest.mark.parametrize("name", sorted(SCRIPTS))
+def test_help_and_version_import_no_heavy_module(name):
+    module, func = SCRIPTS[name].split(":")
+    code = (f"import sys\nfrom {module} import {func}\n"
+            f"for argv in (['--help'], ['--version']):\n"
+            f"    try:\n        {func}(argv)\n    except SystemExit as e:\n        assert e.code == 0, e.code\n"
+            "heavy = [m for m in ('torch', 'cv2', 'mujoco', 'trimesh', 'numba') if m in sys.modules]\n"
+            "print('heavy:', heavy)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("heavy: []"), out.stdout[-500:]
+    assert f"(sole-deburr) {deburr_env.__version__}" in out.stdout
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["deburr-bench", "--planner", "no-such", "--suite", "smoke"], "unknown planner"),
+    (["deburr-bench", "--workers", "0"], "--workers"),
+    (["deburr-bench", "--plugin", "no_such_module_xyz"], "does not import"),
+    (["deburr-episode", "--outline", "/no/such/outline.csv"], "does not exist"),
+    (["deburr-eval-perception", "--weights", "/no/such/dir"], "does not exist"),
+    (["deburr-make-seg-data", "--train", "-1"], "--train"),
+])
+def test_configuration_errors_are_one_error_line_and_exit_2(argv, message, tmp_path):
+    name, *args = argv
+    module, func = SCRIPTS[name].split(":")
+    out = subprocess.run([sys.executable, "-c", f"from {module} import {func}; {func}({args!r})"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"{name}: error:") and message in lines[0], out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_planner_lists_and_repeats_both_run_every_planner(monkeypatch):
+    parser = _parser_of("deburr-bench", monkeypatch)
+    a = parser.parse_args(["--planner", "oracle", "none"])
+    b = parser.parse_args(["--planner", "oracle", "--planner", "none"])
+    assert a.planner == b.planner == ["oracle", "none"]
+    assert parser.parse_args([]).planner is None  # the body runs "pipeline"
+
+
+def test_training_writes_a_run_folder_and_the_shipped_folder_only_when_asked():
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.perception.weights import training_out_dir
+
+    assert training_out_dir(None, False, "train-x") == Path("runs") / "train-x"
+    assert training_out_dir(None, True, "train-x") == WEIGHTS_DIR
+    with pytest.raises(ConfigError, match="--install"):
+        training_out_dir(WEIGHTS_DIR, False, "train-x")
+    with pytest.raises(ConfigError, match="drop --out"):
+        training_out_dir(Path("elsewhere"), True, "train-x")
+
+
+def test_a_training_command_refuses_the_shipped_folder(tmp_path):
+    out = subprocess.run([sys.executable, "-c", "from deburr_env.perception.offline.cli import train_reconstructor;"
+                          f"train_reconstructor(['--out', {str(WEIGHTS_DIR)!r}])"],
+                         capture_output=True, text=True, cwd=tmp_path, env=dict(os.environ))
+    assert out.returncode == 2 and "--install" in out.stderr, out.stderr

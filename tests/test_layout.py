@@ -1,0 +1,77 @@
+"""The house rules of the package: no import cycles, no library module importing a console script,
+no long file without a reason, and nothing in the repository pointing outside it."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import tomllib
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+PACKAGE = REPO / "deburr_env"
+MODULES = {".".join(p.relative_to(REPO).with_suffix("").parts).removesuffix(".__init__"): p
+           for p in PACKAGE.rglob("*.py")}
+
+
+def _imports(path: Path, top_level_only: bool) -> set[str]:
+    """deburr_env modules imported by ``path`` (top level: not inside functions or TYPE_CHECKING blocks)."""
+    tree = ast.parse(path.read_text())
+    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    found = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module)
+            found |= {f"{node.module}.{a.name}" for a in node.names}
+    return {m for m in found if m in MODULES}
+
+
+def test_no_import_cycles_between_modules():
+    graph = {m: _imports(p, top_level_only=True) - {m} for m, p in MODULES.items()}
+    state: dict[str, int] = {}
+
+    def visit(m: str, stack: list[str]) -> None:
+        state[m] = 1
+        for n in graph[m]:
+            if state.get(n) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(n):] + [m, n]))
+            if n not in state:
+                visit(n, stack + [m])
+        state[m] = 2
+
+    for m in graph:
+        if m not in state:
+            visit(m, [])
+
+
+def test_no_library_module_imports_a_console_script():
+    scripts = {v.split(":")[0] for v in tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+               .values()}
+    # The benchmark's command module holds its library functions too (run_benchmark, leaderboard).
+    commands = scripts - {"deburr_env.benchmark.run"}
+    for m, p in MODULES.items():
+        if m in scripts or m.startswith("deburr_env.tools") or m == "deburr_env.perception.offline.cli":
+            continue
+        bad = _imports(p, top_level_only=False) & commands
+        assert not bad, f"{m} imports the console-script module(s) {bad}; move what it needs into a library module"
+
+
+def test_long_files_say_why_in_their_docstring():
+    for m, p in MODULES.items():
+        n = len(p.read_text().splitlines())
+        if n > 400:
+            doc = ast.get_docstring(ast.parse(p.read_text())) or ""
+            assert "This file is long because" in doc, f"{p.relative_to(REPO)} has {n} lines and no reason"
+
+
+def test_nothing_points_outside_the_repository():
+    files = subprocess.run(["git", "ls-files", "*.py", "*.md", "*.xml", "*.toml"], cwd=REPO, capture_output=True,
+                           text=True).stdout.split()
+    for f in files:
+        if f == "CHANGELOG.md":
+            continue
+        text = (REPO / f).read_text()
+        for needle in ("../shared", "shared/design", "shared/research", "shared/seed", "DESIGN.md"):
+            assert needle not in text, f"{f} mentions {needle}: the facts belong in docs/"
