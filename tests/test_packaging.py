@@ -31,7 +31,7 @@ def test_pyproject_lists_every_package():
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(out),
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out),
                     str(REPO)], check=True, capture_output=True, text=True)
     (whl,) = out.glob("sole_deburr-*.whl")
     return whl

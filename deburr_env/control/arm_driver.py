@@ -104,7 +104,7 @@ class ArmDriver:
 
     def _warnings(self) -> int:
         """Sum of MuJoCo's warning counters."""
-        return int(sum(w.number for w in self.data.warning))
+        return int(self.data.warning.number.sum())
 
     def tcp_pose(self) -> NDArray[np.float64]:
         """Current 4x4 pose of the ``tcp`` site in the world [m]."""
