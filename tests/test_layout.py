@@ -69,9 +69,11 @@ def test_long_files_say_why_in_their_docstring():
 def test_nothing_points_outside_the_repository():
     files = subprocess.run(["git", "ls-files", "*.py", "*.md", "*.xml", "*.toml"], cwd=REPO, capture_output=True,
                            text=True).stdout.split()
+    shared = "sha" + "red"  # spelled apart, so that this file does not match itself
+    needles = (f"../{shared}", f"{shared}/design", f"{shared}/research", f"{shared}/seed", "DES" + "IGN.md")
     for f in files:
         if f == "CHANGELOG.md":
             continue
         text = (REPO / f).read_text()
-        for needle in ("../shared", "shared/design", "shared/research", "shared/seed", "DESIGN.md"):
+        for needle in needles:
             assert needle not in text, f"{f} mentions {needle}: the facts belong in docs/"
