@@ -16,7 +16,7 @@ once the module that registers it is imported (``--plugin my_module``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 from deburr_env.exceptions import ConfigError
@@ -40,10 +40,12 @@ class BenchPlanner:
     Attributes:
         planner: Called by the env at reset (``plan(context) -> PlanResult``).
         policy: ``policy(observation) -> action``, or None for a zero residual.
+        env_kwargs: Arguments of the env the policy needs (those it was trained with).
     """
 
     planner: object
     policy: Callable[[NDArray[np.float32]], NDArray[np.float32]] | None = None
+    env_kwargs: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -118,29 +120,12 @@ def _none(arg: str | None = None) -> BenchPlanner:
     return BenchPlanner(_NoPlanner())
 
 
-@register_planner("residual", "pipeline plus a residual policy: residual:PATH loads a Stable-Baselines3 model")
+@register_planner("residual", "pipeline plus a residual agent: residual:DIR loads an agent folder (safe format)")
 def _residual(arg: str | None = None) -> BenchPlanner:
     if arg is None:
         return BenchPlanner(PipelinePlanner())  # zero residual
-    from pathlib import Path
+    from deburr_env.residual.safe_agent import load_agent
 
-    import stable_baselines3 as sb3
-
-    path = Path(arg)
-    if not path.is_file():
-        raise ConfigError(f"residual policy file {path} not found")
-    model = None
-    for algo in (sb3.PPO, sb3.SAC, sb3.TD3):
-        try:
-            model = algo.load(path, device="cpu")
-            break
-        except Exception:  # noqa: BLE001  (try the next algorithm)
-            continue
-    if model is None:
-        raise ConfigError(f"{path} is not a PPO, SAC or TD3 model saved by Stable-Baselines3")
-
-    def policy(obs):
-        action, _ = model.predict(obs, deterministic=True)
-        return action
-
-    return BenchPlanner(PipelinePlanner(), policy)
+    agent = load_agent(arg)  # refuses pickled zips: nothing in the files runs
+    env_kwargs = {k: v for k, v in agent.manifest.get("env_kwargs", {}).items() if k not in ("perception", "planner")}
+    return BenchPlanner(PipelinePlanner(), agent, env_kwargs)

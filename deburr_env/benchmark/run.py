@@ -36,9 +36,15 @@ def _env_for(spec: str):
     if spec not in _ENVS:
         from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
+        from deburr_env.exceptions import ConfigError
 
         bench = make_planner(spec)
-        _ENVS[spec] = (SoleDeburrEnv(planner=bench.planner), bench.policy)
+        env = SoleDeburrEnv(planner=bench.planner, **bench.env_kwargs)
+        if bench.policy is not None and getattr(bench.policy, "action_space", env.action_space).shape != \
+                env.action_space.shape:
+            raise ConfigError(f"planner {spec!r}: its agent acts in {bench.policy.action_space.shape}, the env in "
+                              f"{env.action_space.shape}")
+        _ENVS[spec] = (env, bench.policy)
     return _ENVS[spec]
 
 
