@@ -6,7 +6,7 @@ import json
 
 from deburr_env.benchmark import PLANNERS, BenchPlanner, make_planner, register_planner, suite
 from deburr_env.benchmark.run import SCORE_KEYS, leaderboard, main, run_benchmark, run_episode, summarise
-from deburr_env.exceptions import ConfigError
+from deburr_env.exceptions import ConfigError, WeightsError
 from deburr_env.planning import OraclePlanner
 
 import pytest
@@ -65,8 +65,10 @@ def test_a_planner_plugs_in_without_editing_the_benchmark():
         make_planner("no-such-planner")
     with pytest.raises(ConfigError, match="already"):
         register_planner("oracle")(lambda arg=None: None)
-    with pytest.raises(ConfigError, match="not found"):
+    with pytest.raises(ConfigError, match="unpickles"):
         make_planner("residual:/no/such/model.zip")
+    with pytest.raises(WeightsError, match="does not exist"):
+        make_planner("residual:/no/such/agent")
 
 
 def test_cli_writes_every_output_with_two_workers(tmp_path):
