@@ -37,16 +37,12 @@ from deburr_env.exceptions import (  # noqa: E402  (MUJOCO_GL must be set first)
 
 __version__ = "0.2.0"
 
-#: Steps of the registered time limit: 160 s at the default 50 Hz, above the longest planned path.
-MAX_EPISODE_STEPS = 8000
-
-
 def _register() -> None:
     import gymnasium as gym
 
     if "SoleDeburr-v0" not in gym.registry:
-        gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
-                     max_episode_steps=MAX_EPISODE_STEPS)
+        # No time limit: an episode ends with its planned path (or a failure), whatever its length.
+        gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv")
 
 
 _register()

@@ -2,7 +2,10 @@
 
     deburr-bench --planner oracle pipeline --suite dev --out runs/bench --workers 2
 
-Writes into ``--out``: ``results.json`` (one row per episode: planner, seed,
+Writes into ``--out``: ``rows.jsonl`` (each episode's row as soon as it
+finishes: a run that stops resumes from it when given the same ``--out``;
+an episode that raises becomes a row with its error, the run goes on and
+exits non-zero at the end), ``results.json`` (one row per episode: planner, seed,
 family, side, lighting and the end-of-episode scores; a summary per planner
 with means and 95 % confidence intervals), ``results.md`` (the leaderboard),
 ``scores.png`` (score distributions per planner) and ``worst.png`` (the worst
@@ -74,16 +77,54 @@ def _worker_init() -> None:
     torch.set_num_threads(1)  # one process per core
 
 
-def _task(args: tuple[str, Episode, tuple[str, ...]]) -> dict:
-    spec, ep, plugins = args
-    for module in plugins:
-        importlib.import_module(module)
-    return run_episode(spec, ep)
+def _task(args: tuple[str, Episode, tuple[str, ...], str]) -> dict:
+    spec, ep, plugins, suite_name = args
+    try:
+        for module in plugins:
+            importlib.import_module(module)
+        row = run_episode(spec, ep)
+    except Exception as exc:  # noqa: BLE001  (one broken episode must not discard the others)
+        row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
+               "steps": 0, "seconds": 0.0, "failure": f"error: {type(exc).__name__}: {exc}"}
+        _ENVS.pop(spec, None)  # the env may be left half reset
+    row["suite"] = suite_name
+    return row
+
+
+#: File of finished episodes in ``--out``, one JSON row a line, appended as each finishes.
+ROWS_FILE = "rows.jsonl"
+
+
+def _done_rows(path: Path, suite_name: str) -> dict[tuple[str, int], dict]:
+    """Rows already in ``path`` (a resumed run), by (planner, seed); errors are run again."""
+    from deburr_env.exceptions import ConfigError
+
+    done: dict[tuple[str, int], dict] = {}
+    if not path.is_file():
+        return done
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # a line cut short by a stop: that episode runs again
+        if row.get("suite") != suite_name:
+            raise ConfigError(f"{path} holds rows of suite {row.get('suite')!r} (line {n}), not {suite_name!r}: "
+                              "give another --out")
+        if not str(row.get("failure", "")).startswith("error"):
+            done[(row["planner"], int(row["seed"]))] = row
+    return done
 
 
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
-                  progress: bool = True) -> list[dict]:
-    """Every episode of the suite with every planner; rows sorted by planner, then seed."""
+                  progress: bool = True, rows_path: Path | None = None) -> list[dict]:
+    """Every episode of the suite with every planner; rows sorted by planner, then seed.
+
+    With ``rows_path``, each finished episode's row is appended there at once, and the
+    episodes already there (from an interrupted run) are not run again. An episode that
+    raises becomes a row whose ``failure`` starts with ``"error:"``; the others go on.
+    """
     from deburr_env.benchmark.registry import PLANNERS, make_planner
 
     for module in plugins:
@@ -91,23 +132,36 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     for spec in planners:
         if spec.partition(":")[0] not in PLANNERS:
             make_planner(spec)  # raises with the registered names
-    tasks = [(spec, ep, tuple(plugins)) for spec in planners for ep in suite(suite_name)]
+    done = _done_rows(rows_path, suite_name) if rows_path is not None else {}
+    tasks = [(spec, ep, tuple(plugins), suite_name) for spec in planners for ep in suite(suite_name)
+             if (spec, ep.seed) not in done]
     from tqdm import tqdm
 
     bar = tqdm(total=len(tasks), desc=f"{suite_name}", disable=not progress)
-    rows = []
-    if workers <= 1:
-        for t in tasks:
-            rows.append(_task(t))
-            bar.update()
-    else:
-        import multiprocessing as mp
+    rows = [r for r in done.values() if r["planner"] in planners]
+    sink = rows_path.open("a") if rows_path is not None else None
 
-        with mp.get_context("forkserver").Pool(workers, initializer=_worker_init) as pool:
-            for row in pool.imap_unordered(_task, tasks):
-                rows.append(row)
-                bar.update()
-    bar.close()
+    def finished(row: dict) -> None:
+        rows.append(row)
+        if sink is not None:
+            sink.write(json.dumps(row) + "\n")
+            sink.flush()
+        bar.update()
+
+    try:
+        if workers <= 1:
+            for t in tasks:
+                finished(_task(t))
+        else:
+            import multiprocessing as mp
+
+            with mp.get_context("forkserver").Pool(workers, initializer=_worker_init) as pool:
+                for row in pool.imap_unordered(_task, tasks):
+                    finished(row)
+    finally:
+        if sink is not None:
+            sink.close()
+        bar.close()
     order = {spec: i for i, spec in enumerate(planners)}
     return sorted(rows, key=lambda r: (order[r["planner"]], r["seed"]))
 
@@ -126,10 +180,12 @@ def summarise(rows: list[dict]) -> dict[str, dict]:
     out: dict[str, dict] = {}
     for spec in dict.fromkeys(r["planner"] for r in rows):
         mine = [r for r in rows if r["planner"] == spec]
-        s = {"episodes": len(mine), "failures": sum(bool(r["failure"]) for r in mine)}
+        scored = [r for r in mine if not str(r["failure"]).startswith("error")]
+        s = {"episodes": len(mine), "failures": sum(bool(r["failure"]) for r in mine),
+             "errors": len(mine) - len(scored)}
         for k in SCORE_KEYS:
-            x = np.array([r[k] for r in mine])
-            s[k] = {"mean": float(x.mean()), "ci95": _ci95(x)}
+            x = np.array([r[k] for r in scored], dtype=np.float64)
+            s[k] = {"mean": float(x.mean()) if len(x) else float("nan"), "ci95": _ci95(x)}
         out[spec] = s
     return out
 
@@ -202,6 +258,8 @@ def build_parser():
                         help="modules to import that register more planners (found from the current directory too)")
     parser.add_argument("--worst", type=int, default=4, help="episodes in the gallery of the worst (0: none)")
     parser.add_argument("--list", action="store_true", help="list the registered planners and exit")
+    parser.add_argument("--fresh", action="store_true",
+                        help=f"start over: drop the finished episodes of {ROWS_FILE} in --out instead of resuming")
     return parser
 
 
@@ -226,15 +284,42 @@ def _bench(args) -> None:
     if args.worst < 0:
         raise ConfigError(f"--worst must be >= 0, got {args.worst}")
     planners = list(dict.fromkeys(args.planner or ["pipeline"]))
-    rows = run_benchmark(planners, args.suite, args.workers, plugins)
+    _check_writable(args.out)  # before the first episode, not after the last
+    if args.fresh:
+        (args.out / ROWS_FILE).unlink(missing_ok=True)
+    rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE)
     summary = summarise(rows)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.json").write_text(json.dumps({"suite": args.suite, "rows": rows, "summary": summary},
-                                                      indent=1))
+    _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "rows": rows, "summary": summary},
+                                                        indent=1))
     board = leaderboard(summary, args.suite)
-    (args.out / "results.md").write_text(board)
-    _figures(rows, args.out, args.worst, plugins)
+    _write_atomic(args.out / "results.md", board)
+    _figures([r for r in rows if not str(r["failure"]).startswith("error")], args.out, args.worst, plugins)
     print(board)
+    errors = [r for r in rows if str(r["failure"]).startswith("error")]
+    if errors:
+        for r in errors[:10]:
+            print(f"{r['planner']} seed {r['seed']}: {r['failure']}", file=sys.stderr)
+        sys.exit(f"deburr-bench: {len(errors)} episode(s) raised (rows kept with their error; rerun with the same "
+                 f"--out to run only those again)")
+
+
+def _check_writable(out: Path) -> None:
+    from deburr_env.exceptions import ConfigError
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"cannot write into --out {out}: {exc}") from None
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that a reader never sees half a file."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -11,7 +11,9 @@ One control step (``control_dt``) of the simulated A0509:
 3. the state is checked: a non-finite ``qpos``, a rise of any MuJoCo warning counter
    (MuJoCo resets a diverging state to ``qpos0`` and only counts a warning), or a joint
    that moved farther in one control step than twice its speed limit allows is a
-   ``"physics"`` failure.
+   ``"physics"`` failure; a contact of a robot or tool geom with the static cell (plate,
+   table, clamps) is a ``"collision"``; a TCP farther than ``max_tracking_error_mm`` from
+   its target is ``"tracking"``.
 
 Every consumer that moves the arm (the env, the figure tools) drives it through
 this class, so they share the same servo model and failure rules.
@@ -28,8 +30,11 @@ from numpy.typing import NDArray
 
 __all__ = ["FAILURES", "ArmDriver"]
 
-#: Values of :attr:`ArmDriver.failure`: none yet, the IK had no answer, the physics went wrong.
-FAILURES = ("", "ik", "physics")
+#: Values of :attr:`ArmDriver.failure`: none yet, the IK had no answer, the physics went wrong, the arm or
+#: tool touched the cell, the TCP lost its target.
+FAILURES = ("", "ik", "physics", "collision", "tracking")
+#: Collision bits of the cell model (``sim/cell.py``): robot and tool geoms, static cell geoms.
+_ROBOT_CONTYPE, _CELL_CONTYPE = 1, 2
 
 
 class ArmDriver:
@@ -40,13 +45,21 @@ class ArmDriver:
         data: Its data, stepped in place.
         control_dt: Control period [s]; a whole multiple of the model's timestep.
         ik_config: mink IK settings.
+        max_tracking_error_mm: TCP distance from its target beyond which a step fails
+            (``"tracking"``) [mm]; normal cutting stays below 2 mm.
 
     Raises:
-        ConfigError: ``control_dt`` is not a positive whole multiple of the physics timestep.
+        ConfigError: ``control_dt`` is not a positive whole multiple of the physics timestep, or the
+            tracking bound is not a positive number.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, control_dt: float,
-                 ik_config: IKConfig | None = None) -> None:
+                 ik_config: IKConfig | None = None, max_tracking_error_mm: float = 10.0) -> None:
+        if isinstance(control_dt, bool) or not isinstance(control_dt, (int, float)):
+            raise ConfigError(f"control period must be a number of seconds, got {control_dt!r}")
+        if (isinstance(max_tracking_error_mm, bool) or not isinstance(max_tracking_error_mm, (int, float))
+                or not 0.0 < max_tracking_error_mm < float("inf")):
+            raise ConfigError(f"max_tracking_error_mm must be a positive number, got {max_tracking_error_mm!r}")
         n_sub = control_dt / model.opt.timestep if control_dt > 0 else 0.0
         if not (np.isfinite(n_sub) and n_sub >= 1 and abs(n_sub - round(n_sub)) < 1e-9):
             raise ConfigError(f"control period {control_dt} s must be a whole multiple of the "
@@ -63,6 +76,9 @@ class ArmDriver:
         #: Largest plausible joint travel in one control step [rad] (twice the speed limits).
         self._max_travel = 2.0 * np.asarray(A0509_JOINT_SPEED_RAD_S) * self.control_dt
         self._tcp = model.site("tcp").id
+        self._max_err = max_tracking_error_mm * 1e-3
+        self._robot_geom = model.geom_contype == _ROBOT_CONTYPE
+        self._cell_geom = model.geom_contype == _CELL_CONTYPE
         self.reset()
 
     def reset(self) -> None:
@@ -100,7 +116,16 @@ class ArmDriver:
         if (not np.all(np.isfinite(d.qpos)) or self._warnings() > self._warnings0
                 or np.any(np.abs(d.qpos[:6] - q_before) > self._max_travel)):
             self.failure = self.failure or "physics"
+        elif d.ncon and self._touches_cell():
+            self.failure = self.failure or "collision"
+        elif np.linalg.norm(d.site_xpos[self._tcp] - T_world_tcp[:3, 3]) > self._max_err:
+            self.failure = self.failure or "tracking"
         return message
+
+    def _touches_cell(self) -> bool:
+        """Whether a robot or tool geom is in contact with the plate, the table or a clamp."""
+        g1, g2 = self.data.contact.geom1, self.data.contact.geom2
+        return bool(np.any((self._robot_geom[g1] & self._cell_geom[g2]) | (self._cell_geom[g1] & self._robot_geom[g2])))
 
     def _warnings(self) -> int:
         """Sum of MuJoCo's warning counters."""

@@ -99,4 +99,6 @@ class StateObservation:
         o[s["gouge_cm2"]] = gouge_mm2 * 0.01
         if "offset" in s:
             o[s["offset"]] = action[3]
+        # A diverged state ends the episode as a failure; its last observation stays finite all the same.
+        np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return o.copy()

@@ -88,17 +88,23 @@ may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 ## Episode End
 
 - Termination: the path is done (every planned burr cut and the tool lifted).
-- Truncation: the time limit of the registration (``max_episode_steps``), an
-  IK failure (``info["failure"] = "ik"``) or a physics failure (non-finite
-  state or a MuJoCo instability warning: ``"physics"``).
+  The episode's length is the planned path's, so no time limit is registered.
+- Truncation: a failure of the arm (``info["failure"]``): ``"ik"`` (the IK had no
+  answer), ``"physics"`` (a non-finite state, any MuJoCo warning, a joint jump),
+  ``"collision"`` (the arm or tool touched the plate, the table or a clamp) or
+  ``"tracking"`` (the TCP ended a step more than ``max_tracking_error_mm`` from its
+  target); or the env's own time limit ``max_steps``. (Gymnasium's
+  ``max_episode_steps`` wraps the env in a ``TimeLimit`` that cannot add the
+  scores: use ``max_steps`` to cut episodes short.)
 
-At episode end ``info`` also holds ``removed_burr_fraction``,
+Every episode end, of any kind, carries in ``info`` ``removed_burr_fraction``,
 ``removed_burr_mm2``, ``burr_mm2``, ``gouge_mm2``, ``path_error_mm`` (mean
 in-plane distance of the planned cut points to the true outline; the roots
 lie on it), ``path_error_max_mm``, ``tracking_error_mm`` (mean over cut
 steps), ``tracking_error_max_mm``, ``tracking_error_deg``, ``poa``, and
 ``clamp_free_burr_mm2`` / ``removed_clamp_free_fraction``: the same score over
-the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
+the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring),
+and ``failure`` (``""`` for a clean run). Observations are always finite.
 
 ## Arguments
 
@@ -121,6 +127,8 @@ the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring).
 | image_obs | str or None | None | ``"wrist_cam"`` or ``"overview"``: a Dict observation, state + image |
 | image_size | (int, int) | (160, 120) | (width, height) of the image observation [px] |
 | planner | Planner or None | None | anything with ``plan(context) -> PlanResult``; None: the ``perception`` mode's |
+| max_tracking_error_mm | float | 10.0 | TCP distance from its target that ends the episode (``"tracking"``) [mm] |
+| max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -151,7 +159,7 @@ from deburr_env.exceptions import ActionError, ConfigError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
 from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.clockwise import PlannerConfig
-from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext
+from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
 from deburr_env.planning.targets import clamp_keep_out
 from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
@@ -184,6 +192,28 @@ def _rotvec(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.flo
     return (2.0 * math.atan2(n, quat[0]) / n) * v
 
 
+def _one_thread_in_workers() -> None:
+    """In a worker process (vector envs, the benchmark's pool), torch and OpenCV use one thread each:
+    the workers already fill the cores, and oversubscribed threads slow every one of them."""
+    import multiprocessing
+
+    if multiprocessing.parent_process() is not None:
+        import cv2
+        import torch
+
+        torch.set_num_threads(1)
+        cv2.setNumThreads(1)
+
+
+def _lighting(name: str, value) -> Lighting | None:
+    """A fixed lighting from a level name or a Lighting, None to draw one; else a ConfigError naming ``name``."""
+    if value is None or isinstance(value, Lighting):
+        return value
+    if isinstance(value, str) and value in LEVEL_GAIN:
+        return Lighting(value)  # type: ignore[arg-type]
+    raise ConfigError(f"{name} must be None, a Lighting or one of {sorted(LEVEL_GAIN)}, got {value!r}")
+
+
 def yaw_window(model: mujoco.MjModel, margin: float = 0.6) -> tuple[float, float]:
     """Tool yaw range [rad] from home that joint 6 can follow.
 
@@ -214,7 +244,22 @@ def _planner_config(value: PlannerConfig | dict | None, model: mujoco.MjModel) -
     return value
 
 
-class SoleDeburrEnv(gym.Env):
+def _number(name: str, v, lo: float, hi: float) -> float:
+    """``v`` as a float in [lo, hi], or a ConfigError naming ``name``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not (
+            math.isfinite(v) and lo <= v <= hi):
+        raise ConfigError(f"{name}={v!r} must be a finite number in [{lo}, {hi}]")
+    return float(v)
+
+
+def _instance(name: str, value, cls):
+    """``value`` when it is a ``cls`` or None, else a ConfigError naming ``name``."""
+    if value is not None and not isinstance(value, cls):
+        raise ConfigError(f"{name} must be a {cls.__name__} or None, got {type(value).__name__}")
+    return value
+
+
+class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
     __doc__ = __doc__
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -238,29 +283,41 @@ class SoleDeburrEnv(gym.Env):
         image_obs: str | None = None,
         image_size: tuple[int, int] = (160, 120),
         planner=None,
+        max_tracking_error_mm: float = 10.0,
+        max_steps: int | None = None,
     ) -> None:
+        # Pickling re-creates the env from these arguments (Ray, multiprocessing).
+        gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
         if perception not in ("oracle", "pipeline"):
             raise ConfigError(f"perception must be 'oracle' or 'pipeline', got {perception!r}")
         if action_mode not in ("orientation", "orientation+offset"):
             raise ConfigError(f"action_mode must be 'orientation' or 'orientation+offset', got {action_mode!r}")
         if image_obs not in (None, "wrist_cam", "overview"):
             raise ConfigError(f"image_obs must be None, 'wrist_cam' or 'overview', got {image_obs!r}")
-        if not (len(image_size) == 2 and all(isinstance(v, int) and 16 <= v <= 640 for v in image_size)):
+        if not (isinstance(image_size, (tuple, list)) and len(image_size) == 2
+                and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 640 for v in image_size)):
             raise ConfigError(f"image_size must be (width, height) in [16, 640] px, got {image_size!r}")
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if isinstance(lighting, str):
-            if lighting not in LEVEL_GAIN:
-                raise ConfigError(f"lighting {lighting!r} is not one of {sorted(LEVEL_GAIN)}")
-            lighting = Lighting(lighting)  # type: ignore[arg-type]
+        lighting = _lighting("lighting", lighting)
         for name, v, lo, hi in (("max_residual_deg", max_residual_deg, 0.0, 90.0),
                                 ("max_offset_mm", max_offset_mm, 0.0, 10.0),
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
-                                ("action_cost", action_cost, 0.0, 1e3)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
-                raise ConfigError(f"{name}={v!r} must be a finite number in [{lo}, {hi}]")
-        if planner is not None and not callable(getattr(planner, "plan", None)):
-            raise ConfigError(f"planner must have a plan(context) method, got {type(planner).__name__}")
+                                ("action_cost", action_cost, 0.0, 1e3),
+                                ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3)):
+            _number(name, v, lo, hi)
+        if planner is not None and (isinstance(planner, type) or not callable(getattr(planner, "plan", None))):
+            raise ConfigError(f"planner must be an object with a plan(context) method (an instance, not a class), "
+                              f"got {planner!r}")
+        if outline is not None and not isinstance(outline, (str, Path, np.ndarray, list, tuple)):
+            raise ConfigError(f"outline must be a CSV path or an (N, 2) array in mm, got {type(outline).__name__}")
+        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer))
+                                      or max_steps < 1):
+            raise ConfigError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+        self.max_steps = max_steps
+        _instance("workpiece_config", workpiece_config, WorkpieceConfig)
+        _instance("ik_config", ik_config, IKConfig)
+        _instance("cutting_config", cutting_config, CuttingConfig)
         self.perception_mode = perception
         self.action_mode = action_mode
         self.render_mode = render_mode
@@ -270,13 +327,16 @@ class SoleDeburrEnv(gym.Env):
         self.max_residual = math.radians(max_residual_deg)
         self.max_offset = max_offset_mm * 1e-3
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
+        _one_thread_in_workers()
         self.scene = Scene()
         self.model, self.data = self.scene.model, self.scene.data
         self.planner_config = _planner_config(planner_config, self.model)
         #: Control period [s] (``planner_config.dt``).
         self.dt = self.planner_config.dt
         self.cutting_config = cutting_config or CuttingConfig()
-        self.driver = ArmDriver(self.model, self.data, self.dt, ik_config)
+        self.driver = ArmDriver(self.model, self.data, self.dt, ik_config, max_tracking_error_mm)
+        self.metadata = dict(self.metadata, render_fps=round(1.0 / self.dt))
+        self._closed = False
         self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
 
         n_act = 3 if action_mode == "orientation" else 4
@@ -299,11 +359,17 @@ class SoleDeburrEnv(gym.Env):
 
     # -- episode set-up -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if self._closed:
+            raise ConfigError("the env is closed; make a new one")
+        # Until this reset succeeds, step() refuses: a failed reset must not leave the old path on a new sole.
+        self.path = None
         super().reset(seed=seed)
         t0 = perf_counter()
         episode_seed = int(self.np_random.integers(0, 2**31 - 1))
         rng = np.random.default_rng([episode_seed, 0x5E7])
         sc = self.scene
+        if options is not None and not isinstance(options, dict):
+            raise ConfigError(f"options must be a dict or None, got {type(options).__name__}")
         options = dict(options or {})
         unknown = set(options) - {"workpiece_config", "lighting"}
         if unknown:
@@ -311,9 +377,7 @@ class SoleDeburrEnv(gym.Env):
         wcfg = options.get("workpiece_config", self.workpiece_config)
         if not isinstance(wcfg, WorkpieceConfig):
             raise ConfigError(f"options['workpiece_config'] must be a WorkpieceConfig, got {type(wcfg).__name__}")
-        fixed_light = options.get("lighting", self.lighting)
-        if isinstance(fixed_light, str):
-            fixed_light = Lighting(fixed_light)  # type: ignore[arg-type]
+        fixed_light = _lighting("options['lighting']", options.get("lighting", self.lighting))
         wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
         draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout,
                          intrinsics=sc.config.intrinsics, lighting=fixed_light)
@@ -333,7 +397,12 @@ class SoleDeburrEnv(gym.Env):
         context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
                                   self.planner_config, rng)
         result = self.planner.plan(context)
-        self.path = path = result.path
+        if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
+            raise ConfigError(f"planner {type(self.planner).__name__}.plan() must return a PlanResult holding a "
+                              f"ToolPath, got {type(result).__name__}")
+        path = result.path
+        if abs(path.dt - self.dt) > 1e-12:
+            raise ConfigError(f"the planner's path is sampled every {path.dt} s, the env steps every {self.dt} s")
         self._perception = result.perception
         self.home_image = result.home_image
         # Residuals act in the burr frame: keep each target relative to its frame.
@@ -350,6 +419,7 @@ class SoleDeburrEnv(gym.Env):
         self._err_mm: list[float] = []
         self._err_deg: list[float] = []
         self.driver.reset()
+        self.path = path
         self.reset_seconds = perf_counter() - t0
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds}
         return self._full_observation(self._observation()), info
@@ -372,7 +442,10 @@ class SoleDeburrEnv(gym.Env):
 
     # -- stepping ---------------------------------------------------------------------------
     def _check_action(self, action) -> NDArray[np.float64]:
-        a = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
+        if raw.dtype.kind not in "biuf":
+            raise ActionError(f"action must be real numbers, got dtype {raw.dtype} ({action!r})")
+        a = raw.astype(np.float64)
         if a.shape != self.action_space.shape:
             raise ActionError(f"action must have shape {self.action_space.shape} for action_mode="
                               f"{self.action_mode!r}, got {a.shape}")
@@ -409,7 +482,8 @@ class SoleDeburrEnv(gym.Env):
 
     def step(self, action):
         if self.path is None:
-            raise ConfigError("call reset() before step()")
+            raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
+                              if not self._closed else "the env is closed; make a new one")
         a = self._check_action(action)
         k = min(self._k, len(self.path) - 1)
         target = self._target_pose(k, a) if len(self.path) else self._target
@@ -435,7 +509,7 @@ class SoleDeburrEnv(gym.Env):
                      "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos))})
         failure = self.driver.failure
         terminated = self._k >= len(self.path) and not failure
-        truncated = bool(failure)
+        truncated = bool(failure) or (not terminated and self.max_steps is not None and self._k >= self.max_steps)
         if terminated or truncated:
             info.update(self.episode_scores())
         obs = self._full_observation(self._observation(e_pos, e_rot, delta.cutting))
@@ -474,9 +548,15 @@ class SoleDeburrEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
+        if self._closed:
+            raise ConfigError("render() after close(): make a new env")
+        if self.path is None:
+            raise ConfigError("render() before reset(): reset the env first")
         self.scene.hide_burr_chunks(self.cutting.chunk_removed())
         mujoco.mj_camlight(self.model, self.data)
         return self.scene.render("overview").copy()
 
     def close(self) -> None:
         self.scene.close()
+        self._closed = True
+        self.path = None

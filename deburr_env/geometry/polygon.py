@@ -25,6 +25,10 @@ __all__ = [
 #: Plausible sole size: the longest side of the outline's oriented box [mm].
 MIN_LENGTH_MM = 120.0
 MAX_LENGTH_MM = 360.0
+#: A sole is at least this wide (the short side of the oriented box) [mm]: a narrow child's insole is ~50.
+MIN_WIDTH_MM = 35.0
+#: and at most this many times longer than wide (adult soles: 2.5-3.5).
+MAX_ASPECT = 6.0
 
 
 def polygon_area_mm2(pts_mm: NDArray[np.float64]) -> float:
@@ -68,11 +72,16 @@ def validate_outline(
     box = shapely.oriented_envelope(shapely.Polygon(pts))
     corners = shapely.get_coordinates(box)[:4]
     sides = np.linalg.norm(np.diff(corners[:3], axis=0), axis=1)
-    length = float(sides.max())
+    length, width = float(sides.max()), float(sides.min())
     if not (min_length_mm <= length <= max_length_mm):
         raise OutlineError(
             f"outline is {length:.1f} mm long; a sole is {min_length_mm:.0f}-{max_length_mm:.0f} mm "
             "(are the units mm, not m or inches?)"
+        )
+    if width < MIN_WIDTH_MM or length / width > MAX_ASPECT:
+        raise OutlineError(
+            f"outline is {length:.1f} x {width:.1f} mm: nothing like a sole, which is at least "
+            f"{MIN_WIDTH_MM:.0f} mm wide and at most {MAX_ASPECT:.0f} times longer than wide"
         )
     return pts
 

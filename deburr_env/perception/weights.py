@@ -88,7 +88,12 @@ def load_weights(module: torch.nn.Module, path: Path | str) -> dict:
         raise WeightsError(f"weights file {path} not found; train it (see its manifest's command) or restore it")
     if not mpath.is_file():
         raise WeightsError(f"manifest {mpath} missing beside {path.name}; weights must ship with their manifest")
-    manifest = json.loads(mpath.read_text())
+    try:
+        manifest = json.loads(mpath.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise WeightsError(f"manifest {mpath} is not valid JSON ({exc}); restore it with its weights") from None
+    if not isinstance(manifest, dict):
+        raise WeightsError(f"manifest {mpath} must be a JSON object, got {type(manifest).__name__}")
     if _sha256(path) != manifest.get("sha256"):
         raise WeightsError(f"{path} does not match the sha256 in {mpath.name}: the file is corrupt or was replaced")
     try:

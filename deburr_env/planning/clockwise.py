@@ -77,6 +77,16 @@ class CutTargets:
                 raise OutlineError(f"root ({a}, {b}) is outside the contour's {len(c)} points")
 
 
+#: Valid range of each numeric PlannerConfig field: wide enough for any real cell, narrow enough that a
+#: typo (a height in µm, a speed in m/s) does not plan a path of a million steps.
+_RANGES = {
+    "lead_mm": (0.0, 100.0), "exit_mm": (0.0, 100.0), "safe_height_mm": (0.0, 200.0),
+    "cutting_speed_mm_s": (1.0, 200.0), "approach_speed_mm_s": (1.0, 500.0), "transit_speed_mm_s": (1.0, 1000.0),
+    "turn_speed_deg_s": (1.0, 720.0), "dt": (0.0, 0.1), "lead_offset_mm": (0.0, 10.0), "cross_mm": (0.0, 100.0),
+    "dwell_s": (0.0, 5.0), "min_stroke_mm": (0.0, 100.0),
+}
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """How strokes are built.
@@ -124,17 +134,18 @@ class PlannerConfig:
     yaw_window_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        if self.alpha < 1:
-            raise ConfigError(f"alpha must be >= 1, got {self.alpha}")
-        for name in ("lead_mm", "exit_mm", "safe_height_mm", "min_stroke_mm", "lead_offset_mm", "cross_mm",
-                     "dwell_s"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
-        for name in ("cutting_speed_mm_s", "approach_speed_mm_s", "transit_speed_mm_s", "turn_speed_deg_s", "dt"):
+        if isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, np.integer)) or not 1 <= self.alpha <= 50:
+            raise ConfigError(f"alpha must be an integer in [1, 50], got {self.alpha!r}")
+        for name, (lo, hi) in _RANGES.items():
             v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"{name} must be positive, got {v}")
-        if self.yaw_window_rad is not None and not self.yaw_window_rad[0] < 0 < self.yaw_window_rad[1]:
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not (
+                    np.isfinite(v) and lo <= v <= hi):
+                raise ConfigError(f"PlannerConfig.{name}={v!r} must be a finite number in [{lo}, {hi}]")
+        if self.dt <= 0:
+            raise ConfigError(f"PlannerConfig.dt must be positive, got {self.dt}")
+        if self.yaw_window_rad is not None and not (
+                len(self.yaw_window_rad) == 2 and all(np.isfinite(self.yaw_window_rad))
+                and self.yaw_window_rad[0] < 0 < self.yaw_window_rad[1]):
             raise ConfigError(f"yaw_window_rad must be (lo < 0 < hi), got {self.yaw_window_rad}")
         T = np.asarray(self.T_burr_tcp)
         if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):

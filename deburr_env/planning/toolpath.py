@@ -43,13 +43,32 @@ class ToolPath:
     speed_mm_s: float
 
     def __post_init__(self) -> None:
+        arrays = {"T_base_tcp": self.T_base_tcp, "T_base_burr": self.T_base_burr, "segment": self.segment,
+                  "stroke": self.stroke}
+        for name, a in arrays.items():
+            if not isinstance(a, np.ndarray) or a.dtype.kind not in "biuf":
+                raise ConfigError(f"ToolPath.{name} must be a numeric numpy array, got {type(a).__name__}")
         k = len(self.T_base_tcp)
         if self.T_base_tcp.shape != (k, 4, 4) or self.T_base_burr.shape != (k, 4, 4):
             raise ConfigError(f"path poses must be (K, 4, 4), got {self.T_base_tcp.shape} / {self.T_base_burr.shape}")
         if self.segment.shape != (k,) or self.stroke.shape != (k,):
             raise ConfigError("path segment and stroke arrays must have one entry per pose")
-        if not np.all(np.isfinite(self.T_base_tcp)):
-            raise ConfigError("path poses contain NaN or inf")
+        for name in ("T_base_tcp", "T_base_burr"):
+            T = arrays[name]
+            if not np.all(np.isfinite(T)):
+                raise ConfigError(f"ToolPath.{name} contains NaN or inf")
+            R = T[:, :3, :3]
+            if k and (np.abs(np.einsum("kji,kjl->kil", R, R) - np.eye(3)).max() > 1e-6
+                      or np.abs(T[:, 3] - (0.0, 0.0, 0.0, 1.0)).max() > 0):
+                raise ConfigError(f"ToolPath.{name} holds poses that are not rigid transforms")
+        if k and (self.segment.min() < 0 or self.segment.max() >= len(SEGMENT_NAMES)):
+            raise ConfigError(f"ToolPath.segment values must index {SEGMENT_NAMES}")
+        if k and self.stroke.min() < 0:
+            raise ConfigError("ToolPath.stroke values must be >= 0")
+        for name in ("dt", "speed_mm_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"ToolPath.{name} must be a positive number, got {v!r}")
 
     def __len__(self) -> int:
         return len(self.T_base_tcp)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import os
 from dataclasses import dataclass, field
 
 from deburr_env.exceptions import ConfigError
@@ -20,6 +21,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm"]
+
+# Process state, not configuration: MuJoCo's EGL renderer cannot be used in a process forked from one
+# that had created a renderer (the child hangs for ever in EGL, even after the parent closed its
+# renderer), so the fork is recorded and the child's first render fails at once instead.
+_EGL_STATE = {"rendered_in": None, "inherited": False}
+
+
+def _after_fork_in_child() -> None:
+    _EGL_STATE["inherited"] = _EGL_STATE["rendered_in"] is not None
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
 
 #: Geom group that the renderer never shows (unused burr slots, removed clamps).
 HIDDEN_GROUP = 5
@@ -267,6 +280,13 @@ class Scene:
     def renderer(self) -> mujoco.Renderer:
         """The one renderer of this scene, created on first use."""
         if self._renderer is None:
+            if _EGL_STATE["inherited"]:
+                raise ConfigError(
+                    "this process was forked from one that had already rendered, and MuJoCo's EGL renderer "
+                    "hangs after such a fork; start worker processes with the 'forkserver' or 'spawn' method "
+                    "(gymnasium AsyncVectorEnv(..., context='forkserver'), SB3 SubprocVecEnv(..., "
+                    "start_method='forkserver')), or render in the parent only after the workers started")
+            _EGL_STATE["rendered_in"] = os.getpid()
             intr = self.config.intrinsics
             # Creating the context uploads every mesh as the model holds it now.
             self._renderer = mujoco.Renderer(self.model, intr.height, intr.width)

@@ -74,7 +74,7 @@ def partly_cut_figure(path: Path, seed: int = 0, n_burrs: int = 2) -> dict[str, 
     model.geom_rgba[scene.burr_chunk_geoms] = (0.75, 0.12, 0.1, 1.0)
     scene.reset_robot()
     control_dt = STEP_MM * 1e-3 / SPEED_M_S
-    driver = ArmDriver(model, data, control_dt)
+    driver = ArmDriver(model, data, control_dt, max_tracking_error_mm=1e3)  # it jumps to each stroke start
     cutting = CuttingModel(wp)
     T_ws = scene.T_world_sole
     errors_mm, errors_deg, overview = [], [], None

@@ -78,3 +78,55 @@ def test_cli_writes_every_output_with_two_workers(tmp_path):
     assert [r["seed"] for r in data["rows"]] == [e.seed for e in suite("smoke")]
     assert "| rank | planner |" in (tmp_path / "results.md").read_text()
     assert (tmp_path / "scores.png").stat().st_size > 1000 and (tmp_path / "worst.png").stat().st_size > 1000
+
+
+class _FlakyPlanner:
+    """Raises on odd seeds."""
+
+    def plan(self, context):
+        if context.rng is not None and self.calls % 2:
+            self.calls += 1
+            raise RuntimeError("flaky planner")
+        self.calls += 1
+        return OraclePlanner().plan(context)
+
+    calls = 0
+
+
+def test_a_raising_episode_is_a_row_and_the_run_resumes(tmp_path):
+    import json
+
+    from deburr_env.benchmark.run import ROWS_FILE, run_benchmark, summarise
+
+    name = "test-flaky"
+    if name not in PLANNERS:
+        register_planner(name, "raises on every other episode")(lambda arg=None: BenchPlanner(_FlakyPlanner()))
+    rows_path = tmp_path / ROWS_FILE
+    rows = run_benchmark([name, "none"], "smoke", progress=False, rows_path=rows_path)
+    errors = [r for r in rows if r["failure"].startswith("error")]
+    assert len(rows) == 10 and 1 <= len(errors) <= 3 and "flaky planner" in errors[0]["failure"]
+    assert len(rows_path.read_text().splitlines()) == 10
+    s = summarise(rows)
+    assert s[name]["errors"] == len(errors) and s["none"]["errors"] == 0
+    # A stop mid-run: keep 6 rows (one cut in half); the rerun runs the rest and the errors again.
+    lines = [json.loads(x) for x in rows_path.read_text().splitlines()]
+    kept = [x for x in lines if not x["failure"].startswith("error")][:6]
+    rows_path.write_text("".join(json.dumps(x) + "\n" for x in kept) + '{"planner": "no')
+    again = run_benchmark([name, "none"], "smoke", progress=False, rows_path=rows_path)
+    assert len(again) == 10
+    kept_keys = {(x["planner"], x["seed"]) for x in kept}
+    for r in again:
+        if (r["planner"], r["seed"]) in kept_keys:
+            assert r in kept
+
+
+def test_an_unwritable_out_is_refused_before_any_episode(tmp_path):
+    import subprocess
+    import sys
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    out = subprocess.run([sys.executable, "-c", "from deburr_env.benchmark.run import main;"
+                          f"main(['--planner', 'none', '--out', {str(blocker / 'out')!r}])"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and "cannot write" in out.stderr and "smoke" not in out.stderr

@@ -12,13 +12,36 @@ import pytest
 
 def test_the_driver_reaches_a_nearby_target_and_holds_it(scene):
     scene.reset_robot()
-    driver = ArmDriver(scene.model, scene.data, 0.02)
+    driver = ArmDriver(scene.model, scene.data, 0.02, max_tracking_error_mm=100.0)
     target = driver.tcp_pose()
     target[:3, 3] += (0.02, -0.01, -0.03)
     for _ in range(100):
         assert driver.step(target) == ""
     assert np.linalg.norm(driver.tcp_pose()[:3, 3] - target[:3, 3]) < 1e-4
     assert driver.failure == ""
+    scene.reset_robot()
+
+
+def test_a_target_the_tcp_cannot_follow_is_a_tracking_failure(scene):
+    scene.reset_robot()
+    driver = ArmDriver(scene.model, scene.data, 0.02)  # 10 mm bound
+    target = driver.tcp_pose()
+    target[:3, 3] += (0.0, 0.0, -0.05)  # 5 cm in one control step
+    driver.step(target)
+    assert driver.failure == "tracking"
+    scene.reset_robot()
+
+
+def test_the_tool_on_the_plate_is_a_collision(scene):
+    scene.reset_robot()
+    driver = ArmDriver(scene.model, scene.data, 0.02, max_tracking_error_mm=1e3)
+    target = driver.tcp_pose()
+    target[2, 3] = scene.plate_z - 0.01  # 1 cm into the plate
+    for _ in range(150):
+        driver.step(target)
+        if driver.failure:
+            break
+    assert driver.failure == "collision"
     scene.reset_robot()
 
 
