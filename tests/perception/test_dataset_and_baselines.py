@@ -111,6 +111,22 @@ def test_weights_round_trip_and_reject_missing_or_corrupt_files(tmp_path):
         load_weights(UNet(2, 1, (4, 8)), tmp_path / "x.safetensors")
 
 
+def test_invalid_manifests_and_weights_in_the_working_directory(tmp_path, monkeypatch):
+    from deburr_env.perception.segment import LearnedSegmenter
+
+    net = UNet(1, 1, (4, 8))
+    path = save_weights(tmp_path / "w.safetensors", net, {})
+    for text in ("{broken", "[1, 2, 3]"):
+        (tmp_path / "w.json").write_text(text)
+        with pytest.raises(WeightsError, match="manifest"):
+            load_weights(net, path)
+    # Files named like the shipped weights in the working directory are ignored.
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "segmenter.safetensors").write_bytes(b"junk")
+    (tmp_path / "segmenter.json").write_text('{"sha256": "0"}')
+    assert LearnedSegmenter().manifest["file"] == "segmenter.safetensors"
+
+
 def test_networks_keep_the_spatial_size():
     x = torch.zeros(2, 3, 120, 160)
     assert UNet(3, 3, (8, 16, 32, 64))(x).shape == (2, 3, 120, 160)
