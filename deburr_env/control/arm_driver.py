@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from deburr_env.control.ik import A0509_JOINT_SPEED_RAD_S, IKConfig, IKController, IKFailure
 from deburr_env.exceptions import ConfigError
+from deburr_env.validation import check_number
 
 import mujoco
 import numpy as np
@@ -57,9 +58,8 @@ class ArmDriver:
                  ik_config: IKConfig | None = None, max_tracking_error_mm: float = 10.0) -> None:
         if isinstance(control_dt, bool) or not isinstance(control_dt, (int, float)):
             raise ConfigError(f"control period must be a number of seconds, got {control_dt!r}")
-        if (isinstance(max_tracking_error_mm, bool) or not isinstance(max_tracking_error_mm, (int, float))
-                or not 0.0 < max_tracking_error_mm < float("inf")):
-            raise ConfigError(f"max_tracking_error_mm must be a positive number, got {max_tracking_error_mm!r}")
+        if check_number("max_tracking_error_mm", max_tracking_error_mm, 0.0) <= 0:
+            raise ConfigError(f"max_tracking_error_mm must be positive, got {max_tracking_error_mm!r}")
         n_sub = control_dt / model.opt.timestep if control_dt > 0 else 0.0
         if not (np.isfinite(n_sub) and n_sub >= 1 and abs(n_sub - round(n_sub)) < 1e-9):
             raise ConfigError(f"control period {control_dt} s must be a whole multiple of the "

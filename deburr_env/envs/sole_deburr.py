@@ -168,6 +168,7 @@ from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
 from deburr_env.sim.scene import Scene
 from deburr_env.sim.scoring import episode_scores
 from deburr_env.sim.truth import image_truth
+from deburr_env.validation import check_integer, check_number
 
 import gymnasium as gym
 import mujoco
@@ -244,14 +245,6 @@ def _planner_config(value: PlannerConfig | dict | None, model: mujoco.MjModel) -
     return value
 
 
-def _number(name: str, v, lo: float, hi: float) -> float:
-    """``v`` as a float in [lo, hi], or a ConfigError naming ``name``."""
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not (
-            math.isfinite(v) and lo <= v <= hi):
-        raise ConfigError(f"{name}={v!r} must be a finite number in [{lo}, {hi}]")
-    return float(v)
-
-
 def _instance(name: str, value, cls):
     """``value`` when it is a ``cls`` or None, else a ConfigError naming ``name``."""
     if value is not None and not isinstance(value, cls):
@@ -305,16 +298,13 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
                                 ("action_cost", action_cost, 0.0, 1e3),
                                 ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3)):
-            _number(name, v, lo, hi)
+            check_number(name, v, lo, hi)
         if planner is not None and (isinstance(planner, type) or not callable(getattr(planner, "plan", None))):
             raise ConfigError(f"planner must be an object with a plan(context) method (an instance, not a class), "
                               f"got {planner!r}")
         if outline is not None and not isinstance(outline, (str, Path, np.ndarray, list, tuple)):
             raise ConfigError(f"outline must be a CSV path or an (N, 2) array in mm, got {type(outline).__name__}")
-        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer))
-                                      or max_steps < 1):
-            raise ConfigError(f"max_steps must be a positive integer or None, got {max_steps!r}")
-        self.max_steps = max_steps
+        self.max_steps = None if max_steps is None else check_integer("max_steps", max_steps, 1)
         _instance("workpiece_config", workpiece_config, WorkpieceConfig)
         _instance("ik_config", ik_config, IKConfig)
         _instance("cutting_config", cutting_config, CuttingConfig)

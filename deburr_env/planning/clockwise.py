@@ -40,6 +40,7 @@ from deburr_env.geometry.polygon import polygon_area_mm2
 from deburr_env.planning.motion import line_poses, wind_transits
 from deburr_env.planning.orientation import R_FINAL, pose_from_rotation
 from deburr_env.planning.toolpath import APPROACH, CROSS, CUT, EXIT, TRANSIT, ToolPath
+from deburr_env.validation import check_integer, check_number
 
 import numpy as np
 from numpy.typing import NDArray
@@ -134,13 +135,9 @@ class PlannerConfig:
     yaw_window_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, np.integer)) or not 1 <= self.alpha <= 50:
-            raise ConfigError(f"alpha must be an integer in [1, 50], got {self.alpha!r}")
+        check_integer("PlannerConfig.alpha", self.alpha, 1, 50)
         for name, (lo, hi) in _RANGES.items():
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not (
-                    np.isfinite(v) and lo <= v <= hi):
-                raise ConfigError(f"PlannerConfig.{name}={v!r} must be a finite number in [{lo}, {hi}]")
+            check_number(f"PlannerConfig.{name}", getattr(self, name), lo, hi)
         if self.dt <= 0:
             raise ConfigError(f"PlannerConfig.dt must be positive, got {self.dt}")
         if self.yaw_window_rad is not None and not (

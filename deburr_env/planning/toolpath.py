@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.validation import check_number
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,9 +67,8 @@ class ToolPath:
         if k and self.stroke.min() < 0:
             raise ConfigError("ToolPath.stroke values must be >= 0")
         for name in ("dt", "speed_mm_s"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"ToolPath.{name} must be a positive number, got {v!r}")
+            if check_number(f"ToolPath.{name}", getattr(self, name), 0.0) <= 0:
+                raise ConfigError(f"ToolPath.{name} must be positive, got {getattr(self, name)!r}")
 
     def __len__(self) -> int:
         return len(self.T_base_tcp)

@@ -28,6 +28,7 @@ from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
 from deburr_env.sim.placement import Placement, sample_placement
 from deburr_env.sim.scene import Scene, clamp_centres_mm
 from deburr_env.sim.truth import ImageTruth, image_truth
+from deburr_env.validation import check_number
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,8 +86,7 @@ def draw_cell(workpiece: Workpiece, rng: np.random.Generator, *, T_world_cam: ND
         ConfigError: ``clamp_probability`` outside [0, 1].
         ViewError, ReachError: no placement keeps the sole in view and in reach.
     """
-    if not (isinstance(clamp_probability, (int, float)) and 0.0 <= clamp_probability <= 1.0):
-        raise ConfigError(f"clamp_probability={clamp_probability!r} must be a number in [0, 1]")
+    check_number("clamp_probability", clamp_probability, 0.0, 1.0)
     layout = layout or CellLayout()
     intrinsics = intrinsics or CameraIntrinsics()
     placement = sample_placement(workpiece, rng, centre=layout.plate_centre, plate_z=layout.plate_top_z,
