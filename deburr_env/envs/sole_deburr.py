@@ -194,16 +194,19 @@ def _rotvec(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.flo
 
 
 def _one_thread_in_workers() -> None:
-    """In a worker process (vector envs, the benchmark's pool), torch and OpenCV use one thread each:
-    the workers already fill the cores, and oversubscribed threads slow every one of them."""
+    """In a worker process (vector envs, the benchmark's pool), torch uses one thread: the workers
+    already fill the cores, and oversubscribed threads slow every one of them.
+
+    OpenCV keeps its default on purpose: with one thread its results vary from run to run (measured:
+    the template fit of one image differed at 1e-7 px between processes), which would break "one
+    seed, one episode, bit for bit"; with its default they do not.
+    """
     import multiprocessing
 
     if multiprocessing.parent_process() is not None:
-        import cv2
         import torch
 
         torch.set_num_threads(1)
-        cv2.setNumThreads(1)
 
 
 def _lighting(name: str, value) -> Lighting | None:

@@ -196,7 +196,7 @@ envs.close(terminate=True)
     assert "forkserver" in out.stdout, (out.stdout[-2000:], out.stderr[-2000:])
 
 
-def test_workers_run_torch_and_opencv_on_one_thread(tmp_path):
+def test_workers_run_torch_on_one_thread(tmp_path):
     import subprocess
     import sys
 
@@ -208,7 +208,7 @@ def work(q):
     import cv2, torch
     from deburr_env.envs.sole_deburr import SoleDeburrEnv
     SoleDeburrEnv().close()
-    q.put((torch.get_num_threads(), cv2.getNumThreads()))
+    q.put(torch.get_num_threads())
 
 if __name__ == "__main__":
     q = mp.get_context("forkserver").Queue()
@@ -217,4 +217,18 @@ if __name__ == "__main__":
 '''
     (tmp_path / "w.py").write_text(code)
     out = subprocess.run([sys.executable, "w.py"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert out.stdout.strip() == "(1, 1)", out.stderr[-2000:]
+    assert out.stdout.strip() == "1", out.stderr[-2000:]
+
+
+def test_a_pipeline_reset_is_the_same_in_every_process(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import hashlib, deburr_env\n"
+            "from deburr_env.envs.sole_deburr import SoleDeburrEnv\n"
+            "e = SoleDeburrEnv(perception='pipeline'); e.reset(seed=710000)\n"
+            "blob = e.path.T_base_tcp.tobytes() + e.perception.match.contour_px.tobytes()\n"
+            "print(hashlib.sha256(blob).hexdigest())\n")
+    runs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                           check=True).stdout.strip() for _ in range(3)}
+    assert len(runs) == 1
