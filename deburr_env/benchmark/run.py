@@ -53,9 +53,12 @@ def _env_for(spec: str):
 
 def run_episode(spec: str, ep: Episode) -> dict:
     """Run one episode of ``ep`` with planner ``spec``; return its row of scores."""
+    from deburr_env.control.path_check import check_path
+
     env, policy = _env_for(spec)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=ep.seed, options=ep.options)
+    check = check_path(env.unwrapped.model, env.unwrapped.path)
     zero = np.zeros(env.action_space.shape, np.float32)
     steps = 0
     while True:
@@ -65,7 +68,8 @@ def run_episode(spec: str, ep: Episode) -> dict:
         if term or trunc:
             break
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
-           "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"]}
+           "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"],
+           "path_check": check.reason}
     row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
     row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
     return row
@@ -182,7 +186,7 @@ def summarise(rows: list[dict]) -> dict[str, dict]:
         mine = [r for r in rows if r["planner"] == spec]
         scored = [r for r in mine if not str(r["failure"]).startswith("error")]
         s = {"episodes": len(mine), "failures": sum(bool(r["failure"]) for r in mine),
-             "errors": len(mine) - len(scored)}
+             "errors": len(mine) - len(scored), "path_check_fails": sum(bool(r.get("path_check")) for r in mine)}
         for k in SCORE_KEYS:
             x = np.array([r[k] for r in scored], dtype=np.float64)
             s[k] = {"mean": float(x.mean()) if len(x) else float("nan"), "ci95": _ci95(x)}
@@ -200,13 +204,15 @@ def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
     lines = [f"Suite `{suite_name}` ({next(iter(summary.values()))['episodes']} episodes a planner); "
              "mean ± 95 % confidence interval.", "",
              "| rank | planner | net removed [mm²] | removed burr [%] | clamp-free burr removed [%] | gouge [mm²] "
-             "| path error [mm] | POA [%] | failures |", "|---|---|---|---|---|---|---|---|---|"]
+             "| path error [mm] | POA [%] | failures | paths failing the check |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     ranked = sorted(summary.items(), key=lambda kv: -kv[1]["net_removed_mm2"]["mean"])
     for i, (spec, s) in enumerate(ranked, 1):
         lines.append(f"| {i} | `{spec}` | {cell(s, 'net_removed_mm2', 1, 0)} | "
                      f"{cell(s, 'removed_burr_fraction', 100)} | "
                      f"{cell(s, 'removed_clamp_free_fraction', 100)} | {cell(s, 'gouge_mm2', 1, 2)} | "
-                     f"{cell(s, 'path_error_mm', 1, 3)} | {cell(s, 'poa', 100, 2)} | {s['failures']} |")
+                     f"{cell(s, 'path_error_mm', 1, 3)} | {cell(s, 'poa', 100, 2)} | {s['failures']} | "
+                     f"{s['path_check_fails']} |")
     return "\n".join(lines) + "\n"
 
 

@@ -9,6 +9,8 @@ __all__ = [
     "IKConfig",
     "IKController",
     "IKFailure",
+    "PathCheck",
+    "check_path",
 ]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
@@ -18,4 +20,6 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "IKConfig": "ik",
     "IKController": "ik",
     "IKFailure": "ik",
+    "PathCheck": "path_check",
+    "check_path": "path_check",
 })

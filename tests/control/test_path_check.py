@@ -1,0 +1,68 @@
+"""The path check: a clean path passes; a path into a clamp, into the plate or out of reach is caught."""
+
+from __future__ import annotations
+
+import deburr_env  # noqa: F401
+from deburr_env.benchmark.suites import suite
+from deburr_env.control.path_check import check_path
+from deburr_env.envs.sole_deburr import SoleDeburrEnv
+from deburr_env.exceptions import ConfigError
+from deburr_env.planning import ToolPath
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = SoleDeburrEnv()
+    yield e
+    e.close()
+
+
+def _episode(env, seed):
+    ep = next(e for e in suite("dev") if e.seed == seed)
+    env.reset(seed=ep.seed, options=ep.options)
+    return env
+
+
+def test_a_clean_oracle_path_passes(env):
+    _episode(env, 710000)
+    r = check_path(env.model, env.path)
+    assert r.ok and r.reason == "" and r.checked > 0 and r.max_error_mm < 2.0
+
+
+def test_the_oracle_path_that_grazes_a_clamp_is_caught_where_the_physics_collides(env):
+    _episode(env, 710041)  # its physics run ends as a collision with clamp 2 at step 607
+    r = check_path(env.model, env.path)
+    assert not r.ok and r.reason == "collision" and any("clamp" in n for pair in r.contacts for n in pair)
+    assert abs(r.sample - 606) <= 10
+    zero = np.zeros(3, np.float32)
+    for _ in range(r.sample + 20):
+        *_, trunc, info = env.step(zero)
+        if trunc:
+            break
+    assert info["failure"] == "collision"
+
+
+def _straight_path(env, offset):
+    T0 = env.driver.tcp_pose()
+    T = np.repeat(T0[None], 200, axis=0)
+    T[:, :3, 3] += np.linspace(0.0, 1.0, 200)[:, None] * np.asarray(offset)
+    seg = np.zeros(200, np.int8)
+    return ToolPath(T, T.copy(), seg, np.zeros(200, np.int16), 0.02, 20.0)
+
+
+def test_a_path_into_the_plate_and_one_out_of_reach_fail(env):
+    _episode(env, 710000)
+    env.scene.reset_robot()
+    down = _straight_path(env, (0.0, 0.0, env.scene.plate_z - 0.01 - env.driver.tcp_pose()[2, 3]))
+    assert check_path(env.model, down).reason == "collision"
+    far = _straight_path(env, (0.0, 1.5, 0.0))
+    assert check_path(env.model, far).reason in ("reach", "joint-limits")
+
+
+def test_bad_settings_are_refused(env):
+    _episode(env, 710000)
+    with pytest.raises(ConfigError):
+        check_path(env.model, env.path, stride=0)
