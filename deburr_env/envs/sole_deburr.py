@@ -85,6 +85,13 @@ reach), the lighting (level and exposure; unless ``lighting`` is given) and
 the plate look. The arm starts at the ``home`` keyframe. ``reset(options=...)``
 may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
+A planned path is checked before it runs (``check_path``: reach, joint limits, contacts
+of the arm or tool with the cell, on a kinematic replay); when the tool would touch a
+clamp the path is planned again with wider keep-out zones (5, then 10 mm), and when it
+still fails the sole is placed again, from the same generator. ``info["path_check"]``
+and ``info["path_replans"]`` say what happened; ``env.unwrapped.path_check`` holds the
+verdict.
+
 ## Episode End
 
 - Termination: the path is done (every planned burr cut and the tool lifted).
@@ -129,6 +136,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | planner | Planner or None | None | anything with ``plan(context) -> PlanResult``; None: the ``perception`` mode's |
 | max_tracking_error_mm | float | 10.0 | TCP distance from its target that ends the episode (``"tracking"``) [mm] |
 | max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
+| check_paths | bool | True | check each planned path before it runs; re-plan or re-place the sole when it fails |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -154,8 +162,9 @@ from time import perf_counter
 
 from deburr_env.control.arm_driver import ArmDriver
 from deburr_env.control.ik import IKConfig
+from deburr_env.control.path_check import PathCheck, check_path
 from deburr_env.envs.observation import StateObservation, path_curvature
-from deburr_env.exceptions import ActionError, ConfigError
+from deburr_env.exceptions import ActionError, ConfigError, PlacementError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
 from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.clockwise import PlannerConfig
@@ -177,6 +186,12 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 __all__ = ["SoleDeburrEnv", "yaw_window"]
+
+#: Extra keep-out room tried, in turn, when the tool of a planned path touches a clamp [m].
+_KEEP_OUT_STEPS_M = (0.0, 0.005, 0.010)
+#: New placements tried when no keep-out step gives a path that passes the check.
+_MAX_REDRAWS = 4
+_UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
 #: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
@@ -281,6 +296,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         planner=None,
         max_tracking_error_mm: float = 10.0,
         max_steps: int | None = None,
+        check_paths: bool = True,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -308,6 +324,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if outline is not None and not isinstance(outline, (str, Path, np.ndarray, list, tuple)):
             raise ConfigError(f"outline must be a CSV path or an (N, 2) array in mm, got {type(outline).__name__}")
         self.max_steps = None if max_steps is None else check_integer("max_steps", max_steps, 1)
+        if not isinstance(check_paths, bool):
+            raise ConfigError(f"check_paths must be True or False, got {check_paths!r}")
+        self.check_paths = check_paths
         _instance("workpiece_config", workpiece_config, WorkpieceConfig)
         _instance("ik_config", ik_config, IKConfig)
         _instance("cutting_config", cutting_config, CuttingConfig)
@@ -360,7 +379,6 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         t0 = perf_counter()
         episode_seed = int(self.np_random.integers(0, 2**31 - 1))
         rng = np.random.default_rng([episode_seed, 0x5E7])
-        sc = self.scene
         if options is not None and not isinstance(options, dict):
             raise ConfigError(f"options must be a dict or None, got {type(options).__name__}")
         options = dict(options or {})
@@ -372,30 +390,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             raise ConfigError(f"options['workpiece_config'] must be a WorkpieceConfig, got {type(wcfg).__name__}")
         fixed_light = _lighting("options['lighting']", options.get("lighting", self.lighting))
         wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
-        draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout,
-                         intrinsics=sc.config.intrinsics, lighting=fixed_light)
-        show_cell(sc, draw)
-        sc.reset_robot()
-        self.workpiece, self.placement, self.episode_seed = wp, draw.placement, episode_seed
-        self._T_world_sole = T = sc.T_world_sole
+        self.workpiece, self.episode_seed = wp, episode_seed
         self._truth = self._perception = None
-
-        self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
-        self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
-        layout = sc.config.layout
-        centres = sc.clamp_centres_mm * 1e-3
-        self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
-                                             layout.clamp_major_radius + layout.clamp_minor_radius)
-        T_tcp = self.driver.tcp_pose()
-        context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
-                                  self.planner_config, rng)
-        result = self.planner.plan(context)
-        if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
-            raise ConfigError(f"planner {type(self.planner).__name__}.plan() must return a PlanResult holding a "
-                              f"ToolPath, got {type(result).__name__}")
+        result, T_tcp = self._place_and_plan(wp, rng, fixed_light)
         path = result.path
-        if abs(path.dt - self.dt) > 1e-12:
-            raise ConfigError(f"the planner's path is sampled every {path.dt} s, the env steps every {self.dt} s")
         self._perception = result.perception
         self.home_image = result.home_image
         # Residuals act in the burr frame: keep each target relative to its frame.
@@ -414,8 +412,59 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.driver.reset()
         self.path = path
         self.reset_seconds = perf_counter() - t0
-        info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds}
+        info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
+                "path_check": self.path_check.reason, "path_replans": self.path_replans}
         return self._full_observation(self._observation()), info
+
+    def _place_and_plan(self, wp: Workpiece, rng: np.random.Generator, lighting: Lighting | None):
+        """Draw the cell, plan, and check the path (:func:`~deburr_env.control.path_check.check_path`).
+
+        A path whose tool touches a clamp is planned again with the keep-out zones widened by
+        :data:`_KEEP_OUT_STEPS_M`; a path that still fails (or fails for reach or joint limits)
+        gets a new placement, drawn from the episode's generator (so the episode stays
+        deterministic), up to :data:`_MAX_REDRAWS` times. ``self.path_replans`` counts the plans
+        made beyond the first.
+
+        Raises:
+            PlacementError: no placement within the retries gives a path that passes the check.
+        """
+        sc = self.scene
+        plans = 0
+        for _ in range(_MAX_REDRAWS + 1):
+            draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout,
+                             intrinsics=sc.config.intrinsics, lighting=lighting)
+            show_cell(sc, draw)
+            sc.reset_robot()
+            self.placement = draw.placement
+            self._T_world_sole = T = sc.T_world_sole
+            self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
+            self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
+            layout = sc.config.layout
+            centres = sc.clamp_centres_mm * 1e-3
+            self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
+                                                 layout.clamp_major_radius + layout.clamp_minor_radius)
+            T_tcp = self.driver.tcp_pose()
+            for margin in _KEEP_OUT_STEPS_M:
+                context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
+                                          self.planner_config, rng, keep_out_margin_m=margin)
+                result = self.planner.plan(context)
+                plans += 1
+                if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
+                    raise ConfigError(f"planner {type(self.planner).__name__}.plan() must return a PlanResult "
+                                      f"holding a ToolPath, got {type(result).__name__}")
+                if abs(result.path.dt - self.dt) > 1e-12:
+                    raise ConfigError(f"the planner's path is sampled every {result.path.dt} s, the env steps "
+                                      f"every {self.dt} s")
+                self.path_check = check_path(self.model, result.path) if self.check_paths else _UNCHECKED
+                self.path_replans = plans - 1
+                if self.path_check.ok:
+                    return result, T_tcp
+                if self.path_check.reason != "collision":
+                    break  # wider keep-out zones do not bring a target into reach
+        raise PlacementError(
+            f"no path passes the path check after {plans} plans on {_MAX_REDRAWS + 1} placements (last: "
+            f"{self.path_check.reason} at sample {self.path_check.sample}, {self.path_check.contacts}); the sole "
+            "may be too large for the cell's reach and view, or pass check_paths=False to run unchecked paths")
 
     @property
     def truth(self) -> StageMasks:

@@ -19,7 +19,12 @@ from typing import Any, Protocol
 
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.planning.clockwise import PlannerConfig, plan_clockwise_path
-from deburr_env.planning.targets import keep_out_from_mask, targets_from_detection, targets_from_workpiece
+from deburr_env.planning.targets import (
+    CLAMP_CLEARANCE_M,
+    keep_out_from_mask,
+    targets_from_detection,
+    targets_from_workpiece,
+)
 from deburr_env.planning.toolpath import ToolPath
 from deburr_env.sim.camera import depth_ratio
 from deburr_env.sim.scene import Scene
@@ -45,6 +50,8 @@ class PlanningContext:
         T_base_tcp_start: Tool pose at home [m].
         config: Planner settings (speed, control period, wrist window).
         rng: Random generator of this episode (sensor noise).
+        keep_out_margin_m: Extra room the tool must keep from every clamp, beyond the planner's
+            own clearance [m]; the env widens it when the path check finds the tool touching a clamp.
     """
 
     scene: Scene
@@ -56,6 +63,7 @@ class PlanningContext:
     T_base_tcp_start: NDArray[np.float64]
     config: PlannerConfig
     rng: np.random.Generator
+    keep_out_margin_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -92,7 +100,9 @@ class OraclePlanner:
     T_burr_tcp: NDArray[np.float64] | None = None
 
     def plan(self, context: PlanningContext) -> PlanResult:
-        targets = targets_from_workpiece(context.workpiece, context.T_world_sole, context.keep_out_truth)
+        margin = context.keep_out_margin_m
+        keep_out = tuple((x, y, r + margin) for x, y, r in context.keep_out_truth)
+        targets = targets_from_workpiece(context.workpiece, context.T_world_sole, keep_out)
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
         return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg))
 
@@ -138,7 +148,8 @@ class PipelinePlanner:
                                    scale_px=template.scale_px_at(intr.fx, cam[2, 3] - context.z_top),
                                    principal_point=(intr.cx, intr.cy))
         layout = sc.config.layout
-        keep_out = keep_out_from_mask(result.clamps_mask, intr, cam, context.z_top + 2 * layout.clamp_minor_radius)
+        keep_out = keep_out_from_mask(result.clamps_mask, intr, cam, context.z_top + 2 * layout.clamp_minor_radius,
+                                      clearance=CLAMP_CLEARANCE_M + context.keep_out_margin_m)
         targets = targets_from_detection(result.match.contour_px, result.detection, intr, cam, context.z_top,
                                          context.z_cut, keep_out)
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
