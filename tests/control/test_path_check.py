@@ -15,7 +15,7 @@ import pytest
 
 @pytest.fixture(scope="module")
 def env():
-    e = SoleDeburrEnv()
+    e = SoleDeburrEnv(check_paths=False)  # the planner's own paths, unchecked
     yield e
     e.close()
 
@@ -66,3 +66,17 @@ def test_bad_settings_are_refused(env):
     _episode(env, 710000)
     with pytest.raises(ConfigError):
         check_path(env.model, env.path, stride=0)
+
+
+def test_the_env_re_plans_a_path_that_grazes_a_clamp_and_runs_it_clean():
+    e = SoleDeburrEnv()
+    ep = next(x for x in suite("dev") if x.seed == 710041)
+    _, info = e.reset(seed=ep.seed, options=ep.options)
+    assert info["path_check"] == "" and info["path_replans"] >= 1 and e.path_check.ok
+    zero = np.zeros(3, np.float32)
+    while True:
+        *_, term, trunc, end = e.step(zero)
+        if term or trunc:
+            break
+    assert term and end["failure"] == "" and end["removed_burr_fraction"] > 0.8
+    e.close()
