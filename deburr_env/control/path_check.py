@@ -64,7 +64,7 @@ def _samples(path: ToolPath, stride: int) -> np.ndarray:
 
 
 def check_path(model: mujoco.MjModel, path: ToolPath, *, stride: int = 10, max_error_mm: float = 2.0,
-               limit_margin_rad: float = 0.02, iterations: int = 2) -> PathCheck:
+               limit_margin_rad: float = 0.02, iterations: int = 2, clamp_clearance_mm: float = 2.0) -> PathCheck:
     """Replay ``path`` kinematically on ``model`` (the cell, with the current sole and clamps) and check it.
 
     Args:
@@ -74,6 +74,9 @@ def check_path(model: mujoco.MjModel, path: ToolPath, *, stride: int = 10, max_e
         max_error_mm: TCP error beyond which a sample is unreachable [mm].
         limit_margin_rad: Least distance to a joint limit [rad].
         iterations: IK iterations per checked sample.
+        clamp_clearance_mm: Least distance of the arm and tool from a clamp [mm]: the arm follows
+            the path to a fraction of a millimetre and the replay checks every few millimetres, so
+            a path that only grazes a clamp in the replay touches it in the physics.
     """
     stride = check_integer("stride", stride, 1)
     max_error = check_number("max_error_mm", max_error_mm, 0.0) * 1e-3
@@ -91,6 +94,18 @@ def check_path(model: mujoco.MjModel, path: ToolPath, *, stride: int = 10, max_e
     robot = model.geom_contype == _ROBOT_CONTYPE
     cell = model.geom_contype == _CELL_CONTYPE
     lo, hi = model.jnt_range[:6, 0], model.jnt_range[:6, 1]
+    clamp = np.array([cell[g] and model.geom(g).name.startswith("clamp") for g in range(model.ngeom)])
+    saved_margin = model.geom_margin[clamp].copy()
+    model.geom_margin[clamp] = check_number("clamp_clearance_mm", clamp_clearance_mm, 0.0, 50.0) * 1e-3
+    try:
+        return _replay(model, path, samples, dt, config, task, posture, limits, robot, cell, lo, hi, max_error,
+                       margin, iterations)
+    finally:
+        model.geom_margin[clamp] = saved_margin
+
+
+def _replay(model, path, samples, dt, config, task, posture, limits, robot, cell, lo, hi, max_error, margin,
+            iterations) -> PathCheck:
     tcp = model.site("tcp").id
     data = config.data
     worst_err, worst_margin = 0.0, np.inf
