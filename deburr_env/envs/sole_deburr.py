@@ -88,7 +88,8 @@ may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 A planned path is checked before it runs (``check_path``: reach, joint limits, contacts
 of the arm or tool with the cell, on a kinematic replay); when the tool would touch a
 clamp the path is planned again with wider keep-out zones (5, then 10 mm), and when it
-still fails the sole is placed again, from the same generator. ``info["path_check"]``
+still fails the sole is placed again, from the same generator (5 placements at most;
+then the last path runs and fails in the physics). ``info["path_check"]``
 and ``info["path_replans"]`` say what happened; ``env.unwrapped.path_check`` holds the
 verdict.
 
@@ -164,7 +165,7 @@ from deburr_env.control.arm_driver import ArmDriver
 from deburr_env.control.ik import IKConfig
 from deburr_env.control.path_check import PathCheck, check_path
 from deburr_env.envs.observation import StateObservation, path_curvature
-from deburr_env.exceptions import ActionError, ConfigError, PlacementError
+from deburr_env.exceptions import ActionError, ConfigError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
 from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.clockwise import PlannerConfig
@@ -422,11 +423,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         A path whose tool touches a clamp is planned again with the keep-out zones widened by
         :data:`_KEEP_OUT_STEPS_M`; a path that still fails (or fails for reach or joint limits)
         gets a new placement, drawn from the episode's generator (so the episode stays
-        deterministic), up to :data:`_MAX_REDRAWS` times. ``self.path_replans`` counts the plans
-        made beyond the first.
-
-        Raises:
-            PlacementError: no placement within the retries gives a path that passes the check.
+        deterministic), up to :data:`_MAX_REDRAWS` times; when none passes, the last path runs
+        (the physics then reports its failure). ``self.path_replans`` counts the plans made beyond
+        the first.
         """
         sc = self.scene
         plans = 0
@@ -461,10 +460,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                     return result, T_tcp
                 if self.path_check.reason != "collision":
                     break  # wider keep-out zones do not bring a target into reach
-        raise PlacementError(
-            f"no path passes the path check after {plans} plans on {_MAX_REDRAWS + 1} placements (last: "
-            f"{self.path_check.reason} at sample {self.path_check.sample}, {self.path_check.contacts}); the sole "
-            "may be too large for the cell's reach and view, or pass check_paths=False to run unchecked paths")
+        # No retry helped (a planner that keeps out of nothing, say): the last path runs, and the physics
+        # reports what the check foresaw; info["path_check"] names it.
+        return result, T_tcp
 
     @property
     def truth(self) -> StageMasks:
