@@ -87,7 +87,7 @@ may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
 A planned path is checked before it runs (``check_path``: reach, joint limits, contacts
 of the arm or tool with the cell, on a kinematic replay); when the tool would touch a
-clamp the path is planned again with wider keep-out zones (5, then 10 mm), and when it
+clamp the path is planned again with wider keep-out zones (2, 4, 7, then 10 mm), and when it
 still fails the sole is placed again, from the same generator (5 placements at most;
 then the last path runs and fails in the physics). ``info["path_check"]``
 and ``info["path_replans"]`` say what happened; ``env.unwrapped.path_check`` holds the
@@ -189,7 +189,7 @@ from scipy.spatial.transform import Rotation
 __all__ = ["SoleDeburrEnv", "yaw_window"]
 
 #: Extra keep-out room tried, in turn, when the tool of a planned path touches a clamp [m].
-_KEEP_OUT_STEPS_M = (0.0, 0.005, 0.010)
+_KEEP_OUT_STEPS_M = (0.0, 0.002, 0.004, 0.007, 0.010)
 #: New placements tried when no keep-out step gives a path that passes the check.
 _MAX_REDRAWS = 4
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)

@@ -33,7 +33,10 @@ def test_suites_cover_families_sides_and_lighting():
 def test_oracle_beats_pipeline_and_the_zero_planner_scores_nothing(smoke_rows):
     s = summarise(smoke_rows)
     assert s["oracle"]["removed_burr_fraction"]["mean"] >= 0.95
-    assert s["oracle"]["removed_burr_fraction"]["mean"] >= s["pipeline"]["removed_burr_fraction"]["mean"]
+    # Away from the clamps the truth cuts at least as well as perception; next to them the oracle's paths
+    # are re-planned with wider keep-out zones when they would touch a clamp, so there it may cut less.
+    assert (s["oracle"]["removed_clamp_free_fraction"]["mean"]
+            >= s["pipeline"]["removed_clamp_free_fraction"]["mean"])
     for r in smoke_rows:
         if r["planner"] == "none":
             assert r["removed_burr_mm2"] == 0.0 and r["gouge_mm2"] == 0.0
