@@ -53,12 +53,11 @@ def _env_for(spec: str):
 
 def run_episode(spec: str, ep: Episode) -> dict:
     """Run one episode of ``ep`` with planner ``spec``; return its row of scores."""
-    from deburr_env.control.path_check import check_path
-
     env, policy = _env_for(spec)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=ep.seed, options=ep.options)
-    check = check_path(env.unwrapped.model, env.unwrapped.path)
+    core = env.unwrapped
+    check = core.path_check if core.check_paths else core.path_checker.check(core.path)
     zero = np.zeros(env.action_space.shape, np.float32)
     steps = 0
     while True:

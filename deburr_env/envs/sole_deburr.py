@@ -85,13 +85,14 @@ reach), the lighting (level and exposure; unless ``lighting`` is given) and
 the plate look. The arm starts at the ``home`` keyframe. ``reset(options=...)``
 may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
-A planned path is checked before it runs (``check_path``: reach, joint limits, contacts
-of the arm or tool with the cell, on a kinematic replay); when the tool would touch a
-clamp the path is planned again with wider keep-out zones (2, 4, 7, then 10 mm), and when it
-still fails the sole is placed again, from the same generator (5 placements at most;
-then the last path runs and fails in the physics). ``info["path_check"]``
-and ``info["path_replans"]`` say what happened; ``env.unwrapped.path_check`` holds the
-verdict.
+A planned path is checked before it runs (``PathChecker``: reach, joint limits, joint
+speeds and contacts of the arm or tool with the cell, on the closed-form joint path).
+Where a joint would need more than 80 % of its speed limit the path is slowed down there
+(``retime_path``, up to 3 passes); when the tool would touch a clamp the path is planned
+again with wider keep-out zones (2, 4, 7, then 10 mm), and when it still fails the sole is
+placed again, from the same generator (5 placements at most; then the last path runs and
+fails in the physics). ``info["path_check"]``, ``info["path_replans"]`` and
+``info["path_retimes"]`` say what happened; ``env.unwrapped.path_check`` holds the verdict.
 
 ## Episode End
 
@@ -163,7 +164,8 @@ from time import perf_counter
 
 from deburr_env.control.arm_driver import ArmDriver
 from deburr_env.control.ik import IKConfig
-from deburr_env.control.path_check import PathCheck, check_path
+from deburr_env.control.path_check import PathCheck, PathChecker
+from deburr_env.control.retime import retime_path
 from deburr_env.envs.observation import StateObservation, path_curvature
 from deburr_env.exceptions import ActionError, ConfigError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
@@ -192,6 +194,8 @@ __all__ = ["SoleDeburrEnv", "yaw_window"]
 _KEEP_OUT_STEPS_M = (0.0, 0.002, 0.004, 0.007, 0.010)
 #: New placements tried when no keep-out step gives a path that passes the check.
 _MAX_REDRAWS = 4
+#: Times a path that needs too fast a joint is slowed down (each pass slows where the last one still was too fast).
+_MAX_RETIMES = 3
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
@@ -348,6 +352,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.dt = self.planner_config.dt
         self.cutting_config = cutting_config or CuttingConfig()
         self.driver = ArmDriver(self.model, self.data, self.dt, ik_config, max_tracking_error_mm)
+        #: Checks each planned path (:class:`~deburr_env.control.path_check.PathChecker`).
+        self.path_checker = PathChecker(self.model)
         self.metadata = dict(self.metadata, render_fps=round(1.0 / self.dt))
         self._closed = False
         self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
@@ -414,7 +420,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.path = path
         self.reset_seconds = perf_counter() - t0
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
-                "path_check": self.path_check.reason, "path_replans": self.path_replans}
+                "path_check": self.path_check.reason, "path_replans": self.path_replans,
+                "path_retimes": self.path_retimes}
         return self._full_observation(self._observation()), info
 
     def _place_and_plan(self, wp: Workpiece, rng: np.random.Generator, lighting: Lighting | None):
@@ -429,6 +436,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         """
         sc = self.scene
         plans = 0
+        self.path_retimes = 0
         for _ in range(_MAX_REDRAWS + 1):
             draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout,
                              intrinsics=sc.config.intrinsics, lighting=lighting)
@@ -454,8 +462,11 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                 if abs(result.path.dt - self.dt) > 1e-12:
                     raise ConfigError(f"the planner's path is sampled every {result.path.dt} s, the env steps "
                                       f"every {self.dt} s")
-                self.path_check = check_path(self.model, result.path) if self.check_paths else _UNCHECKED
                 self.path_replans = plans - 1
+                if not self.check_paths:
+                    self.path_check = _UNCHECKED
+                    return result, T_tcp
+                result = self._retimed(result)
                 if self.path_check.ok:
                     return result, T_tcp
                 if self.path_check.reason != "collision":
@@ -463,6 +474,19 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         # No retry helped (a planner that keeps out of nothing, say): the last path runs, and the physics
         # reports what the check foresaw; info["path_check"] names it.
         return result, T_tcp
+
+    def _retimed(self, result: PlanResult) -> PlanResult:
+        """Check the planned path; where its joints would be too fast, slow it down there and check again."""
+        path = result.path
+        self.path_check = check = self.path_checker.check(path)
+        self.path_retimes = 0
+        for _ in range(_MAX_RETIMES):
+            if check.reason != "speed":
+                break
+            path = retime_path(path, check.q, self.model.key("home").qpos, self.path_checker.max_speed_fraction)
+            self.path_check = check = self.path_checker.check(path)
+            self.path_retimes += 1
+        return result if path is result.path else replace(result, path=path)
 
     @property
     def truth(self) -> StageMasks:

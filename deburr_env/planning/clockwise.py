@@ -84,7 +84,7 @@ _RANGES = {
     "lead_mm": (0.0, 100.0), "exit_mm": (0.0, 100.0), "safe_height_mm": (0.0, 200.0),
     "cutting_speed_mm_s": (1.0, 200.0), "approach_speed_mm_s": (1.0, 500.0), "transit_speed_mm_s": (1.0, 1000.0),
     "turn_speed_deg_s": (1.0, 720.0), "dt": (0.0, 0.1), "lead_offset_mm": (0.0, 10.0), "cross_mm": (0.0, 100.0),
-    "dwell_s": (0.0, 5.0), "min_stroke_mm": (0.0, 100.0),
+    "dwell_s": (0.0, 5.0), "min_stroke_mm": (0.0, 100.0), "ramp_s": (0.0, 2.0),
 }
 
 
@@ -111,6 +111,9 @@ class PlannerConfig:
         dwell_s: Pause at each cut's start before moving along it [s]: the arm settles
             after the approach's turn of direction instead of starting the kerf off the path.
         min_stroke_mm: Stroke pieces shorter than this, left between keep-out zones, are dropped [mm].
+        ramp_s: Time over which each straight move (transit, approach, exit) speeds up from rest and
+            slows down to rest [s]. Started at full speed, a 150 mm/s transit asked the elbow for 70 %
+            of its speed limit in one control step, and the servos overshot by 8 mm.
         yaw_window_rad: Range the tool's yaw about z, less its azimuth about the base,
             may take along the path, relative to the start [rad]. Clockwise strokes
             turn the tool a full turn per lap, which the last wrist joint must
@@ -132,6 +135,7 @@ class PlannerConfig:
     cross_mm: float = 14.0
     dwell_s: float = 0.2
     min_stroke_mm: float = 4.0
+    ramp_s: float = 0.15
     yaw_window_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
@@ -182,7 +186,9 @@ def _stroke_frames(targets: CutTargets, s0: float, s1: float, cfg: PlannerConfig
     # Control points: the contour points inside the stroke, every alpha-th, plus its exact ends.
     spacing = perimeter / len(c)
     inner = np.arange(math.ceil(s0 / spacing), math.floor(s1 / spacing) + 1)[:: cfg.alpha] * spacing
-    s_ctrl = np.unique(np.r_[s0, inner[(inner > s0) & (inner < s1)], s1])
+    # An inner point close to an end would put a kink there (the tool turning degrees in one step).
+    gap = 0.5 * cfg.alpha * spacing
+    s_ctrl = np.unique(np.r_[s0, inner[(inner > s0 + gap) & (inner < s1 - gap)], s1])
     sw = np.mod(s_ctrl, perimeter)
     ctrl = np.c_[np.interp(sw, s, closed[:, 0]), np.interp(sw, s, closed[:, 1])]
     if len(ctrl) < 3:
@@ -274,7 +280,7 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
     v_app, v_tr = cfg.approach_speed_mm_s * 1e-3, cfg.transit_speed_mm_s * 1e-3
 
     def move(T0, T1, speed):
-        return line_poses(T0, T1, speed, cfg.dt, cfg.turn_speed_deg_s)
+        return line_poses(T0, T1, speed, cfg.dt, cfg.turn_speed_deg_s, ramp_s=cfg.ramp_s)
 
     for k, (F, kind) in enumerate(items):
         tcp = F @ cfg.T_burr_tcp

@@ -42,17 +42,40 @@ def slerp_matrices(R0: NDArray[np.float64], R1: NDArray[np.float64], f: NDArray[
 
 
 def line_poses(T0: NDArray[np.float64], T1: NDArray[np.float64], speed_m_s: float, dt: float,
-               turn_speed_deg_s: float, include_start: bool = False) -> NDArray[np.float64]:
-    """Poses from ``T0`` to ``T1`` (positions linear, orientations slerped) at ``speed_m_s`` and the turn rate."""
+               turn_speed_deg_s: float, include_start: bool = False, ramp_s: float = 0.0) -> NDArray[np.float64]:
+    """Poses from ``T0`` to ``T1`` (positions linear, orientations slerped) at ``speed_m_s`` and the turn rate.
+
+    With ``ramp_s`` > 0 the move speeds up and slows down over ``ramp_s`` [s] (a trapezoidal
+    profile: the peak rate stays ``speed_m_s`` / the turn rate, the move takes ``ramp_s`` longer,
+    or twice as long when shorter than the ramp), so the arm does not start at full speed from rest.
+    """
     dist = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
     _, angle = slerp_matrices(T0[:3, :3], T1[:3, :3], np.zeros(1))
-    n = max(int(math.ceil(max(dist / (speed_m_s * dt), math.degrees(angle) / (turn_speed_deg_s * dt)))), 1)
-    f = np.arange(0 if include_start else 1, n + 1) / n
+    cruise = max(dist / speed_m_s, math.degrees(angle) / turn_speed_deg_s)  # [s] at the peak rate throughout
+    ramp = min(ramp_s, cruise)
+    n = max(int(math.ceil((cruise + ramp) / dt)), 1)
+    t = np.arange(0 if include_start else 1, n + 1) * ((cruise + ramp) / n)
+    f = _trapezoid(t, cruise, ramp) if ramp > 0 else t / max(cruise, 1e-12)
     out = np.zeros((len(f), 4, 4))
     out[:, :3, :3], _ = slerp_matrices(T0[:3, :3], T1[:3, :3], f)
     out[:, :3, 3] = T0[:3, 3] + f[:, None] * (T1[:3, 3] - T0[:3, 3])
     out[:, 3, 3] = 1.0
     return out
+
+
+def _trapezoid(t: NDArray[np.float64], cruise: float, ramp: float) -> NDArray[np.float64]:
+    """Fraction of a move done at times ``t`` [s]: rate 1/cruise, reached and left in ``ramp`` [s], at constant
+    acceleration,
+
+    .. math:: f(t) = \\frac{1}{c}\\begin{cases} t^2 / 2r & t < r \\\\ t - r/2 & r \\le t \\le c \\\\
+              c - (c + r - t)^2 / 2r & t > c \\end{cases}
+
+    with ``c`` = cruise and ``r`` = ramp; it ends at f(c + r) = 1.
+    """
+    T = cruise + ramp
+    f = np.where(t < ramp, 0.5 * t * t / ramp, t - 0.5 * ramp)
+    f = np.where(t > cruise, cruise - 0.5 * (T - t) ** 2 / ramp, f)
+    return np.clip(f / cruise, 0.0, 1.0)
 
 
 def wrist_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:

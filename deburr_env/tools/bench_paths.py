@@ -66,14 +66,18 @@ def _episode(args: tuple[str, int, bool]) -> dict:
     except DeburrError as exc:
         return {"mode": mode, "seed": seed, "user": user, "refused": f"{type(exc).__name__}: {exc}"}
     zero = np.zeros(3, np.float32)
+    max_all = 0.0  # over every step, transits included
     while True:
         _, _, term, trunc, end = env.step(zero)
+        max_all = max(max_all, end["tracking_error_mm_now"])
         if term or trunc:
             break
     return {"mode": mode, "seed": seed, "user": user, "refused": "", "failure": end["failure"],
             "tracking_error_max_mm": end["tracking_error_max_mm"],
             "removed_burr_fraction": end["removed_burr_fraction"],
             "path_check": info["path_check"], "path_replans": info["path_replans"],
+            "path_retimes": info["path_retimes"], "peak_speed_fraction": env.path_check.peak_speed_fraction,
+            "tracking_error_all_max_mm": max_all, "path_steps": len(env.path),
             "reset_ms": 1e3 * info["reset_seconds"]}
 
 
@@ -87,9 +91,9 @@ def _bench(args: argparse.Namespace) -> None:
     tasks += [("pipeline", 950_000 + i, bool(i % 2)) for i in range(args.pipeline)]
     with mp.get_context("forkserver").Pool(args.workers) as pool:
         rows = list(tqdm(pool.imap(_episode, tasks), total=len(tasks), desc="episodes"))
-    print("| mode | episodes | refused | tracking losses (> 2 mm in cuts) | collisions | other failures "
-          "| re-planned | removed burr mean | reset median / p95 [ms] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| mode | episodes | refused | tracking losses (> 2 mm in cuts) | largest error in cuts / anywhere [mm] "
+          "| collisions | other failures | re-planned | slowed down | removed burr mean | reset median / p95 [ms] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for mode in ("oracle", "pipeline"):
         mine = [r for r in rows if r["mode"] == mode]
         if not mine:
@@ -98,9 +102,11 @@ def _bench(args: argparse.Namespace) -> None:
         reset = np.array([r["reset_ms"] for r in ran]) if ran else np.zeros(1)
         print(f"| {mode} | {len(mine)} | {len(mine) - len(ran)} | "
               f"{sum(r['tracking_error_max_mm'] > 2.0 for r in ran)} | "
+              f"{max(r['tracking_error_max_mm'] for r in ran):.2f} / "
+              f"{max(r['tracking_error_all_max_mm'] for r in ran):.2f} | "
               f"{sum(r['failure'] == 'collision' for r in ran)} | "
               f"{sum(bool(r['failure']) and r['failure'] != 'collision' for r in ran)} | "
-              f"{sum(r['path_replans'] > 0 for r in ran)} | "
+              f"{sum(r['path_replans'] > 0 for r in ran)} | {sum(r['path_retimes'] > 0 for r in ran)} | "
               f"{100 * np.mean([r['removed_burr_fraction'] for r in ran]):.1f} % | "
               f"{np.median(reset):.0f} / {np.percentile(reset, 95):.0f} |")
     if args.out:

@@ -29,20 +29,20 @@ def _episode(env, seed):
 def test_a_clean_oracle_path_passes(env):
     _episode(env, 710000)
     r = check_path(env.model, env.path)
-    assert r.ok and r.reason == "" and r.checked > 0 and r.max_error_mm < 2.0
+    assert r.ok and r.reason == "" and r.checked > 0 and 0 < r.peak_speed_fraction < 0.8
+    assert r.q.shape == (len(env.path), 6) and r.min_limit_margin_rad > 0.02
 
 
 def test_the_oracle_path_that_grazes_a_clamp_is_caught_where_the_physics_collides(env):
-    _episode(env, 710041)  # its physics run ends as a collision with clamp 2 at step 607
+    _episode(env, 710041)  # its unchecked physics run ends as a collision with clamp 2
     r = check_path(env.model, env.path)
     assert not r.ok and r.reason == "collision" and any("clamp" in n for pair in r.contacts for n in pair)
-    assert abs(r.sample - 606) <= 10
     zero = np.zeros(3, np.float32)
-    for _ in range(r.sample + 20):
+    for k in range(len(env.path)):
         *_, trunc, info = env.step(zero)
         if trunc:
             break
-    assert info["failure"] == "collision"
+    assert info["failure"] == "collision" and abs(r.sample - k) <= 10
 
 
 def _straight_path(env, offset):
@@ -59,13 +59,42 @@ def test_a_path_into_the_plate_and_one_out_of_reach_fail(env):
     down = _straight_path(env, (0.0, 0.0, env.scene.plate_z - 0.01 - env.driver.tcp_pose()[2, 3]))
     assert check_path(env.model, down).reason == "collision"
     far = _straight_path(env, (0.0, 1.5, 0.0))
-    assert check_path(env.model, far).reason in ("reach", "joint-limits")
+    assert check_path(env.model, far).reason == "reach"
+
+
+def test_a_fast_wrist_turn_fails_for_speed_and_is_slowed_down_until_it_passes(env):
+    from deburr_env.control.retime import retime_path
+
+    _episode(env, 710000)
+    env.scene.reset_robot()
+    T0 = env.driver.tcp_pose()
+    n = 60  # a half turn of the tool about its axis in 0.3 s, then held: J6 at 1.7 times its limit
+    angle = np.r_[np.linspace(0.0, np.pi, 16), np.full(n - 16, np.pi)]
+    c, s = np.cos(angle), np.sin(angle)
+    Rz = np.zeros((n, 3, 3))
+    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = c, -s, s, c, 1.0
+    T = np.repeat(T0[None], n, axis=0)
+    T[:, :3, :3] = T0[:3, :3] @ Rz
+    seg = np.full(n, 2, np.int8)
+    fast = ToolPath(T, T.copy(), seg, np.zeros(n, np.int16), 0.02, 20.0)
+    r = check_path(env.model, fast)
+    assert r.reason == "speed" and r.peak_speed_fraction > 1.0 and 0 < r.sample < 16
+    slow = retime_path(fast, r.q, env.model.key("home").qpos, 0.8)
+    again = check_path(env.model, slow)
+    assert again.ok and again.peak_speed_fraction <= 0.8
+    assert len(slow) > len(fast) and (slow.segment == 2).all()
+    # the original poses are kept, in order, with the new ones between them
+    kept = [int(np.argmin(np.abs(slow.T_base_tcp - T[i]).sum(axis=(1, 2)))) for i in range(16)]  # distinct poses
+    assert np.all(np.diff(kept) >= 2) and np.allclose(slow.T_base_tcp[kept], T[:16], atol=1e-9)
+    assert retime_path(slow, again.q, env.model.key("home").qpos, 0.8) is slow
 
 
 def test_bad_settings_are_refused(env):
     _episode(env, 710000)
     with pytest.raises(ConfigError):
         check_path(env.model, env.path, stride=0)
+    with pytest.raises(ConfigError, match="max_speed_fraction"):
+        check_path(env.model, env.path, max_speed_fraction=0.0)
 
 
 def test_the_env_re_plans_a_path_that_grazes_a_clamp_and_runs_it_clean():

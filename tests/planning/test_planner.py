@@ -33,7 +33,11 @@ def test_cut_runs_clockwise_on_the_root_with_outward_normals():
     cut = path.segment == CUT
     F = path.T_base_burr[cut]
     p = F[:, :2, 3]
-    assert np.allclose(np.linalg.norm(p, axis=1), R, atol=2e-5)  # the B-spline stays on the circle
+    # The B-spline stays on the circle: 12 µm inside it along the stroke (quadratic B-spline on control
+    # points every 3.1 mm), up to 33 µm at the ends, whose spans are longer (no control point within
+    # half a span of an end, which would put a kink there).
+    r = np.linalg.norm(p, axis=1)
+    assert np.allclose(r[20:-20], R, atol=1.5e-5) and np.allclose(r, R, atol=4e-5)
     ang = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
     assert np.all(np.diff(ang) < 0)  # clockwise seen from above
     assert np.allclose(np.einsum("ki,ki->k", F[:, :2, 1], p / R), 1.0, atol=1e-3)  # normal outward
