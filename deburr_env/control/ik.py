@@ -20,10 +20,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["A0509_JOINT_SPEED_RAD_S", "IKConfig", "IKController", "IKFailure"]
+__all__ = ["A0509_JOINT_ACCEL_RAD_S2", "A0509_JOINT_SPEED_RAD_S", "IKConfig", "IKController", "IKFailure"]
 
 #: Joint speed limits of the A0509 [rad/s] (DRCF limits; see assets/doosan_a0509/README.md).
 A0509_JOINT_SPEED_RAD_S = (np.pi, np.pi, np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi)
+#: Joint acceleration limits of the A0509 [rad/s²] (DRCF: 360 deg/s² J1-J3, 720 deg/s² J4-J6).
+A0509_JOINT_ACCEL_RAD_S2 = (2 * np.pi, 2 * np.pi, 2 * np.pi, 4 * np.pi, 4 * np.pi, 4 * np.pi)
 
 
 class IKFailure(DeburrError):

@@ -9,13 +9,16 @@ differential IK started at ``home`` tracks) and asks, in this order:
 * does any joint need more than ``max_speed_fraction`` of its speed limit between two
   samples (``"speed"``)? The servos then lag and the TCP leaves the path: a wrist turning
   fast near its singularity (q5 near zero) is the usual case;
+* does the speed change faster than ``accel_limit_scale`` times the A0509's acceleration
+  limits allow, the arm starting and ending at rest (``"acceleration"``)? A cut that
+  ends with the wrist turning fast, then a stop, made the servos overshoot by 13 mm;
 * does any robot or tool geom touch the plate, the table or a clamp (``"collision"``:
   MuJoCo's collision detection on every ``stride``-th configuration and at every change of
   segment, with ``clamp_clearance_mm`` of room around the clamps)?
 
 It uses its own ``MjData``: the scene's state is not touched, so any planner, the
-user's own included, can be checked. A path failing ``"speed"`` can be slowed down where
-it needs to be (:func:`~deburr_env.control.retime.retime_path`).
+user's own included, can be checked. A path failing ``"speed"`` or ``"acceleration"``
+can be slowed down where it needs to be (:func:`~deburr_env.control.retime.retime_path`).
 """
 
 from __future__ import annotations
@@ -23,8 +26,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from deburr_env.control.arm_driver import _CELL_CONTYPE, _ROBOT_CONTYPE
-from deburr_env.control.ik import A0509_JOINT_SPEED_RAD_S
+from deburr_env.control.ik import A0509_JOINT_ACCEL_RAD_S2, A0509_JOINT_SPEED_RAD_S
 from deburr_env.control.kinematics import ArmKinematics
+from deburr_env.control.retime import speed_fractions
 from deburr_env.exceptions import ConfigError
 from deburr_env.planning.toolpath import ToolPath
 from deburr_env.validation import check_integer, check_number
@@ -36,7 +40,7 @@ from numpy.typing import NDArray
 __all__ = ["REASONS", "PathCheck", "PathChecker", "check_path"]
 
 #: Values of :attr:`PathCheck.reason`, in the order they are checked.
-REASONS = ("", "reach", "joint-limits", "speed", "collision")
+REASONS = ("", "reach", "joint-limits", "speed", "acceleration", "collision")
 
 
 @dataclass(frozen=True)
@@ -80,25 +84,33 @@ class PathChecker:
         stride: Check contacts at every ``stride``-th sample (and wherever the segment changes).
         limit_margin_rad: Least distance to a joint limit [rad].
         max_speed_fraction: Largest joint speed allowed, as a fraction of the A0509's limits.
+        accel_limit_scale: Joint acceleration allowed, as a multiple of the A0509's acceleration limits
+            (DRCF: 360 deg/s² J1-J3, 720 deg/s² J4-J6, what its controller plans with). The simulated
+            servos follow transit corners at 8 times those with under 0.5 mm of TCP error (measured);
+            a stop at 20 times them overshot by 13 mm.
         clamp_clearance_mm: Least distance of the arm and tool from a clamp [mm]: the physics arm
             runs a fraction of a millimetre off the path, and contacts are checked every few
             millimetres, so a path that only grazes a clamp here would touch it in the physics.
     """
 
     def __init__(self, model: mujoco.MjModel, *, stride: int = 5, limit_margin_rad: float = 0.02,
-                 max_speed_fraction: float = 0.8, clamp_clearance_mm: float = 2.0) -> None:
+                 max_speed_fraction: float = 0.8, accel_limit_scale: float = 8.0,
+                 clamp_clearance_mm: float = 2.0) -> None:
         self.stride = check_integer("stride", stride, 1)
         self.limit_margin = check_number("limit_margin_rad", limit_margin_rad, 0.0, 1.0)
         self.max_speed_fraction = check_number("max_speed_fraction", max_speed_fraction, 0.0, 1.0)
         self.clamp_clearance = check_number("clamp_clearance_mm", clamp_clearance_mm, 0.0, 50.0) * 1e-3
         if self.max_speed_fraction <= 0:
             raise ConfigError("max_speed_fraction must be in (0, 1]: no path moves at zero joint speed")
+        self.accel_limit_scale = check_number("accel_limit_scale", accel_limit_scale, 0.1, 100.0)
+        # Speed fraction change allowed per second: the acceleration over the speed limit (2/s for every joint).
+        ratio = np.asarray(A0509_JOINT_ACCEL_RAD_S2) / np.asarray(A0509_JOINT_SPEED_RAD_S)
+        self.max_speed_change_per_s = float(self.accel_limit_scale * ratio.min())
         self.model = model
         self.kinematics = ArmKinematics.from_model(model)
         self._data = mujoco.MjData(model)
         self._home = model.key("home").qpos.copy()
         self._lo, self._hi = model.jnt_range[:6, 0].copy(), model.jnt_range[:6, 1].copy()
-        self._vmax = np.asarray(A0509_JOINT_SPEED_RAD_S)
         self._robot = model.geom_contype == _ROBOT_CONTYPE
         self._cell = model.geom_contype == _CELL_CONTYPE
         self._clamp = np.array([self._cell[g] and model.geom(g).name.startswith("clamp")
@@ -113,13 +125,21 @@ class PathChecker:
         if not reachable.all():
             return PathCheck(False, "reach", int(np.argmin(reachable)), (), float("nan"), float("nan"), 0)
         margin = np.minimum(q - self._lo, self._hi - q).min(axis=1)
-        speed = (np.abs(np.diff(np.vstack([q_start, q]), axis=0)) / (path.dt * self._vmax)).max(axis=1)
+        speed = speed_fractions(q, q_start, path.dt)
         peak, least = float(speed.max()), float(margin.min())
         if least < self.limit_margin:
             return PathCheck(False, "joint-limits", int(np.argmax(margin < self.limit_margin)), (), peak, least, 0, q)
         if peak > self.max_speed_fraction:
             return PathCheck(False, "speed", int(np.argmax(speed > self.max_speed_fraction)), (), peak, least, 0, q)
+        change = np.abs(np.diff(np.r_[0.0, speed, 0.0]))  # from rest, to rest
+        too_fast = change > self.max_speed_change(path.dt) * (1 + 1e-9)
+        if too_fast.any():
+            return PathCheck(False, "acceleration", min(int(np.argmax(too_fast)), len(path) - 1), (), peak, least, 0, q)
         return self._contacts(path, q, peak, least)
+
+    def max_speed_change(self, dt: float) -> float:
+        """Change of the speed fraction allowed from one sample to the next, for samples ``dt`` [s] apart."""
+        return self.max_speed_change_per_s * dt
 
     def _contacts(self, path: ToolPath, q: NDArray[np.float64], peak: float, least: float) -> PathCheck:
         m, d = self.model, self._data

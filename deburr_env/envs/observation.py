@@ -25,12 +25,12 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "tracking_error_rad": slice(15, 18),     # rotation vector from the TCP to the target, TCP frame
     "burr_normal": slice(18, 21),            # outward burr normal at the target, TCP frame
     "curvature_per_cm": slice(21, 22),       # signed path curvature at the target (positive: convex)
-    "residual": slice(22, 25),               # the residual rotation being applied (scaled action)
+    "residual": slice(22, 25),               # the residual rotation being applied (filtered action)
     "progress": slice(25, 26),               # fraction of the path done
     "cutting": slice(26, 27),                # 1 while the blade cuts
     "removed_fraction": slice(27, 28),       # scored burr removed so far
     "gouge_cm2": slice(28, 29),              # gouge so far
-    "offset": slice(29, 30),                 # the normal offset being applied (scaled action)
+    "offset": slice(29, 30),                 # the normal offset being applied (filtered action)
 }
 
 
@@ -71,7 +71,7 @@ class StateObservation:
             progress: Fraction of the path done.
             T_world_tcp: Current 4x4 TCP pose [m].
             curvature: Signed path curvature at ``k`` [1/m].
-            action: The action being applied, in [-1, 1].
+            action: The residual being applied (the filtered action), in [-1, 1].
             removed_fraction: Scored burr removed so far.
             gouge_mm2: Gouge so far [mm²].
             e_pos_mm: Target minus TCP position, world frame [mm] (None before the first step).

@@ -24,9 +24,15 @@ agent's residual in the burr frame, solves mink differential IK and runs the
 | 2 | residual rotation about z | -max_residual_deg | max_residual_deg | burr | deg |
 | 3 | offset along the outward normal (``"orientation+offset"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
 
-The residual rotation vector r acts as ``R_tcp = R_burr · Exp(r) · R_burr_tcp``.
-Actions are clipped to [-1, 1]; NaN, inf or a wrong shape raise ``ActionError``
-and leave the state unchanged.
+The residual the arm applies follows the action through a first-order filter,
+``r ← r + (1 - exp(-dt/τ)) (a - r)`` with ``τ = residual_filter_s`` (0.25 s; 0 applies
+each action as it is), and the residual rotation vector r acts as
+``R_tcp = R_burr · Exp(r) · R_burr_tcp``. Why the filter: the TCP sits 166 mm from the
+flange, so every change of the tool orientation moves the flange; step changes at 50 Hz
+are more than the servos can follow (uniform ±3° per step: unfiltered, every episode
+failed; τ = 0.1 s, 0.9 mm mean tracking error; τ = 0.25 s, 0.1 mm), and a real
+controller would not pass them on either. Actions are clipped to [-1, 1]; NaN, inf or a
+wrong shape raise ``ActionError`` and leave the state unchanged.
 
 ## Observation Space
 
@@ -59,14 +65,14 @@ and leave the state unchanged.
 | 19 | outward burr normal at the target, y | TCP | - |
 | 20 | outward burr normal at the target, z | TCP | - |
 | 21 | signed path curvature at the target (positive: convex) | burr | 1/cm |
-| 22 | current residual rotation, tangent (scaled action) | burr | - |
-| 23 | current residual rotation, normal (scaled action) | burr | - |
-| 24 | current residual rotation, z (scaled action) | burr | - |
+| 22 | applied residual rotation, tangent (filtered action) | burr | - |
+| 23 | applied residual rotation, normal (filtered action) | burr | - |
+| 24 | applied residual rotation, z (filtered action) | burr | - |
 | 25 | progress along the path | - | fraction |
 | 26 | cutting now (1) or not (0) | - | - |
 | 27 | removed burr so far | - | fraction |
 | 28 | gouge so far | - | cm² |
-| 29 | current normal offset (scaled action; ``"orientation+offset"`` only) | burr | - |
+| 29 | applied normal offset (filtered action; ``"orientation+offset"`` only) | burr | - |
 
 ## Rewards
 
@@ -87,8 +93,9 @@ may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
 A planned path is checked before it runs (``PathChecker``: reach, joint limits, joint
 speeds and contacts of the arm or tool with the cell, on the closed-form joint path).
-Where a joint would need more than 80 % of its speed limit the path is slowed down there
-(``retime_path``, up to 3 passes); when the tool would touch a clamp the path is planned
+Where a joint would need more than 80 % of its speed limit, or change speed faster than
+8 times its acceleration limit, the path is slowed down there (``retime_path``, up to 3
+passes); when the tool would touch a clamp the path is planned
 again with wider keep-out zones (2, 4, 7, then 10 mm), and when it still fails the sole is
 placed again, from the same generator (5 placements at most; then the last path runs and
 fails in the physics). ``info["path_check"]``, ``info["path_replans"]`` and
@@ -139,6 +146,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | max_tracking_error_mm | float | 10.0 | TCP distance from its target that ends the episode (``"tracking"``) [mm] |
 | max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
 | check_paths | bool | True | check each planned path before it runs; re-plan or re-place the sole when it fails |
+| residual_filter_s | float | 0.25 | time constant of the filter between action and applied residual [s]; 0: none |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -302,6 +310,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         max_tracking_error_mm: float = 10.0,
         max_steps: int | None = None,
         check_paths: bool = True,
+        residual_filter_s: float = 0.25,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -321,7 +330,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                                 ("max_offset_mm", max_offset_mm, 0.0, 10.0),
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
                                 ("action_cost", action_cost, 0.0, 1e3),
-                                ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3)):
+                                ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3),
+                                ("residual_filter_s", residual_filter_s, 0.0, 10.0)):
             check_number(name, v, lo, hi)
         if planner is not None and (isinstance(planner, type) or not callable(getattr(planner, "plan", None))):
             raise ConfigError(f"planner must be an object with a plan(context) method (an instance, not a class), "
@@ -352,6 +362,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.dt = self.planner_config.dt
         self.cutting_config = cutting_config or CuttingConfig()
         self.driver = ArmDriver(self.model, self.data, self.dt, ik_config, max_tracking_error_mm)
+        #: Time constant of the first-order filter between the action and the applied residual [s].
+        self.residual_filter_s = float(residual_filter_s)
+        self._filter_gain = 1.0 - math.exp(-self.dt / residual_filter_s) if residual_filter_s > 0 else 1.0
         #: Checks each planned path (:class:`~deburr_env.control.path_check.PathChecker`).
         self.path_checker = PathChecker(self.model)
         self.metadata = dict(self.metadata, render_fps=round(1.0 / self.dt))
@@ -413,6 +426,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._removed_mm2, self._gouge_mm2 = start.removed_mm2, start.gouge_mm2
         self._k = 0
         self._action = np.zeros(self.action_space.shape, np.float64)
+        self._residual = np.zeros(self.action_space.shape, np.float64)
         self._target = T_tcp
         self._err_mm: list[float] = []
         self._err_deg: list[float] = []
@@ -476,14 +490,16 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         return result, T_tcp
 
     def _retimed(self, result: PlanResult) -> PlanResult:
-        """Check the planned path; where its joints would be too fast, slow it down there and check again."""
+        """Check the planned path; where its joints would move or speed up too fast, slow it down there, check again."""
         path = result.path
         self.path_check = check = self.path_checker.check(path)
         self.path_retimes = 0
+        checker = self.path_checker
         for _ in range(_MAX_RETIMES):
-            if check.reason != "speed":
+            if check.reason not in ("speed", "acceleration"):
                 break
-            path = retime_path(path, check.q, self.model.key("home").qpos, self.path_checker.max_speed_fraction)
+            path = retime_path(path, check.q, self.model.key("home").qpos, checker.max_speed_fraction,
+                               checker.max_speed_change(path.dt))
             self.path_check = check = self.path_checker.check(path)
             self.path_retimes += 1
         return result if path is result.path else replace(result, path=path)
@@ -550,7 +566,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                               if not self._closed else "the env is closed; make a new one")
         a = self._check_action(action)
         k = min(self._k, len(self.path) - 1)
-        target = self._target_pose(k, a) if len(self.path) else self._target
+        self._residual += self._filter_gain * (a - self._residual)  # in place: the residual the arm applies
+        target = self._target_pose(k, self._residual) if len(self.path) else self._target
         info: dict = {"failure": ""}
         message = self.driver.step(target)
         if message:
@@ -598,7 +615,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
         progress = self._k / len(path) if len(path) else 1.0
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
-                                     float(self._curvature[k]) if len(path) else 0.0, self._action, removed,
+                                     float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, cutting)
 
     def episode_scores(self) -> dict:

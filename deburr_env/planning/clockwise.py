@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 from deburr_env.exceptions import ConfigError, OutlineError
 from deburr_env.geometry.burrs import arclength_mm
 from deburr_env.geometry.polygon import polygon_area_mm2
-from deburr_env.planning.motion import line_poses, wind_transits
+from deburr_env.planning.motion import line_poses, slerp_matrices, wind_transits
 from deburr_env.planning.orientation import R_FINAL, pose_from_rotation
 from deburr_env.planning.toolpath import APPROACH, CROSS, CUT, EXIT, TRANSIT, ToolPath
 from deburr_env.validation import check_integer, check_number
@@ -314,7 +314,26 @@ def plan_clockwise_path(targets: CutTargets, T_base_tcp_start: NDArray[np.float6
             poses[j] = turned
             burr_frames[j] = np.broadcast_to(burr_frames[j][0], (n, 4, 4))
             segs[j], ids[j] = np.full(n, TRANSIT, np.int8), np.full(n, ids[j][0], np.int16)
-    return ToolPath(np.concatenate(poses), np.ascontiguousarray(np.concatenate(burr_frames)), np.concatenate(segs),
-                np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)
+    segment = np.concatenate(segs)
+    frames = _blend_transit_frames(np.concatenate(burr_frames), segment)
+    return ToolPath(np.concatenate(poses), frames, segment, np.concatenate(ids), cfg.dt, cfg.cutting_speed_mm_s)
+
+
+def _blend_transit_frames(F: NDArray[np.float64], segment: NDArray[np.int8]) -> NDArray[np.float64]:
+    """Burr frames ``(K, 4, 4)`` that turn smoothly over each transit from the last stroke's frame to the next's.
+
+    Residual actions act in the burr frame: a frame that jumped between strokes would turn a
+    constant residual into a step of the tool orientation (with a 5° residual, a 12 mm jump of
+    the TCP target's flange and a tracking failure).
+    """
+    F = np.array(F)  # a contiguous copy
+    transit = np.r_[False, segment == TRANSIT, False].astype(np.int8)
+    edges = np.flatnonzero(np.diff(transit)).reshape(-1, 2)
+    for a, b in edges:
+        before, after = F[max(a - 1, 0)].copy(), F[min(b, len(F) - 1)].copy()
+        f = np.arange(1, b - a + 1) / (b - a + 1)
+        F[a:b, :3, :3], _ = slerp_matrices(before[:3, :3], after[:3, :3], f)
+        F[a:b, :3, 3] = before[:3, 3] + f[:, None] * (after[:3, 3] - before[:3, 3])
+    return F
 
 

@@ -9,9 +9,9 @@ from deburr_env.planning.toolpath import TRANSIT
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
-__all__ = ["line_poses", "slerp_matrices", "wind_transits", "wrist_yaw"]
+__all__ = ["line_poses", "resample_poses", "slerp_matrices", "wind_transits", "wrist_yaw"]
 
 
 def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -78,6 +78,23 @@ def _trapezoid(t: NDArray[np.float64], cruise: float, ramp: float) -> NDArray[np
     return np.clip(f / cruise, 0.0, 1.0)
 
 
+def resample_poses(T: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Poses ``(len(u), 4, 4)`` at fractional sample indices ``u`` of ``T`` ``(K, 4, 4)``.
+
+    Positions are interpolated linearly, rotations slerped.
+    """
+    k = np.arange(len(T), dtype=np.float64)
+    out = np.zeros((len(u), 4, 4))
+    if len(T) == 1:
+        out[:] = T[0]
+        return out
+    out[:, :3, :3] = Slerp(k, Rotation.from_matrix(T[:, :3, :3]))(u).as_matrix()
+    for axis in range(3):
+        out[:, axis, 3] = np.interp(u, k, T[:, axis, 3])
+    out[:, 3, 3] = 1.0
+    return out
+
+
 def wrist_yaw(T: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unwrapped yaw of the TCP x axes of poses ``(K, 4, 4)`` relative to their azimuth about the base [rad].
 
@@ -93,7 +110,9 @@ def _turned(transit: NDArray[np.float64], m: int, dt: float, turn_speed_deg_s: f
     n = len(transit)
     need = max(int(math.ceil(abs(2 * np.pi * m) / math.radians(turn_speed_deg_s) / dt)), n)
     g = np.arange(1, need + 1) / need
-    base = transit[np.minimum((g * n).astype(int), n - 1)]
+    # The transit slowed down to ``need`` samples, interpolated (a staircase of repeated samples
+    # made the joints jerk back and forth at every step, 10 mm off the path).
+    base = resample_poses(transit, np.clip(g * n - 1.0, 0.0, n - 1.0))
     out = base.copy()
     out[:, :3, :3] = Rotation.from_rotvec(np.outer(g * 2 * np.pi * m, [0.0, 0.0, 1.0])).as_matrix() @ base[:, :3, :3]
     return out

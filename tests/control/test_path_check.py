@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import deburr_env  # noqa: F401
 from deburr_env.benchmark.suites import suite
-from deburr_env.control.path_check import check_path
+from deburr_env.control.path_check import PathChecker, check_path
+from deburr_env.control.retime import speed_fractions
 from deburr_env.envs.sole_deburr import SoleDeburrEnv
 from deburr_env.exceptions import ConfigError
 from deburr_env.planning import ToolPath
@@ -79,14 +80,42 @@ def test_a_fast_wrist_turn_fails_for_speed_and_is_slowed_down_until_it_passes(en
     fast = ToolPath(T, T.copy(), seg, np.zeros(n, np.int16), 0.02, 20.0)
     r = check_path(env.model, fast)
     assert r.reason == "speed" and r.peak_speed_fraction > 1.0 and 0 < r.sample < 16
-    slow = retime_path(fast, r.q, env.model.key("home").qpos, 0.8)
-    again = check_path(env.model, slow)
+    checker = PathChecker(env.model)
+    change = checker.max_speed_change(fast.dt)
+    slow = retime_path(fast, r.q, env.model.key("home").qpos, 0.8, change)
+    again = checker.check(slow)
     assert again.ok and again.peak_speed_fraction <= 0.8
+    speed = speed_fractions(again.q, env.model.key("home").qpos, slow.dt)
+    assert np.abs(np.diff(np.r_[0.0, speed, 0.0])).max() <= change + 1e-9  # sped up and slowed down gently
     assert len(slow) > len(fast) and (slow.segment == 2).all()
-    # the original poses are kept, in order, with the new ones between them
-    kept = [int(np.argmin(np.abs(slow.T_base_tcp - T[i]).sum(axis=(1, 2)))) for i in range(16)]  # distinct poses
-    assert np.all(np.diff(kept) >= 2) and np.allclose(slow.T_base_tcp[kept], T[:16], atol=1e-9)
-    assert retime_path(slow, again.q, env.model.key("home").qpos, 0.8) is slow
+    # the same motion, slower: the tool turns monotonically from the first pose to the last about its axis
+    turned = np.unwrap(np.arctan2(slow.T_base_tcp[:, :3, 0] @ T0[:3, 1],
+                                  slow.T_base_tcp[:, :3, 0] @ T0[:3, 0]))
+    assert np.all(np.diff(turned) >= -1e-9) and turned[-1] == pytest.approx(np.pi)
+    assert np.allclose(slow.T_base_tcp[:, :3, 3], T0[:3, 3]) and np.allclose(slow.T_base_tcp[-1], T[-1])
+    assert retime_path(slow, again.q, env.model.key("home").qpos, 0.8, change) is slow
+
+
+def test_a_stop_at_full_wrist_speed_fails_for_acceleration_and_the_retimed_path_slows_down_first(env):
+    from deburr_env.control.retime import retime_path
+
+    _episode(env, 710000)
+    env.scene.reset_robot()
+    T0 = env.driver.tcp_pose()
+    n = 60  # the tool turns at 0.5 of J6's limit for 0.6 s, then stops dead
+    angle = np.r_[np.arange(30) * 0.5 * 2 * np.pi * 0.02, np.zeros(30)]
+    angle[30:] = angle[29]
+    c, s = np.cos(angle), np.sin(angle)
+    Rz = np.zeros((n, 3, 3))
+    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = c, -s, s, c, 1.0
+    T = np.repeat(T0[None], n, axis=0)
+    T[:, :3, :3] = T0[:3, :3] @ Rz
+    path = ToolPath(T, T.copy(), np.full(n, 2, np.int8), np.zeros(n, np.int16), 0.02, 20.0)
+    checker = PathChecker(env.model)
+    r = checker.check(path)
+    assert r.reason == "acceleration" and r.peak_speed_fraction == pytest.approx(0.5, rel=0.05)
+    slow = retime_path(path, r.q, env.model.key("home").qpos, 0.8, checker.max_speed_change(path.dt))
+    assert checker.check(slow).ok and len(slow) > len(path)
 
 
 def test_bad_settings_are_refused(env):

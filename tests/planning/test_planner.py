@@ -150,3 +150,21 @@ def test_bad_input():
                 {"yaw_window_rad": (0.5, 1.0)}, {"T_burr_tcp": np.ones((4, 4))}):
         with pytest.raises(ConfigError):
             PlannerConfig(**bad)
+
+
+def test_straight_moves_ramp_up_and_down_and_burr_frames_turn_smoothly_between_strokes():
+    from deburr_env.planning.motion import line_poses
+    from deburr_env.planning.toolpath import TRANSIT
+
+    T0, T1 = _start(), _start()
+    T1[:3, 3] += (0.15, 0.0, 0.0)
+    P = line_poses(T0, T1, 0.15, 0.02, 90.0, include_start=True, ramp_s=0.15)
+    v = np.diff(P[:, 0, 3]) / 0.02
+    assert v[0] < 0.2 * 0.15 and v[-1] < 0.2 * 0.15  # from rest, to rest
+    assert 0.98 * 0.15 < v.max() <= 0.15 + 1e-12 and np.all(v > 0)  # never faster than asked
+    assert len(P) - 1 == int(np.ceil((1.0 + 0.15) / 0.02))  # 1 s at 150 mm/s, plus the ramp
+    path = plan_clockwise_path(_circle_targets([(50, 100), (250, 300)]), _start())
+    R = path.T_base_burr[:, :3, :3]
+    step = np.degrees(np.arccos(np.clip((np.einsum("kij,kij->k", R[:-1], R[1:]) - 1) / 2, -1, 1)))
+    transit = path.segment[1:] == TRANSIT
+    assert step[transit].max() < 2.0  # the frame turns over the transit, not in one step
