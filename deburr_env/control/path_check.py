@@ -85,16 +85,17 @@ class PathChecker:
         limit_margin_rad: Least distance to a joint limit [rad].
         max_speed_fraction: Largest joint speed allowed, as a fraction of the A0509's limits.
         accel_limit_scale: Joint acceleration allowed, as a multiple of the A0509's acceleration limits
-            (DRCF: 360 deg/s² J1-J3, 720 deg/s² J4-J6, what its controller plans with). The simulated
-            servos follow transit corners at 8 times those with under 0.5 mm of TCP error (measured);
-            a stop at 20 times them overshot by 13 mm.
+            (DRCF: 360 deg/s² J1-J3, 720 deg/s² J4-J6, what its controller plans with). Measured on the
+            simulated servos: at 4 times those the TCP stays within 0.2 mm in cuts; at 8 times, a cut
+            whose wrist spun up to 0.78 of its speed limit in 6 steps left the path by 9 mm, and a stop
+            at 20 times them overshot by 13 mm.
         clamp_clearance_mm: Least distance of the arm and tool from a clamp [mm]: the physics arm
             runs a fraction of a millimetre off the path, and contacts are checked every few
             millimetres, so a path that only grazes a clamp here would touch it in the physics.
     """
 
     def __init__(self, model: mujoco.MjModel, *, stride: int = 5, limit_margin_rad: float = 0.02,
-                 max_speed_fraction: float = 0.8, accel_limit_scale: float = 8.0,
+                 max_speed_fraction: float = 0.8, accel_limit_scale: float = 4.0,
                  clamp_clearance_mm: float = 2.0) -> None:
         self.stride = check_integer("stride", stride, 1)
         self.limit_margin = check_number("limit_margin_rad", limit_margin_rad, 0.0, 1.0)

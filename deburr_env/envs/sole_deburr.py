@@ -94,7 +94,7 @@ may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 A planned path is checked before it runs (``PathChecker``: reach, joint limits, joint
 speeds and contacts of the arm or tool with the cell, on the closed-form joint path).
 Where a joint would need more than 80 % of its speed limit, or change speed faster than
-8 times its acceleration limit, the path is slowed down there (``retime_path``, up to 3
+4 times its acceleration limit, the path is slowed down there (``retime_path``, up to 3
 passes); when the tool would touch a clamp the path is planned
 again with wider keep-out zones (2, 4, 7, then 10 mm), and when it still fails the sole is
 placed again, from the same generator (5 placements at most; then the last path runs and

@@ -12,10 +12,7 @@ plane, is swept from the last pose to this one; the sweep dilated by half the
 kerf width is a convex region K, and each column loses the interval
 ``{d : X(d) in K}``, computed exactly by clipping the line against K's
 half-planes. It cuts only if the edge moves toward its sharp side (tip ->
-heel, projected) within ``direction_tolerance_deg``: the motion of the
-blade's own points in the slab, from the pose it last cut at, so a blade
-that tilts, steps back or sideways in its kerf cuts nothing and then goes
-on from where it was.
+heel, projected) within ``direction_tolerance_deg``.
 
 Separation: intervals of adjacent columns that overlap in d are connected
 (4-connectivity); an interval is attached when it is connected to one that
@@ -29,9 +26,6 @@ depth > b is gouge; burr material within b of the outline counts as removed
 whatever happens to it. So the *scored* burr is the burr beyond the band,
 removed = scored burr - burr left beyond the band, and an uncut sole scores
 0 removed.
-
-This file is long because one class owns the per-column state that every step
-updates in place; the numeric kernels live in ``cutting_kernels.py``.
 """
 
 from __future__ import annotations
@@ -50,8 +44,6 @@ from numpy.typing import NDArray
 __all__ = ["CutDelta", "CuttingConfig", "CuttingModel", "CuttingScores"]
 
 _EPS = 1e-9
-#: How far a blade that does not lead may move from where it last cut and still be in its kerf [mm].
-_KERF_HOLD_MM = 2.0
 #: Fixed directions that close the kerf region around its ends (rounded caps).
 _CAP_DIRECTIONS = np.stack(
     [np.cos(np.arange(16) * np.pi / 8), np.sin(np.arange(16) * np.pi / 8)], axis=1
@@ -285,43 +277,27 @@ class CuttingModel:
         edge = np.array([tip_sole, heel_sole], dtype=np.float64) * 1e3
         if edge.shape != (2, 3) or not np.all(np.isfinite(edge)):
             raise InputError(f"blade tip and heel must be finite 3-vectors in metres, got {edge.tolist()}")
-        prev = self._prev_edge
+        prev, self._prev_edge = self._prev_edge, edge
         if prev is None:
-            self._prev_edge = edge
             return CutDelta(0.0, 0.0, False)
         cut_dir = edge[1, :2] - edge[0, :2]
         norm = np.linalg.norm(cut_dir)
-        if norm < 1e-6:  # the edge stands upright: it sweeps no area
-            self._prev_edge = edge
+        if norm < 1e-6:
             return CutDelta(0.0, 0.0, False)
         cut_dir /= norm
+        cos_tol = math.cos(math.radians(self.config.direction_tolerance_deg))
         window = self._window(prev, edge)
+        n_changed = 0
         slabs_here = self.slab_of[window]
         slabs = (slabs_here[0],) if (slabs_here == slabs_here[0]).all() else np.unique(slabs_here)
-        z_lo, z_hi = self._slabs[slabs[0]]
-        for slab in slabs[1:]:
-            z_lo, z_hi = min(z_lo, self._slabs[slab][0]), max(z_hi, self._slabs[slab][1])
-        t = self._clip_t(edge, float(z_lo), float(z_hi))
-        if t is None:  # no part of the edge is in a slab
-            self._prev_edge = edge
-            return CutDelta(0.0, 0.0, False)
-        # Whether the edge leads is decided by the motion of the blade's own points that are in the
-        # material (not of the edge's intersection with the slab, which a small tilt slides along the
-        # edge). When it does not lead (a step back or sideways), it cuts nothing and the kerf goes on
-        # from where it last cut: a blade wavering in its own kerf leaves no bridge of burr behind it.
-        tm = 0.5 * (t[0] + t[1])
-        motion = (1.0 - tm) * (edge[0, :2] - prev[0, :2]) + tm * (edge[1, :2] - prev[1, :2])
-        dist = math.hypot(motion[0], motion[1])
-        if dist < 1e-9 or motion @ cut_dir < math.cos(math.radians(self.config.direction_tolerance_deg)) * dist:
-            if dist > _KERF_HOLD_MM:  # it left its kerf (a jump to another stroke): start again from here
-                self._prev_edge = edge
-            return CutDelta(0.0, 0.0, False)
-        self._prev_edge = edge
-        n_changed = 0
         for slab in slabs:
             z_lo, z_hi = self._slabs[slab]
             seg0, seg1 = self._clip(prev, z_lo, z_hi), self._clip(edge, z_lo, z_hi)
             if seg0 is None or seg1 is None:
+                continue
+            motion = (seg1[0] + seg1[1] - seg0[0] - seg0[1]) / 2.0
+            dist = math.hypot(motion[0], motion[1])
+            if dist < 1e-9 or motion @ cut_dir < cos_tol * dist:
                 continue
             self._sweep[:2], self._sweep[2:] = seg0, seg1
             n_planes = kern.kerf_half_planes(self._sweep, self.config.kerf_width_mm / 2, _CAP_DIRECTIONS,
@@ -344,24 +320,20 @@ class CuttingModel:
         return CutDelta(removed, gouge, True)
 
     @staticmethod
-    def _clip_t(edge: NDArray[np.float64], z_lo: float, z_hi: float) -> tuple[float, float] | None:
-        """Range ``(t0, t1)`` of the edge parameter (0 at the tip, 1 at the heel) between heights z_lo and z_hi."""
+    def _clip(edge: NDArray[np.float64], z_lo: float, z_hi: float) -> NDArray[np.float64] | None:
+        """Part of the 3-D segment between heights z_lo and z_hi, projected on the plane, ``(2, 2)``."""
         a, b = edge
         dz = b[2] - a[2]
         if abs(dz) < _EPS:
-            return (0.0, 1.0) if z_lo <= a[2] <= z_hi else None
-        t0, t1 = sorted(((z_lo - a[2]) / dz, (z_hi - a[2]) / dz))
-        t0, t1 = max(t0, 0.0), min(t1, 1.0)
-        return None if t1 < t0 else (t0, t1)
-
-    @classmethod
-    def _clip(cls, edge: NDArray[np.float64], z_lo: float, z_hi: float) -> NDArray[np.float64] | None:
-        """Part of the 3-D segment between heights z_lo and z_hi, projected on the plane, ``(2, 2)``."""
-        t = cls._clip_t(edge, z_lo, z_hi)
-        if t is None:
-            return None
-        a, b = edge
-        return np.array([a[:2] + t[0] * (b[:2] - a[:2]), a[:2] + t[1] * (b[:2] - a[:2])])
+            if not z_lo <= a[2] <= z_hi:
+                return None
+            t0, t1 = 0.0, 1.0
+        else:
+            t0, t1 = sorted(((z_lo - a[2]) / dz, (z_hi - a[2]) / dz))
+            t0, t1 = max(t0, 0.0), min(t1, 1.0)
+            if t1 < t0:
+                return None
+        return np.array([a[:2] + t0 * (b[:2] - a[:2]), a[:2] + t1 * (b[:2] - a[:2])])
 
     def _window(self, prev: NDArray[np.float64], edge: NDArray[np.float64]) -> NDArray[np.int64]:
         """Columns whose lines can meet the sweep of the edge from ``prev`` to ``edge`` (wrapping)."""

@@ -36,7 +36,7 @@ def test_a_clean_oracle_path_passes(env):
 
 def test_the_oracle_path_that_grazes_a_clamp_is_caught_where_the_physics_collides(env):
     _episode(env, 710041)  # its unchecked physics run ends as a collision with clamp 2
-    r = check_path(env.model, env.path)
+    r = check_path(env.model, env.path, accel_limit_scale=100.0)  # contacts only: it also speeds up too fast
     assert not r.ok and r.reason == "collision" and any("clamp" in n for pair in r.contacts for n in pair)
     zero = np.zeros(3, np.float32)
     for k in range(len(env.path)):

@@ -280,23 +280,10 @@ def test_a_transit_over_the_sole_between_strokes_does_not_lose_the_blade():
     assert run(np.ones(len(path), bool)) == pytest.approx(cut_only, abs=0.01)
 
 
-def test_a_blade_that_wavers_in_its_kerf_still_frees_the_whole_burr(straight):
-    # Over 6 mm in the middle of the burr the blade zigzags ±0.3 mm sideways at every 0.2 mm step,
-    # so every step's own motion is 56° off its edge and cuts nothing. The kerf goes on from where
-    # the blade last cut; judged step by step, the 6 mm stretch (more than the 2.6 mm of edge in the
-    # slab) stayed uncut and held the whole burr on.
-    tips = line(X0 - 10, X1 + 5, -40.0)
-    middle = np.flatnonzero(np.abs(tips[:, 0]) < 3.0)
-    tips[middle, 1] += np.where(np.arange(len(middle)) % 2, 0.3, -0.3)
-    model = CuttingModel(straight)
-    drive(model, tips, heading=lambda k: (1.0, 0.0))
-    assert model.scores().removed_fraction == pytest.approx(1.0, abs=1e-9)
-    assert model.scores().gouge_mm2 < 0.05 * 6.0  # the zigzag cuts at most a sliver of nominal sole
-
-
 def test_a_tilt_that_slides_the_edge_in_the_slab_does_not_stop_the_cut(straight):
     # The tilt alternates between 30 and 40 degrees: the edge's intersection with the slab jumps
-    # 0.7 mm back and forth along the edge while the blade advances 0.2 mm a step.
+    # 0.7 mm back and forth along the edge while the blade advances 0.2 mm a step (a tool whose
+    # orientation wavers, as under a residual policy's exploration).
     model = CuttingModel(straight)
     tips = line(X0 - 10, X1 + 5, -40.0)
     z_tip = PARTING - SLAB / 2 - 0.2
