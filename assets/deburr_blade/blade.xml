@@ -39,10 +39,14 @@
       <geom name="tool_handle" class="tool_visual" size="0.006 0.025" pos="0 0 0.125" material="handle_steel"
         mass="0.04"/>
       <geom class="tool_collision" type="cylinder" size="0.006 0.025" pos="0 0 0.125" density="0"/>
-      <!-- Blade frame = TCP frame: p = Rz(-theta) (12, 0, 166) mm, R = Rz(-theta), theta = 140.97 deg. -->
+      <!-- Blade frame = TCP frame: p = Rz(-theta) (12, 0, 166) mm, R = Rz(-theta), theta = 140.97 deg.
+           "tcp" is the TCP the controller was calibrated with, on the tool; the blade body carries
+           the real edge ("blade_tip" to "blade_heel"), which a tool calibration error moves. -->
+      <site name="tcp" pos="-0.009322180719418439 -0.007556252155301802 0.166"
+        quat="0.3340296444293007 0 0 -0.9425625690862305"/>
       <body name="blade" pos="-0.009322180719418439 -0.007556252155301802 0.166"
         quat="0.3340296444293007 0 0 -0.9425625690862305">
-        <site name="tcp" pos="0 0 0"/>
+        <site name="blade_tip" pos="0 0 0"/>
         <site name="blade_heel" pos="-0.010 0 0"/>
         <!-- Flat plate in the TCP x-z plane from the tool axis (x = -12 mm) to the tip. -->
         <geom name="blade_plate" class="tool_visual" type="box" size="0.006 0.0005 0.008" pos="-0.006 0 -0.008"

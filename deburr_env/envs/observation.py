@@ -18,7 +18,8 @@ __all__ = ["LOOKAHEAD", "OBSERVATION_STRUCTURE", "StateObservation", "path_curva
 #: Steps ahead on the path of the target positions in the observation.
 LOOKAHEAD = (1, 5, 10, 20)
 
-#: Block name -> slice of the state vector (``"offset"`` only with ``action_mode="orientation+offset"``).
+#: Block name -> slice of the state vector (``"offset"`` only with an offset in the action, ``"height"``
+#: only with ``action_mode="orientation+offset+height"``).
 OBSERVATION_STRUCTURE: dict[str, slice] = {
     "targets_ahead_cm": slice(0, 12),        # path targets 1, 5, 10, 20 steps ahead (x, y, z each), TCP frame
     "tracking_error_mm": slice(12, 15),      # target - TCP position, TCP frame
@@ -31,6 +32,7 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "removed_fraction": slice(27, 28),       # scored burr removed so far
     "gouge_cm2": slice(28, 29),              # gouge so far
     "offset": slice(29, 30),                 # the normal offset being applied (filtered action)
+    "height": slice(30, 31),                 # the height offset being applied (filtered action)
 }
 
 
@@ -49,11 +51,13 @@ class StateObservation:
     """Builds the state vector of one env.
 
     Args:
-        with_offset: Whether the action has the normal offset (one more entry).
+        offsets: How many offsets the action has after its rotation: 0, 1 (normal) or 2 (normal, height);
+            one more entry each.
     """
 
-    def __init__(self, with_offset: bool) -> None:
-        self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if with_offset or k != "offset"}
+    def __init__(self, offsets: int) -> None:
+        skip = {0: ("offset", "height"), 1: ("height",), 2: ()}[int(offsets)]
+        self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if k not in skip}
         self.size = max(s.stop for s in self.structure.values())
         self.space = gym.spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
         self._o = np.zeros(self.size, np.float32)
@@ -99,6 +103,8 @@ class StateObservation:
         o[s["gouge_cm2"]] = gouge_mm2 * 0.01
         if "offset" in s:
             o[s["offset"]] = action[3]
+        if "height" in s:
+            o[s["height"]] = action[4]
         # A diverged state ends the episode as a failure; its last observation stays finite all the same.
         np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return o.copy()

@@ -15,14 +15,16 @@ agent's residual in the burr frame, solves mink differential IK and runs the
 ## Action Space
 
 ``Box(-1, 1, (3,))`` for ``action_mode="orientation"``, ``(4,)`` for
-``"orientation+offset"``. Actions are scaled and held for one control step.
+``"orientation+offset"``, ``(5,)`` for ``"orientation+offset+height"``. Actions are scaled
+and held for one control step.
 
 | Num | Action | Min | Max | Frame | Unit |
 |-----|--------|-----|-----|-------|------|
 | 0 | residual rotation about the burr tangent | -max_residual_deg | max_residual_deg | burr | deg |
 | 1 | residual rotation about the burr normal | -max_residual_deg | max_residual_deg | burr | deg |
 | 2 | residual rotation about z | -max_residual_deg | max_residual_deg | burr | deg |
-| 3 | offset along the outward normal (``"orientation+offset"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
+| 3 | offset along the outward normal (with an offset only) | -max_offset_mm | max_offset_mm | burr | mm |
+| 4 | offset along z, up (``"orientation+offset+height"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
 
 The residual the arm applies follows the action through a first-order filter,
 ``r ← r + (1 - exp(-dt/τ)) (a - r)`` with ``τ = residual_filter_s`` (0.25 s; 0 applies
@@ -36,7 +38,7 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 
 ## Observation Space
 
-``Box(-inf, inf, (29,))`` (``(30,)`` with the offset), float32, in this order (with
+``Box(-inf, inf, (29,))`` (``(30,)`` with the offset, ``(31,)`` with the height too), float32, in this order (with
 ``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``).
 ``env.unwrapped.observation_structure`` maps each block's name to its slice
 (:data:`~deburr_env.envs.observation.OBSERVATION_STRUCTURE`):
@@ -72,7 +74,8 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 | 26 | cutting now (1) or not (0) | - | - |
 | 27 | removed burr so far | - | fraction |
 | 28 | gouge so far | - | cm² |
-| 29 | applied normal offset (filtered action; ``"orientation+offset"`` only) | burr | - |
+| 29 | applied normal offset (filtered action; with an offset only) | burr | - |
+| 30 | applied height offset (filtered action; ``"orientation+offset+height"`` only) | burr | - |
 
 ## Rewards
 
@@ -127,7 +130,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | Parameter | Type | Default | Description |
 |-----------|------|---------|-------------|
 | perception | str | ``"oracle"`` | ``"oracle"`` (truth) or ``"pipeline"`` (render, segment, reconstruct, match) |
-| action_mode | str | ``"orientation"`` | ``"orientation"`` or ``"orientation+offset"`` |
+| action_mode | str | ``"orientation"`` | ``"orientation"``, ``"orientation+offset"`` or ``"orientation+offset+height"`` |
 | outline | path, array or None | None | a user outline (CSV of x,y in mm, or an (N, 2) array in mm) |
 | lighting | Lighting, str or None | None | fixed lighting (a level name or a Lighting); None draws it per seed |
 | render_mode | str or None | None | ``"rgb_array"``: :meth:`render` returns the overview camera |
@@ -182,6 +185,15 @@ from deburr_env.planning.clockwise import PlannerConfig
 from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
 from deburr_env.planning.targets import clamp_keep_out
 from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
+from deburr_env.sim.cell_errors import (
+    UNCERTAINTY_LEVELS,
+    CellErrorConfig,
+    CellErrors,
+    belief_map,
+    believed_camera,
+    cell_error_config,
+    draw_cell_errors,
+)
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
@@ -207,6 +219,8 @@ _MAX_RETIMES = 3
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
+#: Action size of each action mode: the residual rotation, then the offsets.
+_ACTION_SIZES = {"orientation": 3, "orientation+offset": 4, "orientation+offset+height": 5}
 #: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
 _DT_RANGE = (0.002, 0.1)
 
@@ -311,13 +325,14 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         max_steps: int | None = None,
         check_paths: bool = True,
         residual_filter_s: float = 0.25,
+        uncertainty: str | CellErrorConfig = "none",
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
         if perception not in ("oracle", "pipeline"):
             raise ConfigError(f"perception must be 'oracle' or 'pipeline', got {perception!r}")
-        if action_mode not in ("orientation", "orientation+offset"):
-            raise ConfigError(f"action_mode must be 'orientation' or 'orientation+offset', got {action_mode!r}")
+        if action_mode not in _ACTION_SIZES:
+            raise ConfigError(f"action_mode must be one of {sorted(_ACTION_SIZES)}, got {action_mode!r}")
         if image_obs not in (None, "wrist_cam", "overview"):
             raise ConfigError(f"image_obs must be None, 'wrist_cam' or 'overview', got {image_obs!r}")
         if not (isinstance(image_size, (tuple, list)) and len(image_size) == 2
@@ -346,6 +361,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         _instance("ik_config", ik_config, IKConfig)
         _instance("cutting_config", cutting_config, CuttingConfig)
         self.perception_mode = perception
+        #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
+        self.uncertainty = cell_error_config(uncertainty)
+        self.cell_errors: CellErrors | None = None
         self.action_mode = action_mode
         self.render_mode = render_mode
         self.outline = outline
@@ -371,9 +389,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._closed = False
         self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
 
-        n_act = 3 if action_mode == "orientation" else 4
+        n_act = _ACTION_SIZES[action_mode]
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        self._state_obs = StateObservation(with_offset=n_act == 4)
+        self._state_obs = StateObservation(offsets=n_act - 3)
         #: Name -> slice of the state vector (see the Observation Space table).
         self.observation_structure = self._state_obs.structure
         self.image_obs, self.image_size = image_obs, tuple(image_size)
@@ -411,6 +429,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         fixed_light = _lighting("options['lighting']", options.get("lighting", self.lighting))
         wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
         self.workpiece, self.episode_seed = wp, episode_seed
+        # The cell's errors come from their own stream: "none" leaves every other draw as it was.
+        self.cell_errors = draw_cell_errors(self.uncertainty, np.random.default_rng([episode_seed, 0xCE11]))
+        self.scene.set_blade_error(self.cell_errors.tcp_offset_m, self.cell_errors.tcp_tilt)
         self._truth = self._perception = None
         result, T_tcp = self._place_and_plan(wp, rng, fixed_light)
         path = result.path
@@ -465,9 +486,11 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
                                                  layout.clamp_major_radius + layout.clamp_minor_radius)
             T_tcp = self.driver.tcp_pose()
+            belief = self._belief(wp)
+            self._believed_z_cut = belief["z_cut"]
             for margin in _KEEP_OUT_STEPS_M:
-                context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
-                                          self.planner_config, rng, keep_out_margin_m=margin)
+                context = PlanningContext(sc, wp, T, self._true_keep_out, T_base_tcp_start=T_tcp,
+                                          config=self.planner_config, rng=rng, keep_out_margin_m=margin, **belief)
                 result = self.planner.plan(context)
                 plans += 1
                 if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
@@ -504,6 +527,22 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self.path_retimes += 1
         return result if path is result.path else replace(result, path=path)
 
+    def _belief(self, wp: Workpiece) -> dict:
+        """What the cell believes at this placement (:class:`PlanningContext` fields): heights, calibration, CAD.
+
+        With no errors, the truth (and ``seen`` None, so the planners take their exact paths).
+        """
+        e, sc = self.cell_errors, self.scene
+        if e is None or self.uncertainty == UNCERTAINTY_LEVELS["none"]:
+            return {"z_top": self._z_top, "z_cut": self._z_cut}
+        plate = sc.plate_z - e.plate_dz_m
+        thickness_cad = wp.thickness_mm * 1e-3 - e.sole_dz_m
+        parting_cad = wp.parting_z_mm * 1e-3 * thickness_cad / (wp.thickness_mm * 1e-3)
+        T_cam, intr = believed_camera(e, sc.T_world_cam_home, sc.config.intrinsics)
+        return {"z_top": plate + thickness_cad, "z_cut": plate + parting_cad, "T_world_cam": T_cam,
+                "intrinsics": intr, "plate_z": plate, "cad_mm": wp.nominal_mm / e.outline_scale,
+                "seen": belief_map(e, sc.T_world_cam_home, sc.config.intrinsics)}
+
     @property
     def truth(self) -> StageMasks:
         """The home view's masks from the simulator (computed on first access in each episode)."""
@@ -538,8 +577,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         rel = self._T_burr_tcp[k].copy()
         if np.any(a[:3]):
             rel[:3, :3] = Rotation.from_rotvec(a[:3] * self.max_residual).as_matrix() @ rel[:3, :3]
-        if len(a) == 4:
+        if len(a) >= 4:
             rel[1, 3] += a[3] * self.max_offset  # along the burr frame's outward normal
+        if len(a) == 5:
+            rel[2, 3] += a[4] * self.max_offset  # along the burr frame's z, up
         return F @ rel
 
     def _get_rew(self, delta: CutDelta, a: NDArray[np.float64]) -> tuple[float, dict[str, float]]:

@@ -15,18 +15,19 @@ Anything with a ``plan(context) -> PlanResult`` method is a planner.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any, Protocol
+from typing import Any, Callable, Protocol
 
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.planning.clockwise import PlannerConfig, plan_clockwise_path
 from deburr_env.planning.targets import (
     CLAMP_CLEARANCE_M,
     keep_out_from_mask,
+    targets_as_seen,
     targets_from_detection,
     targets_from_workpiece,
 )
 from deburr_env.planning.toolpath import ToolPath
-from deburr_env.sim.camera import depth_ratio
+from deburr_env.sim.camera import CameraIntrinsics, depth_ratio
 from deburr_env.sim.scene import Scene
 
 import numpy as np
@@ -52,6 +53,13 @@ class PlanningContext:
         rng: Random generator of this episode (sensor noise).
         keep_out_margin_m: Extra room the tool must keep from every clamp, beyond the planner's
             own clearance [m]; the env widens it when the path check finds the tool touching a clamp.
+        T_world_cam: The home camera pose the cell believes (its hand-eye calibration) [m]; None: the
+            scene's (no calibration error). Read images with it.
+        intrinsics: The camera intrinsics the cell believes; None: the scene's.
+        plate_z: The fixture top the cell believes [m]; None: the scene's.
+        cad_mm: The sole's CAD outline [mm]; None: ``workpiece.nominal_mm`` (the moulded sole is its CAD).
+        seen: For oracles under calibration errors: ``seen(points, z)`` maps true points ``(N, 3)`` [m] to
+            where a perfect reading of the home image puts them on the plane ``z``; None: no errors.
     """
 
     scene: Scene
@@ -64,6 +72,18 @@ class PlanningContext:
     config: PlannerConfig
     rng: np.random.Generator
     keep_out_margin_m: float = 0.0
+    T_world_cam: NDArray[np.float64] | None = None
+    intrinsics: CameraIntrinsics | None = None
+    plate_z: float | None = None
+    cad_mm: NDArray[np.float64] | None = None
+    seen: Callable[[NDArray[np.float64], float], NDArray[np.float64]] | None = None
+
+    def camera(self) -> tuple[NDArray[np.float64], CameraIntrinsics, float]:
+        """The calibration the cell believes: home camera pose [m], intrinsics, fixture top [m]."""
+        sc = self.scene
+        return (sc.T_world_cam_home if self.T_world_cam is None else self.T_world_cam,
+                sc.config.intrinsics if self.intrinsics is None else self.intrinsics,
+                sc.plate_z if self.plate_z is None else self.plate_z)
 
 
 @dataclass(frozen=True)
@@ -103,6 +123,8 @@ class OraclePlanner:
         margin = context.keep_out_margin_m
         keep_out = tuple((x, y, r + margin) for x, y, r in context.keep_out_truth)
         targets = targets_from_workpiece(context.workpiece, context.T_world_sole, keep_out)
+        if context.seen is not None:
+            targets = targets_as_seen(targets, context.seen, targets.z_cut, context.z_cut)
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
         return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg))
 
@@ -142,9 +164,10 @@ class PipelinePlanner:
         rgb = sc.render().astype(np.float32)
         rgb += context.rng.normal(0.0, self.noise_std, rgb.shape).astype(np.float32)
         rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
-        template = Template.from_outline(context.workpiece.nominal_mm)  # the sole's CAD outline
-        intr, cam = sc.config.intrinsics, sc.T_world_cam_home
-        result = self.pipeline.run(rgb, template, depth_ratio=depth_ratio(cam, context.z_top, sc.plate_z),
+        cad = context.workpiece.nominal_mm if context.cad_mm is None else context.cad_mm
+        template = Template.from_outline(cad)  # the sole's CAD outline
+        cam, intr, plate_z = context.camera()
+        result = self.pipeline.run(rgb, template, depth_ratio=depth_ratio(cam, context.z_top, plate_z),
                                    scale_px=template.scale_px_at(intr.fx, cam[2, 3] - context.z_top),
                                    principal_point=(intr.cx, intr.cy))
         layout = sc.config.layout

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:  # planning needs no perception module at run time
     from deburr_env.perception.burr_regions import BurrDetection
 
-__all__ = ["CLAMP_CLEARANCE_M", "clamp_keep_out", "targets_from_detection", "targets_from_workpiece"]
+__all__ = ["CLAMP_CLEARANCE_M", "clamp_keep_out", "targets_as_seen", "targets_from_detection", "targets_from_workpiece"]
 
 #: Room kept between the TCP and a clamp's outer edge [m]: the handle sits 12 mm off the TCP, 6 mm thick.
 CLAMP_CLEARANCE_M = 0.020
@@ -67,6 +67,23 @@ def targets_from_workpiece(workpiece: Workpiece, T_world_sole: NDArray[np.float6
         roots.append((n - 1 - i1, n - 1 - i0))
     z_cut = float(T_world_sole[2, 3] + workpiece.parting_z_mm * 1e-3)
     return CutTargets(np.ascontiguousarray(world[::-1]), tuple(roots), z_cut, keep_out)
+
+
+def targets_as_seen(targets: CutTargets, seen, z_true: float, z_believed: float) -> CutTargets:
+    """``targets`` (true, in the base frame) moved to where the cell believes they are.
+
+    ``seen(points, z)`` maps true points ``(N, 3)`` [m] to believed ones on the plane ``z``
+    (:func:`~deburr_env.sim.cell_errors.belief_map`); the outline is seen at the true cut height
+    ``z_true`` and read at the believed one ``z_believed``, the clamps likewise.
+    """
+    c = targets.contour_xy
+    xy = seen(np.c_[c, np.full(len(c), z_true)], z_believed)[:, :2]
+    keep = []
+    if targets.keep_out:
+        k = np.array(targets.keep_out)
+        centres = seen(np.c_[k[:, :2], np.full(len(k), z_true)], z_believed)[:, :2]
+        keep = [(float(x), float(y), float(r)) for (x, y), r in zip(centres, k[:, 2])]
+    return CutTargets(np.ascontiguousarray(xy), targets.roots, z_believed, tuple(keep))
 
 
 def targets_from_detection(contour_px: NDArray[np.float64], detection: BurrDetection,

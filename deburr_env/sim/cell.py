@@ -71,7 +71,9 @@ def _add_robot(spec: mujoco.MjSpec, layout: CellLayout) -> None:
     _attach(mount, D435I_XML, "d435i", "d435i/")
     # Public names the rest of the package (and users) rely on.
     spec.site("tool/tcp").name = "tcp"
+    spec.site("tool/blade_tip").name = "blade_tip"
     spec.site("tool/blade_heel").name = "blade_heel"
+    spec.body("tool/blade").name = "blade"
     spec.camera("d435i/wrist_cam").name = "wrist_cam"
 
 

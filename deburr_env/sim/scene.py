@@ -19,6 +19,7 @@ from deburr_env.sim.placement import Placement
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 __all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm"]
 
@@ -148,7 +149,9 @@ class Scene:
         self._clamp_bodies = [m.body(f"clamp_{k}").id for k in range(4)]
         self._clamp_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in self._clamp_bodies]
         self._plate_geom = m.geom("fixture_plate").id
-        self._tcp, self._heel = m.site("tcp").id, m.site("blade_heel").id
+        self._tip, self._heel = m.site("blade_tip").id, m.site("blade_heel").id
+        self._blade = m.body("blade").id
+        self._blade_pose0 = (m.body_pos[self._blade].copy(), m.body_quat[self._blade].copy())
         self._materials = {name: m.material(name).id for name in BACKGROUNDS}
         self._lighting_base = LightingBase(m)
         self._renderer: mujoco.Renderer | None = None
@@ -239,14 +242,25 @@ class Scene:
         return T
 
     def blade_edge_sole(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Blade tip (site ``tcp``) and edge heel (site ``blade_heel``) in the sole frame [m].
+        """Blade tip (site ``blade_tip``) and edge heel (site ``blade_heel``) in the sole frame [m].
 
         Reads the current kinematics (call after ``mj_step`` or ``mj_kinematics``).
         """
         R, t = self.data.xmat[self._body].reshape(3, 3), self.data.xpos[self._body]
-        tip = (self.data.site_xpos[self._tcp] - t) @ R
+        tip = (self.data.site_xpos[self._tip] - t) @ R
         heel = (self.data.site_xpos[self._heel] - t) @ R
         return tip, heel
+
+    def set_blade_error(self, offset_tcp_m: NDArray[np.float64], tilt_tcp_rad: NDArray[np.float64]) -> None:
+        """Put the real blade off its calibrated TCP: ``offset`` [m], ``tilt`` (rotation vector) [rad], TCP frame.
+
+        The controller keeps steering the calibrated ``tcp`` site; the blade's geoms and its
+        ``blade_tip`` / ``blade_heel`` sites (what cuts) move with the error. Zeros restore the tool.
+        """
+        pos0, quat0 = self._blade_pose0
+        R0 = Rotation.from_quat(quat0, scalar_first=True)
+        self.model.body_pos[self._blade] = pos0 + R0.apply(np.asarray(offset_tcp_m, np.float64))
+        self.model.body_quat[self._blade] = (R0 * Rotation.from_rotvec(tilt_tcp_rad)).as_quat(scalar_first=True)
 
     def hide_burr_chunks(self, removed: NDArray[np.bool_]) -> None:
         """Hide the burr chunks that have fallen off, ``removed`` ``(n_burrs, BURR_CHUNKS)`` bool."""
