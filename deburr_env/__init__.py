@@ -40,9 +40,13 @@ __version__ = "0.2.0"
 def _register() -> None:
     import gymnasium as gym
 
-    if "SoleDeburr-v0" not in gym.registry:
-        # No time limit: an episode ends with its planned path (or a failure), whatever its length.
+    # No time limit: an episode ends with its planned path (or a failure), whatever its length.
+    if "SoleDeburr-v0" not in gym.registry:  # the thesis reproduction: an exact cell
         gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv")
+    if "SoleDeburrCell-v0" not in gym.registry:  # the residual task: a cell with typical errors
+        gym.register(id="SoleDeburrCell-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
+                     kwargs={"uncertainty": "typical", "action_mode": "orientation+offset+height",
+                             "max_offset_mm": 8.0})
 
 
 _register()

@@ -115,6 +115,15 @@ def _constant_orientation(arg: str | None = None) -> BenchPlanner:
     return BenchPlanner(PipelinePlanner(T_burr_tcp=pose_from_rotation(R_VERTICAL)))
 
 
+@register_planner("oracle-correction", "oracle planner plus the residual that cancels the drawn cell errors "
+                                      "(privileged: the ceiling of a residual agent)")
+def _oracle_correction(arg: str | None = None) -> BenchPlanner:
+    from deburr_env.residual.oracle_correction import OracleCorrection
+
+    return BenchPlanner(OraclePlanner(), OracleCorrection(),
+                        {"action_mode": "orientation+offset+height", "max_offset_mm": 8.0})
+
+
 @register_planner("none", "plans nothing (scores zero)")
 def _none(arg: str | None = None) -> BenchPlanner:
     return BenchPlanner(_NoPlanner())

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from deburr_env.benchmark.suites import SUITES, Episode, suite
+from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS, cell_error_config
 
 import numpy as np
 
@@ -32,30 +33,35 @@ SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm
               "removed_clamp_free_fraction", "path_error_mm", "path_error_max_mm", "tracking_error_mm",
               "tracking_error_max_mm", "poa")
 
-_ENVS: dict[str, tuple] = {}  # per process: planner spec -> (env, policy)
+_ENVS: dict[tuple[str, str], tuple] = {}  # per process: (planner spec, uncertainty) -> (env, policy)
 
 
-def _env_for(spec: str):
-    if spec not in _ENVS:
+def _env_for(spec: str, uncertainty: str = "none"):
+    if (spec, uncertainty) not in _ENVS:
         from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
         from deburr_env.exceptions import ConfigError
 
         bench = make_planner(spec)
-        env = SoleDeburrEnv(planner=bench.planner, **bench.env_kwargs)
+        env = SoleDeburrEnv(planner=bench.planner, **{**bench.env_kwargs, "uncertainty": uncertainty})
         if bench.policy is not None and getattr(bench.policy, "action_space", env.action_space).shape != \
                 env.action_space.shape:
             raise ConfigError(f"planner {spec!r}: its agent acts in {bench.policy.action_space.shape}, the env in "
                               f"{env.action_space.shape}")
-        _ENVS[spec] = (env, bench.policy)
-    return _ENVS[spec]
+        _ENVS[spec, uncertainty] = (env, bench.policy)
+    return _ENVS[spec, uncertainty]
 
 
-def run_episode(spec: str, ep: Episode) -> dict:
-    """Run one episode of ``ep`` with planner ``spec``; return its row of scores."""
-    env, policy = _env_for(spec)
+def run_episode(spec: str, ep: Episode, uncertainty: str = "none") -> dict:
+    """Run one episode of ``ep`` with planner ``spec`` in a cell with errors ``uncertainty``; its row of scores.
+
+    A policy with an ``on_reset(env)`` method (the privileged ``oracle-correction``) is told of each reset.
+    """
+    env, policy = _env_for(spec, uncertainty)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=ep.seed, options=ep.options)
+    if callable(getattr(policy, "on_reset", None)):
+        policy.on_reset(env)
     core = env.unwrapped
     check = core.path_check if core.check_paths else core.path_checker.check(core.path)
     zero = np.zeros(env.action_space.shape, np.float32)
@@ -68,7 +74,7 @@ def run_episode(spec: str, ep: Episode) -> dict:
             break
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
            "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"],
-           "path_check": check.reason}
+           "path_check": check.reason, "uncertainty": uncertainty}
     row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
     row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
     return row
@@ -80,16 +86,17 @@ def _worker_init() -> None:
     torch.set_num_threads(1)  # one process per core
 
 
-def _task(args: tuple[str, Episode, tuple[str, ...], str]) -> dict:
-    spec, ep, plugins, suite_name = args
+def _task(args: tuple[str, Episode, tuple[str, ...], str, str]) -> dict:
+    spec, ep, plugins, suite_name, uncertainty = args
     try:
         for module in plugins:
             importlib.import_module(module)
-        row = run_episode(spec, ep)
+        row = run_episode(spec, ep, uncertainty)
     except Exception as exc:  # noqa: BLE001  (one broken episode must not discard the others)
         row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
-               "steps": 0, "seconds": 0.0, "failure": f"error: {type(exc).__name__}: {exc}"}
-        _ENVS.pop(spec, None)  # the env may be left half reset
+               "steps": 0, "seconds": 0.0, "failure": f"error: {type(exc).__name__}: {exc}",
+               "uncertainty": uncertainty}
+        _ENVS.pop((spec, uncertainty), None)  # the env may be left half reset
     row["suite"] = suite_name
     return row
 
@@ -98,7 +105,7 @@ def _task(args: tuple[str, Episode, tuple[str, ...], str]) -> dict:
 ROWS_FILE = "rows.jsonl"
 
 
-def _done_rows(path: Path, suite_name: str) -> dict[tuple[str, int], dict]:
+def _done_rows(path: Path, suite_name: str, uncertainty: str = "none") -> dict[tuple[str, int], dict]:
     """Rows already in ``path`` (a resumed run), by (planner, seed); errors are run again."""
     from deburr_env.exceptions import ConfigError
 
@@ -121,8 +128,9 @@ def _done_rows(path: Path, suite_name: str) -> dict[tuple[str, int], dict]:
 
 
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
-                  progress: bool = True, rows_path: Path | None = None) -> list[dict]:
-    """Every episode of the suite with every planner; rows sorted by planner, then seed.
+                  progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none") -> list[dict]:
+    """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
+    :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
 
     With ``rows_path``, each finished episode's row is appended there at once, and the
     episodes already there (from an interrupted run) are not run again. An episode that
@@ -135,8 +143,9 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     for spec in planners:
         if spec.partition(":")[0] not in PLANNERS:
             make_planner(spec)  # raises with the registered names
-    done = _done_rows(rows_path, suite_name) if rows_path is not None else {}
-    tasks = [(spec, ep, tuple(plugins), suite_name) for spec in planners for ep in suite(suite_name)
+    cell_error_config(uncertainty)  # a level name, checked before any episode runs
+    done = _done_rows(rows_path, suite_name, uncertainty) if rows_path is not None else {}
+    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty) for spec in planners for ep in suite(suite_name)
              if (spec, ep.seed) not in done]
     from tqdm import tqdm
 
@@ -257,6 +266,8 @@ def build_parser():
                         help="planners to score, registered by name (see --list) or name:argument; "
                              "repeat the option or list several (default: pipeline)")
     parser.add_argument("--suite", default="smoke", choices=sorted(SUITES), help="fixed seed suite")
+    parser.add_argument("--uncertainty", default="none", choices=sorted(UNCERTAINTY_LEVELS),
+                        help="errors of the cell, drawn per episode (none: the thesis reproduction)")
     parser.add_argument("--out", type=Path, default=Path("runs/bench"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
     parser.add_argument("--plugin", nargs="+", action="extend", default=None, metavar="MODULE",
@@ -292,11 +303,13 @@ def _bench(args) -> None:
     _check_writable(args.out)  # before the first episode, not after the last
     if args.fresh:
         (args.out / ROWS_FILE).unlink(missing_ok=True)
-    rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE)
+    rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
+                         uncertainty=args.uncertainty)
     summary = summarise(rows)
-    _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "rows": rows, "summary": summary},
-                                                        indent=1))
-    board = leaderboard(summary, args.suite)
+    _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,
+                                                         "rows": rows, "summary": summary}, indent=1))
+    board = leaderboard(summary, args.suite if args.uncertainty == "none" else
+                        f"{args.suite}, uncertainty {args.uncertainty}")
     _write_atomic(args.out / "results.md", board)
     _figures([r for r in rows if not str(r["failure"]).startswith("error")], args.out, args.worst, plugins)
     print(board)

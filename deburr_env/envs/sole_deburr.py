@@ -130,7 +130,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | Parameter | Type | Default | Description |
 |-----------|------|---------|-------------|
 | perception | str | ``"oracle"`` | ``"oracle"`` (truth) or ``"pipeline"`` (render, segment, reconstruct, match) |
-| action_mode | str | ``"orientation"`` | ``"orientation"``, ``"orientation+offset"`` or ``"orientation+offset+height"`` |
+| action_mode | str | ``"orientation"`` | ``"orientation"``, ``"orientation+offset"``, ``"orientation+offset+height"`` |
 | outline | path, array or None | None | a user outline (CSV of x,y in mm, or an (N, 2) array in mm) |
 | lighting | Lighting, str or None | None | fixed lighting (a level name or a Lighting); None draws it per seed |
 | render_mode | str or None | None | ``"rgb_array"``: :meth:`render` returns the overview camera |
@@ -150,12 +150,27 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
 | check_paths | bool | True | check each planned path before it runs; re-plan or re-place the sole when it fails |
 | residual_filter_s | float | 0.25 | time constant of the filter between action and applied residual [s]; 0: none |
+| uncertainty | str or CellErrorConfig | ``"none"`` | cell errors per episode: ``"none"``, ``"typical"``, ``"severe"`` |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
 ``planner_config.cutting_speed_mm_s`` the speed along the burrs (default 20 mm/s).
 A dict (e.g. ``env_kwargs`` from YAML) is passed on as ``PlannerConfig(**dict)``.
 A ``yaw_window_rad`` of None becomes the window joint 6 allows (:func:`yaw_window`).
+
+## The errors of a real cell
+
+With ``uncertainty`` other than ``"none"``, each episode draws hand–eye, focal length,
+plate height, sole thickness, tool calibration and outline scale errors
+(:mod:`~deburr_env.sim.cell_errors`, magnitudes and sources in ``docs/cell_errors.md``)
+from its own generator, so ``"none"`` keeps every other draw as it was. The planner gets
+what the cell believes (the believed camera pose, intrinsics, heights and CAD); the home
+image is rendered by the true camera and the real blade sits off the calibrated TCP, so
+the path misses the roots by about a millimetre or more; the scores use the exact truth.
+Neither the planner nor the observation sees the drawn errors (``env.unwrapped.cell_errors``
+holds them for privileged baselines such as ``oracle-correction``). ``SoleDeburrCell-v0``
+is this env with ``uncertainty="typical"``, ``action_mode="orientation+offset+height"``
+and ``max_offset_mm=8``: the residual learning task.
 
 ## Version History
 

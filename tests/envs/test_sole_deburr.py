@@ -31,13 +31,14 @@ def env():
 
 
 def test_docstring_tables_match_the_spaces():
-    for mode, n_act in (("orientation", 3), ("orientation+offset", 4)):
+    for mode, n_act in (("orientation", 3), ("orientation+offset", 4), ("orientation+offset+height", 5)):
         e = SoleDeburrEnv(action_mode=mode)
         assert e.action_space.shape == (n_act,)
         assert e.observation_space.shape == (26 + n_act,)
+        assert max(s.stop for s in e.observation_structure.values()) == 26 + n_act
         e.close()
-    assert len(_table_rows("Action Space")) == 4  # the last row only with the offset
-    assert len(_table_rows("Observation Space")) == 30
+    assert len(_table_rows("Action Space")) == 5  # the last rows only with the offsets
+    assert len(_table_rows("Observation Space")) == 31
 
 
 def test_gymnasium_and_sb3_checkers():
