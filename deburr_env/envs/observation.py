@@ -31,8 +31,11 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "cutting": slice(26, 27),                # 1 while the blade cuts
     "removed_fraction": slice(27, 28),       # scored burr removed so far
     "gouge_cm2": slice(28, 29),              # gouge so far
-    "offset": slice(29, 30),                 # the normal offset being applied (filtered action)
-    "height": slice(30, 31),                 # the height offset being applied (filtered action)
+    "removed_step_cm2": slice(29, 30),       # burr removed this step
+    "gouge_step_cm2": slice(30, 31),         # gouge this step
+    "segment": slice(31, 36),                # one-hot: transit, approach, cut, exit, cross (SEGMENT_NAMES)
+    "offset": slice(36, 37),                 # the normal offset being applied (filtered action)
+    "height": slice(37, 38),                 # the height offset being applied (filtered action)
 }
 
 
@@ -66,7 +69,8 @@ class StateObservation:
     def build(self, path: ToolPath, k: int, progress: float, T_world_tcp: NDArray[np.float64],
               curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
               e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,
-              cutting: bool = False) -> NDArray[np.float32]:
+              cutting: bool = False, removed_step_mm2: float = 0.0, gouge_step_mm2: float = 0.0
+              ) -> NDArray[np.float32]:
         """The observation at path sample ``k`` (a copy; the buffer is reused).
 
         Args:
@@ -81,6 +85,8 @@ class StateObservation:
             e_pos_mm: Target minus TCP position, world frame [mm] (None before the first step).
             e_rot: Rotation vector from the TCP to the target, TCP frame [rad].
             cutting: Whether the blade cut this step.
+            removed_step_mm2: Burr removed this step [mm²].
+            gouge_step_mm2: Gouge this step [mm²].
         """
         o, s = self._o, self.structure
         o[:] = 0.0
@@ -101,6 +107,9 @@ class StateObservation:
         o[s["cutting"]] = float(cutting)
         o[s["removed_fraction"]] = removed_fraction
         o[s["gouge_cm2"]] = gouge_mm2 * 0.01
+        o[s["removed_step_cm2"]] = removed_step_mm2 * 0.01
+        o[s["gouge_step_cm2"]] = gouge_step_mm2 * 0.01
+        o[s["segment"].start + int(path.segment[k])] = 1.0
         if "offset" in s:
             o[s["offset"]] = action[3]
         if "height" in s:

@@ -38,7 +38,7 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 
 ## Observation Space
 
-``Box(-inf, inf, (29,))`` (``(30,)`` with the offset, ``(31,)`` with the height too), float32, in this order (with
+``Box(-inf, inf, (36,))`` (``(37,)`` with the offset, ``(38,)`` with the height too), float32, in this order (with
 ``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``).
 ``env.unwrapped.observation_structure`` maps each block's name to its slice
 (:data:`~deburr_env.envs.observation.OBSERVATION_STRUCTURE`):
@@ -74,17 +74,34 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 | 26 | cutting now (1) or not (0) | - | - |
 | 27 | removed burr so far | - | fraction |
 | 28 | gouge so far | - | cm² |
-| 29 | applied normal offset (filtered action; with an offset only) | burr | - |
-| 30 | applied height offset (filtered action; ``"orientation+offset+height"`` only) | burr | - |
+| 29 | burr removed this step | - | cm² |
+| 30 | gouge this step | - | cm² |
+| 31 | segment is transit (one-hot, 31-35: :data:`~deburr_env.planning.toolpath.SEGMENT_NAMES`) | - | - |
+| 32 | segment is approach | - | - |
+| 33 | segment is cut | - | - |
+| 34 | segment is exit | - | - |
+| 35 | segment is cross (a cut across a burr, outward) | - | - |
+| 36 | applied normal offset (filtered action; with an offset only) | burr | - |
+| 37 | applied height offset (filtered action; ``"orientation+offset+height"`` only) | burr | - |
 
 ## Rewards
 
-``reward = reward_removed + reward_gouge + reward_action``, each in ``info``
-(:meth:`SoleDeburrEnv._get_rew` returns the reward and its terms):
+``reward = reward_removed + reward_progress + reward_gouge + reward_action``, each in
+``info`` (:meth:`SoleDeburrEnv._get_rew` returns the reward and its terms):
 
-- ``reward_removed = reward_scale * Δremoved_mm2`` (scored burr area cut off this step);
-- ``reward_gouge = -reward_scale * gouge_weight * Δgouge_mm2``;
-- ``reward_action = -action_cost * |a|²`` (``a`` the action in [-1, 1]).
+- ``reward_removed = reward_scale * Δremoved_mm2``: scored burr area cut off this step. The
+  main term, and what the benchmark scores; it comes a whole burr at once, when the kerf
+  frees it.
+- ``reward_progress = reward_scale * progress_weight * Δsevered_mm``: burr length along the
+  outline that the kerf reaches for the first time this step (``CutDelta.severed_mm``). It
+  pays while a burr is being cut, before it falls off; at the default 1 mm² per mm it is
+  about a third of what the burr's removal then pays (burrs are 1-5 mm wide), so it guides
+  without replacing the removal.
+- ``reward_gouge = -reward_scale * gouge_weight * Δgouge_mm2``: nominal sole cut away, at par
+  with removed burr (a sole gouged by 1 mm² is as bad as 1 mm² of burr left).
+- ``reward_action = -action_cost * |a_t - a_{t-1}|²`` while the blade is in a cut (segments
+  ``cut`` and ``cross``), 0 elsewhere: a steady correction, what a cell's errors call for, is
+  free; jitter during a cut, which shakes the kerf, is not.
 
 ## Starting State
 
@@ -139,7 +156,8 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | max_offset_mm | float | 2.0 | bound of the normal offset [mm] |
 | reward_scale | float | 0.01 | reward per mm² |
 | gouge_weight | float | 1.0 | weight of gouge against removed burr |
-| action_cost | float | 0.01 | weight of the squared action |
+| action_cost | float | 0.01 | weight of the squared change of action during cuts |
+| progress_weight | float | 1.0 | reward per mm of burr severed, in mm² of removed burr |
 | planner_config | PlannerConfig, dict or None | None | planner settings; control period and speed (below) |
 | ik_config | IKConfig or None | None | mink IK settings |
 | cutting_config | CuttingConfig or None | None | material-removal model settings |
@@ -330,6 +348,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         reward_scale: float = 0.01,
         gouge_weight: float = 1.0,
         action_cost: float = 0.01,
+        progress_weight: float = 1.0,
         planner_config: PlannerConfig | dict | None = None,
         ik_config: IKConfig | None = None,
         cutting_config: CuttingConfig | None = None,
@@ -359,7 +378,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         for name, v, lo, hi in (("max_residual_deg", max_residual_deg, 0.0, 90.0),
                                 ("max_offset_mm", max_offset_mm, 0.0, 10.0),
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
-                                ("action_cost", action_cost, 0.0, 1e3),
+                                ("action_cost", action_cost, 0.0, 1e3), ("progress_weight", progress_weight, 0.0, 1e3),
                                 ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3),
                                 ("residual_filter_s", residual_filter_s, 0.0, 10.0)):
             check_number(name, v, lo, hi)
@@ -387,6 +406,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.max_residual = math.radians(max_residual_deg)
         self.max_offset = max_offset_mm * 1e-3
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
+        self.progress_weight = progress_weight
         _one_thread_in_workers()
         self.scene = Scene()
         self.model, self.data = self.scene.model, self.scene.data
@@ -598,12 +618,15 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             rel[2, 3] += a[4] * self.max_offset  # along the burr frame's z, up
         return F @ rel
 
-    def _get_rew(self, delta: CutDelta, a: NDArray[np.float64]) -> tuple[float, dict[str, float]]:
+    def _get_rew(self, delta: CutDelta, a: NDArray[np.float64], a_prev: NDArray[np.float64],
+                 segment: int) -> tuple[float, dict[str, float]]:
         """The step's reward and its terms (see Rewards); the reward is their sum."""
+        change = a - a_prev
         terms = {"reward_removed": self.reward_scale * delta.removed_mm2,
+                 "reward_progress": self.reward_scale * self.progress_weight * delta.severed_mm,
                  "reward_gouge": -self.reward_scale * self.gouge_weight * delta.gouge_mm2,
-                 "reward_action": -self.action_cost * float(a @ a)}
-        return terms["reward_removed"] + terms["reward_gouge"] + terms["reward_action"], terms
+                 "reward_action": -self.action_cost * float(change @ change) if segment in (CUT, CROSS) else 0.0}
+        return sum(terms.values()), terms
 
     def _cut(self, k: int) -> tuple[CutDelta, int]:
         """Advance the cutting model with the blade's new pose; the delta and the path segment of ``k``."""
@@ -637,10 +660,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if segment == CUT:
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
+        reward, terms = self._get_rew(delta, a, self._action, segment)
         self._action = a
         self._target = target
         self._k += 1
-        reward, terms = self._get_rew(delta, a)
         info.update(terms)
         info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
                      "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos))})
@@ -649,7 +672,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         truncated = bool(failure) or (not terminated and self.max_steps is not None and self._k >= self.max_steps)
         if terminated or truncated:
             info.update(self.episode_scores())
-        obs = self._full_observation(self._observation(e_pos, e_rot, delta.cutting))
+        obs = self._full_observation(self._observation(e_pos, e_rot, delta))
         return obs, float(reward), bool(terminated), truncated, info
 
     # -- observation, scores, rendering -----------------------------------------------------
@@ -665,14 +688,15 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         img = cv2.resize(self.scene.render(self.image_obs), self.image_size, interpolation=cv2.INTER_AREA)
         return {"state": state, "image": img}
 
-    def _observation(self, e_pos=None, e_rot=None, cutting: bool = False) -> NDArray[np.float32]:
+    def _observation(self, e_pos=None, e_rot=None, delta: CutDelta = _NO_CUT) -> NDArray[np.float32]:
         path = self.path
         k = min(self._k, len(path) - 1)
         removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
         progress = self._k / len(path) if len(path) else 1.0
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
-                                     self._gouge_mm2, e_pos, e_rot, cutting)
+                                     self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
+                                     delta.gouge_mm2)
 
     def episode_scores(self) -> dict:
         """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`), the POA and the failure."""

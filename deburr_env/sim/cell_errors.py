@@ -31,15 +31,17 @@ Magnitudes (``"typical"`` / ``"severe"``, σ per axis), with their sources
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.sim.camera import CameraIntrinsics, backproject_to_plane, project_points
 from deburr_env.validation import check_number
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
+
+if TYPE_CHECKING:  # the camera module imports MuJoCo: the benchmark's --help does not need it
+    from deburr_env.sim.camera import CameraIntrinsics
 
 __all__ = ["UNCERTAINTY_LEVELS", "CellErrorConfig", "CellErrors", "belief_map", "believed_camera", "believed_points",
            "cell_error_config", "draw_cell_errors"]
@@ -157,6 +159,8 @@ def believed_points(p_world: NDArray[np.float64], T_cam_true: NDArray[np.float64
                     z_believed: float) -> NDArray[np.float64]:
     """Where the cell believes true points ``(N, 3)`` [m] are: seen by the true camera, read with the believed
     calibration on the believed plane ``z = z_believed`` (what a perfect segmentation of the image gives)."""
+    from deburr_env.sim.camera import backproject_to_plane, project_points
+
     uv = project_points(intr_true, T_cam_true, p_world)
     return backproject_to_plane(intr_believed, T_cam_believed, uv, z_believed)
 

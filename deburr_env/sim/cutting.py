@@ -98,11 +98,14 @@ class CutDelta:
         removed_mm2: Increase of the removed burr area [mm²].
         gouge_mm2: Increase of the gouge area [mm²].
         cutting: Whether the edge cut material this step.
+        severed_mm: Length of burr, along the outline, that the kerf reached this step for the first time [mm]:
+            progress before the burr falls off.
     """
 
     removed_mm2: float
     gouge_mm2: float
     cutting: bool
+    severed_mm: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -193,6 +196,7 @@ class CuttingModel:
         # Work buffers of the kernels, allocated once.
         self._burr_out, self._burr_any, self._deep = np.zeros(n), np.zeros(n), np.zeros(n)
         self._changed = np.empty(n, np.int64)
+        self._severed = np.zeros(n, np.bool_)
         self._attached = np.empty(n * cfg.max_intervals, np.bool_)
         self._stack = np.empty(n * cfg.max_intervals, np.int64)
         planes = 4 * 3 + len(_CAP_DIRECTIONS)  # every ordered pair of sweep points, plus the caps
@@ -234,6 +238,7 @@ class CuttingModel:
         self._hi[:, 0] = np.where(self.burr_of >= 0, self.width, 0.0)
         self._update_scores(np.arange(self.n_columns))
         self._prev_edge: NDArray[np.float64] | None = None
+        self._severed[:] = False
         self._removed = self._gouge = 0.0
 
     def lift(self) -> None:
@@ -308,6 +313,8 @@ class CuttingModel:
         if n_changed == 0:
             return CutDelta(0.0, 0.0, False)
         cols = self._changed[:n_changed].copy()
+        fresh = cols[(self.burr_of[cols] >= 0) & ~self._severed[cols]]
+        self._severed[fresh] = True
         region = self._grow_to_plain_ends(self._region(cols))
         closed = len(region) == self.n_columns
         if kern.drop_detached(self._lo, self._hi, region, self.config.depth_inside_mm, closed,
@@ -317,7 +324,7 @@ class CuttingModel:
         self._update_scores(cols)
         removed = float(before[0] - self._burr_out[cols].sum())
         gouge = float(before[1] - self._deep[cols].sum())
-        return CutDelta(removed, gouge, True)
+        return CutDelta(removed, gouge, True, len(fresh) * self._ds)
 
     @staticmethod
     def _clip(edge: NDArray[np.float64], z_lo: float, z_hi: float) -> NDArray[np.float64] | None:

@@ -34,11 +34,11 @@ def test_docstring_tables_match_the_spaces():
     for mode, n_act in (("orientation", 3), ("orientation+offset", 4), ("orientation+offset+height", 5)):
         e = SoleDeburrEnv(action_mode=mode)
         assert e.action_space.shape == (n_act,)
-        assert e.observation_space.shape == (26 + n_act,)
-        assert max(s.stop for s in e.observation_structure.values()) == 26 + n_act
+        assert e.observation_space.shape == (33 + n_act,)
+        assert max(s.stop for s in e.observation_structure.values()) == 33 + n_act
         e.close()
     assert len(_table_rows("Action Space")) == 5  # the last rows only with the offsets
-    assert len(_table_rows("Observation Space")) == 31
+    assert len(_table_rows("Observation Space")) == 38
 
 
 def test_gymnasium_and_sb3_checkers():
@@ -57,18 +57,26 @@ def test_reward_is_the_sum_of_its_terms_and_deterministic():
         obs, _ = e.reset(seed=seed)
         rng = np.random.default_rng(0)
         out = [obs]
-        for _ in range(400):
+        seen = set()
+        for _ in range(1200):
             obs, r, term, trunc, info = e.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32))
-            assert r == pytest.approx(info["reward_removed"] + info["reward_gouge"] + info["reward_action"],
-                                      abs=1e-12)
+            terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+            assert set(terms) == {"reward_removed", "reward_progress", "reward_gouge", "reward_action"}
+            assert r == pytest.approx(sum(terms.values()), abs=1e-12)
+            seen |= {k for k, v in terms.items() if v}
+            if info["segment"] not in (2, 4):
+                assert terms["reward_action"] == 0.0  # action changes cost only while cutting
             out.append(np.r_[obs, r])
             if term or trunc:
                 break
         e.close()
+        seen_terms.append(seen)
         return out
 
+    seen_terms: list[set] = []
     a, b = roll(5), roll(5)
     assert len(a) == len(b)
+    assert {"reward_progress", "reward_action"} <= seen_terms[0]
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
 
@@ -179,7 +187,7 @@ def test_image_observation():
     check_env(e, skip_render_check=True)
     obs, _ = e.reset(seed=0)
     assert obs["image"].shape == (60, 80, 3) and obs["image"].dtype == np.uint8 and obs["image"].std() > 5
-    assert obs["state"].shape == (29,)
+    assert obs["state"].shape == (36,)
     e.close()
     with pytest.raises(ConfigError):
         SoleDeburrEnv(image_obs="depth")

@@ -116,7 +116,7 @@ def test_heights_cad_and_blade_follow_the_drawn_errors(cell):
 def test_the_cell_task_is_registered_and_hides_the_errors():
     env = gym.make("SoleDeburrCell-v0")
     obs, info = env.reset(seed=0)
-    assert env.action_space.shape == (5,) and obs.shape == (31,)
+    assert env.action_space.shape == (5,) and obs.shape == (38,)
     assert env.unwrapped.uncertainty == UNCERTAINTY_LEVELS["typical"]
     assert not any("error" in k and k != "path_check" for k in info)
     env.close()
