@@ -18,7 +18,8 @@ __all__ = ["LOOKAHEAD", "OBSERVATION_STRUCTURE", "StateObservation", "path_curva
 #: Steps ahead on the path of the target positions in the observation.
 LOOKAHEAD = (1, 5, 10, 20)
 
-#: Block name -> slice of the state vector (``"offset"`` only with ``action_mode="orientation+offset"``).
+#: Block name -> slice of the state vector (``"offset"`` only with an offset in the action, ``"height"``
+#: only with ``action_mode="orientation+offset+height"``).
 OBSERVATION_STRUCTURE: dict[str, slice] = {
     "targets_ahead_cm": slice(0, 12),        # path targets 1, 5, 10, 20 steps ahead (x, y, z each), TCP frame
     "tracking_error_mm": slice(12, 15),      # target - TCP position, TCP frame
@@ -30,7 +31,11 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "cutting": slice(26, 27),                # 1 while the blade cuts
     "removed_fraction": slice(27, 28),       # scored burr removed so far
     "gouge_cm2": slice(28, 29),              # gouge so far
-    "offset": slice(29, 30),                 # the normal offset being applied (filtered action)
+    "removed_step_cm2": slice(29, 30),       # burr removed this step
+    "gouge_step_cm2": slice(30, 31),         # gouge this step
+    "segment": slice(31, 36),                # one-hot: transit, approach, cut, exit, cross (SEGMENT_NAMES)
+    "offset": slice(36, 37),                 # the normal offset being applied (filtered action)
+    "height": slice(37, 38),                 # the height offset being applied (filtered action)
 }
 
 
@@ -49,11 +54,13 @@ class StateObservation:
     """Builds the state vector of one env.
 
     Args:
-        with_offset: Whether the action has the normal offset (one more entry).
+        offsets: How many offsets the action has after its rotation: 0, 1 (normal) or 2 (normal, height);
+            one more entry each.
     """
 
-    def __init__(self, with_offset: bool) -> None:
-        self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if with_offset or k != "offset"}
+    def __init__(self, offsets: int) -> None:
+        skip = {0: ("offset", "height"), 1: ("height",), 2: ()}[int(offsets)]
+        self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if k not in skip}
         self.size = max(s.stop for s in self.structure.values())
         self.space = gym.spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
         self._o = np.zeros(self.size, np.float32)
@@ -62,7 +69,8 @@ class StateObservation:
     def build(self, path: ToolPath, k: int, progress: float, T_world_tcp: NDArray[np.float64],
               curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
               e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,
-              cutting: bool = False) -> NDArray[np.float32]:
+              cutting: bool = False, removed_step_mm2: float = 0.0, gouge_step_mm2: float = 0.0
+              ) -> NDArray[np.float32]:
         """The observation at path sample ``k`` (a copy; the buffer is reused).
 
         Args:
@@ -77,6 +85,8 @@ class StateObservation:
             e_pos_mm: Target minus TCP position, world frame [mm] (None before the first step).
             e_rot: Rotation vector from the TCP to the target, TCP frame [rad].
             cutting: Whether the blade cut this step.
+            removed_step_mm2: Burr removed this step [mm²].
+            gouge_step_mm2: Gouge this step [mm²].
         """
         o, s = self._o, self.structure
         o[:] = 0.0
@@ -97,8 +107,13 @@ class StateObservation:
         o[s["cutting"]] = float(cutting)
         o[s["removed_fraction"]] = removed_fraction
         o[s["gouge_cm2"]] = gouge_mm2 * 0.01
+        o[s["removed_step_cm2"]] = removed_step_mm2 * 0.01
+        o[s["gouge_step_cm2"]] = gouge_step_mm2 * 0.01
+        o[s["segment"].start + int(path.segment[k])] = 1.0
         if "offset" in s:
             o[s["offset"]] = action[3]
+        if "height" in s:
+            o[s["height"]] = action[4]
         # A diverged state ends the episode as a failure; its last observation stays finite all the same.
         np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return o.copy()

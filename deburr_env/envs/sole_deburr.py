@@ -15,14 +15,16 @@ agent's residual in the burr frame, solves mink differential IK and runs the
 ## Action Space
 
 ``Box(-1, 1, (3,))`` for ``action_mode="orientation"``, ``(4,)`` for
-``"orientation+offset"``. Actions are scaled and held for one control step.
+``"orientation+offset"``, ``(5,)`` for ``"orientation+offset+height"``. Actions are scaled
+and held for one control step.
 
 | Num | Action | Min | Max | Frame | Unit |
 |-----|--------|-----|-----|-------|------|
 | 0 | residual rotation about the burr tangent | -max_residual_deg | max_residual_deg | burr | deg |
 | 1 | residual rotation about the burr normal | -max_residual_deg | max_residual_deg | burr | deg |
 | 2 | residual rotation about z | -max_residual_deg | max_residual_deg | burr | deg |
-| 3 | offset along the outward normal (``"orientation+offset"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
+| 3 | offset along the outward normal (with an offset only) | -max_offset_mm | max_offset_mm | burr | mm |
+| 4 | offset along z, up (``"orientation+offset+height"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
 
 The residual the arm applies follows the action through a first-order filter,
 ``r ← r + (1 - exp(-dt/τ)) (a - r)`` with ``τ = residual_filter_s`` (0.25 s; 0 applies
@@ -36,7 +38,7 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 
 ## Observation Space
 
-``Box(-inf, inf, (29,))`` (``(30,)`` with the offset), float32, in this order (with
+``Box(-inf, inf, (36,))`` (``(37,)`` with the offset, ``(38,)`` with the height too), float32, in this order (with
 ``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``).
 ``env.unwrapped.observation_structure`` maps each block's name to its slice
 (:data:`~deburr_env.envs.observation.OBSERVATION_STRUCTURE`):
@@ -72,16 +74,34 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 | 26 | cutting now (1) or not (0) | - | - |
 | 27 | removed burr so far | - | fraction |
 | 28 | gouge so far | - | cm² |
-| 29 | applied normal offset (filtered action; ``"orientation+offset"`` only) | burr | - |
+| 29 | burr removed this step | - | cm² |
+| 30 | gouge this step | - | cm² |
+| 31 | segment is transit (one-hot, 31-35: :data:`~deburr_env.planning.toolpath.SEGMENT_NAMES`) | - | - |
+| 32 | segment is approach | - | - |
+| 33 | segment is cut | - | - |
+| 34 | segment is exit | - | - |
+| 35 | segment is cross (a cut across a burr, outward) | - | - |
+| 36 | applied normal offset (filtered action; with an offset only) | burr | - |
+| 37 | applied height offset (filtered action; ``"orientation+offset+height"`` only) | burr | - |
 
 ## Rewards
 
-``reward = reward_removed + reward_gouge + reward_action``, each in ``info``
-(:meth:`SoleDeburrEnv._get_rew` returns the reward and its terms):
+``reward = reward_removed + reward_progress + reward_gouge + reward_action``, each in
+``info`` (:meth:`SoleDeburrEnv._get_rew` returns the reward and its terms):
 
-- ``reward_removed = reward_scale * Δremoved_mm2`` (scored burr area cut off this step);
-- ``reward_gouge = -reward_scale * gouge_weight * Δgouge_mm2``;
-- ``reward_action = -action_cost * |a|²`` (``a`` the action in [-1, 1]).
+- ``reward_removed = reward_scale * Δremoved_mm2``: scored burr area cut off this step. The
+  main term, and what the benchmark scores; it comes a whole burr at once, when the kerf
+  frees it.
+- ``reward_progress = reward_scale * progress_weight * Δsevered_mm``: burr length along the
+  outline that the kerf reaches for the first time this step (``CutDelta.severed_mm``). It
+  pays while a burr is being cut, before it falls off; at the default 1 mm² per mm it is
+  about a third of what the burr's removal then pays (burrs are 1-5 mm wide), so it guides
+  without replacing the removal.
+- ``reward_gouge = -reward_scale * gouge_weight * Δgouge_mm2``: nominal sole cut away, at par
+  with removed burr (a sole gouged by 1 mm² is as bad as 1 mm² of burr left).
+- ``reward_action = -action_cost * |a_t - a_{t-1}|²`` while the blade is in a cut (segments
+  ``cut`` and ``cross``), 0 elsewhere: a steady correction, what a cell's errors call for, is
+  free; jitter during a cut, which shakes the kerf, is not.
 
 ## Starting State
 
@@ -127,7 +147,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | Parameter | Type | Default | Description |
 |-----------|------|---------|-------------|
 | perception | str | ``"oracle"`` | ``"oracle"`` (truth) or ``"pipeline"`` (render, segment, reconstruct, match) |
-| action_mode | str | ``"orientation"`` | ``"orientation"`` or ``"orientation+offset"`` |
+| action_mode | str | ``"orientation"`` | ``"orientation"``, ``"orientation+offset"``, ``"orientation+offset+height"`` |
 | outline | path, array or None | None | a user outline (CSV of x,y in mm, or an (N, 2) array in mm) |
 | lighting | Lighting, str or None | None | fixed lighting (a level name or a Lighting); None draws it per seed |
 | render_mode | str or None | None | ``"rgb_array"``: :meth:`render` returns the overview camera |
@@ -136,7 +156,8 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | max_offset_mm | float | 2.0 | bound of the normal offset [mm] |
 | reward_scale | float | 0.01 | reward per mm² |
 | gouge_weight | float | 1.0 | weight of gouge against removed burr |
-| action_cost | float | 0.01 | weight of the squared action |
+| action_cost | float | 0.01 | weight of the squared change of action during cuts |
+| progress_weight | float | 1.0 | reward per mm of burr severed, in mm² of removed burr |
 | planner_config | PlannerConfig, dict or None | None | planner settings; control period and speed (below) |
 | ik_config | IKConfig or None | None | mink IK settings |
 | cutting_config | CuttingConfig or None | None | material-removal model settings |
@@ -147,12 +168,27 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
 | check_paths | bool | True | check each planned path before it runs; re-plan or re-place the sole when it fails |
 | residual_filter_s | float | 0.25 | time constant of the filter between action and applied residual [s]; 0: none |
+| uncertainty | str or CellErrorConfig | ``"none"`` | cell errors per episode: ``"none"``, ``"typical"``, ``"severe"`` |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
 ``planner_config.cutting_speed_mm_s`` the speed along the burrs (default 20 mm/s).
 A dict (e.g. ``env_kwargs`` from YAML) is passed on as ``PlannerConfig(**dict)``.
 A ``yaw_window_rad`` of None becomes the window joint 6 allows (:func:`yaw_window`).
+
+## The errors of a real cell
+
+With ``uncertainty`` other than ``"none"``, each episode draws hand–eye, focal length,
+plate height, sole thickness, tool calibration and outline scale errors
+(:mod:`~deburr_env.sim.cell_errors`, magnitudes and sources in ``docs/cell_errors.md``)
+from its own generator, so ``"none"`` keeps every other draw as it was. The planner gets
+what the cell believes (the believed camera pose, intrinsics, heights and CAD); the home
+image is rendered by the true camera and the real blade sits off the calibrated TCP, so
+the path misses the roots by about a millimetre or more; the scores use the exact truth.
+Neither the planner nor the observation sees the drawn errors (``env.unwrapped.cell_errors``
+holds them for privileged baselines such as ``oracle-correction``). ``SoleDeburrCell-v0``
+is this env with ``uncertainty="typical"``, ``action_mode="orientation+offset+height"``
+and ``max_offset_mm=8``: the residual learning task.
 
 ## Version History
 
@@ -182,6 +218,15 @@ from deburr_env.planning.clockwise import PlannerConfig
 from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
 from deburr_env.planning.targets import clamp_keep_out
 from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
+from deburr_env.sim.cell_errors import (
+    UNCERTAINTY_LEVELS,
+    CellErrorConfig,
+    CellErrors,
+    belief_map,
+    believed_camera,
+    cell_error_config,
+    draw_cell_errors,
+)
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
@@ -207,6 +252,8 @@ _MAX_RETIMES = 3
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
+#: Action size of each action mode: the residual rotation, then the offsets.
+_ACTION_SIZES = {"orientation": 3, "orientation+offset": 4, "orientation+offset+height": 5}
 #: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
 _DT_RANGE = (0.002, 0.1)
 
@@ -301,6 +348,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         reward_scale: float = 0.01,
         gouge_weight: float = 1.0,
         action_cost: float = 0.01,
+        progress_weight: float = 1.0,
         planner_config: PlannerConfig | dict | None = None,
         ik_config: IKConfig | None = None,
         cutting_config: CuttingConfig | None = None,
@@ -311,13 +359,14 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         max_steps: int | None = None,
         check_paths: bool = True,
         residual_filter_s: float = 0.25,
+        uncertainty: str | CellErrorConfig = "none",
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
         if perception not in ("oracle", "pipeline"):
             raise ConfigError(f"perception must be 'oracle' or 'pipeline', got {perception!r}")
-        if action_mode not in ("orientation", "orientation+offset"):
-            raise ConfigError(f"action_mode must be 'orientation' or 'orientation+offset', got {action_mode!r}")
+        if action_mode not in _ACTION_SIZES:
+            raise ConfigError(f"action_mode must be one of {sorted(_ACTION_SIZES)}, got {action_mode!r}")
         if image_obs not in (None, "wrist_cam", "overview"):
             raise ConfigError(f"image_obs must be None, 'wrist_cam' or 'overview', got {image_obs!r}")
         if not (isinstance(image_size, (tuple, list)) and len(image_size) == 2
@@ -329,7 +378,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         for name, v, lo, hi in (("max_residual_deg", max_residual_deg, 0.0, 90.0),
                                 ("max_offset_mm", max_offset_mm, 0.0, 10.0),
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
-                                ("action_cost", action_cost, 0.0, 1e3),
+                                ("action_cost", action_cost, 0.0, 1e3), ("progress_weight", progress_weight, 0.0, 1e3),
                                 ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3),
                                 ("residual_filter_s", residual_filter_s, 0.0, 10.0)):
             check_number(name, v, lo, hi)
@@ -346,6 +395,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         _instance("ik_config", ik_config, IKConfig)
         _instance("cutting_config", cutting_config, CuttingConfig)
         self.perception_mode = perception
+        #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
+        self.uncertainty = cell_error_config(uncertainty)
+        self.cell_errors: CellErrors | None = None
         self.action_mode = action_mode
         self.render_mode = render_mode
         self.outline = outline
@@ -354,6 +406,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.max_residual = math.radians(max_residual_deg)
         self.max_offset = max_offset_mm * 1e-3
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
+        self.progress_weight = progress_weight
         _one_thread_in_workers()
         self.scene = Scene()
         self.model, self.data = self.scene.model, self.scene.data
@@ -371,9 +424,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._closed = False
         self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
 
-        n_act = 3 if action_mode == "orientation" else 4
+        n_act = _ACTION_SIZES[action_mode]
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        self._state_obs = StateObservation(with_offset=n_act == 4)
+        self._state_obs = StateObservation(offsets=n_act - 3)
         #: Name -> slice of the state vector (see the Observation Space table).
         self.observation_structure = self._state_obs.structure
         self.image_obs, self.image_size = image_obs, tuple(image_size)
@@ -411,6 +464,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         fixed_light = _lighting("options['lighting']", options.get("lighting", self.lighting))
         wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
         self.workpiece, self.episode_seed = wp, episode_seed
+        # The cell's errors come from their own stream: "none" leaves every other draw as it was.
+        self.cell_errors = draw_cell_errors(self.uncertainty, np.random.default_rng([episode_seed, 0xCE11]))
+        self.scene.set_blade_error(self.cell_errors.tcp_offset_m, self.cell_errors.tcp_tilt)
         self._truth = self._perception = None
         result, T_tcp = self._place_and_plan(wp, rng, fixed_light)
         path = result.path
@@ -465,9 +521,11 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
                                                  layout.clamp_major_radius + layout.clamp_minor_radius)
             T_tcp = self.driver.tcp_pose()
+            belief = self._belief(wp)
+            self._believed_z_cut = belief["z_cut"]
             for margin in _KEEP_OUT_STEPS_M:
-                context = PlanningContext(sc, wp, T, self._true_keep_out, self._z_top, self._z_cut, T_tcp,
-                                          self.planner_config, rng, keep_out_margin_m=margin)
+                context = PlanningContext(sc, wp, T, self._true_keep_out, T_base_tcp_start=T_tcp,
+                                          config=self.planner_config, rng=rng, keep_out_margin_m=margin, **belief)
                 result = self.planner.plan(context)
                 plans += 1
                 if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
@@ -504,6 +562,22 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self.path_retimes += 1
         return result if path is result.path else replace(result, path=path)
 
+    def _belief(self, wp: Workpiece) -> dict:
+        """What the cell believes at this placement (:class:`PlanningContext` fields): heights, calibration, CAD.
+
+        With no errors, the truth (and ``seen`` None, so the planners take their exact paths).
+        """
+        e, sc = self.cell_errors, self.scene
+        if e is None or self.uncertainty == UNCERTAINTY_LEVELS["none"]:
+            return {"z_top": self._z_top, "z_cut": self._z_cut}
+        plate = sc.plate_z - e.plate_dz_m
+        thickness_cad = wp.thickness_mm * 1e-3 - e.sole_dz_m
+        parting_cad = wp.parting_z_mm * 1e-3 * thickness_cad / (wp.thickness_mm * 1e-3)
+        T_cam, intr = believed_camera(e, sc.T_world_cam_home, sc.config.intrinsics)
+        return {"z_top": plate + thickness_cad, "z_cut": plate + parting_cad, "T_world_cam": T_cam,
+                "intrinsics": intr, "plate_z": plate, "cad_mm": wp.nominal_mm / e.outline_scale,
+                "seen": belief_map(e, sc.T_world_cam_home, sc.config.intrinsics)}
+
     @property
     def truth(self) -> StageMasks:
         """The home view's masks from the simulator (computed on first access in each episode)."""
@@ -538,16 +612,21 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         rel = self._T_burr_tcp[k].copy()
         if np.any(a[:3]):
             rel[:3, :3] = Rotation.from_rotvec(a[:3] * self.max_residual).as_matrix() @ rel[:3, :3]
-        if len(a) == 4:
+        if len(a) >= 4:
             rel[1, 3] += a[3] * self.max_offset  # along the burr frame's outward normal
+        if len(a) == 5:
+            rel[2, 3] += a[4] * self.max_offset  # along the burr frame's z, up
         return F @ rel
 
-    def _get_rew(self, delta: CutDelta, a: NDArray[np.float64]) -> tuple[float, dict[str, float]]:
+    def _get_rew(self, delta: CutDelta, a: NDArray[np.float64], a_prev: NDArray[np.float64],
+                 segment: int) -> tuple[float, dict[str, float]]:
         """The step's reward and its terms (see Rewards); the reward is their sum."""
+        change = a - a_prev
         terms = {"reward_removed": self.reward_scale * delta.removed_mm2,
+                 "reward_progress": self.reward_scale * self.progress_weight * delta.severed_mm,
                  "reward_gouge": -self.reward_scale * self.gouge_weight * delta.gouge_mm2,
-                 "reward_action": -self.action_cost * float(a @ a)}
-        return terms["reward_removed"] + terms["reward_gouge"] + terms["reward_action"], terms
+                 "reward_action": -self.action_cost * float(change @ change) if segment in (CUT, CROSS) else 0.0}
+        return sum(terms.values()), terms
 
     def _cut(self, k: int) -> tuple[CutDelta, int]:
         """Advance the cutting model with the blade's new pose; the delta and the path segment of ``k``."""
@@ -581,10 +660,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if segment == CUT:
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
+        reward, terms = self._get_rew(delta, a, self._action, segment)
         self._action = a
         self._target = target
         self._k += 1
-        reward, terms = self._get_rew(delta, a)
         info.update(terms)
         info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
                      "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos))})
@@ -593,7 +672,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         truncated = bool(failure) or (not terminated and self.max_steps is not None and self._k >= self.max_steps)
         if terminated or truncated:
             info.update(self.episode_scores())
-        obs = self._full_observation(self._observation(e_pos, e_rot, delta.cutting))
+        obs = self._full_observation(self._observation(e_pos, e_rot, delta))
         return obs, float(reward), bool(terminated), truncated, info
 
     # -- observation, scores, rendering -----------------------------------------------------
@@ -609,14 +688,15 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         img = cv2.resize(self.scene.render(self.image_obs), self.image_size, interpolation=cv2.INTER_AREA)
         return {"state": state, "image": img}
 
-    def _observation(self, e_pos=None, e_rot=None, cutting: bool = False) -> NDArray[np.float32]:
+    def _observation(self, e_pos=None, e_rot=None, delta: CutDelta = _NO_CUT) -> NDArray[np.float32]:
         path = self.path
         k = min(self._k, len(path) - 1)
         removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
         progress = self._k / len(path) if len(path) else 1.0
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
-                                     self._gouge_mm2, e_pos, e_rot, cutting)
+                                     self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
+                                     delta.gouge_mm2)
 
     def episode_scores(self) -> dict:
         """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`), the POA and the failure."""
