@@ -86,10 +86,11 @@ def test_oracle_episode_removes_the_burrs(env):
     assert info["reset_seconds"] < 0.5
     u = env.unwrapped
     zero = np.zeros(3, np.float32)
-    total = 0.0
+    total = progress = 0.0
     while True:
         obs, r, term, trunc, info = env.step(zero)
         total += r
+        progress += info["reward_progress"]
         assert env.observation_space.contains(obs)
         if term or trunc:
             break
@@ -98,7 +99,10 @@ def test_oracle_episode_removes_the_burrs(env):
         assert k in info
     assert info["removed_burr_fraction"] > 0.95 and info["gouge_mm2"] < 5.0
     assert info["path_error_mm"] < 0.1 and info["tracking_error_mm"] < 1.0
-    assert total == pytest.approx(u.reward_scale * (info["removed_burr_mm2"] - info["gouge_mm2"]), rel=1e-6)
+    assert total == pytest.approx(u.reward_scale * (info["removed_burr_mm2"] - info["gouge_mm2"]) + progress, rel=1e-6)
+    # progress pays once per mm of burr reached: at most the burrs' length along the outline
+    burr_mm = sum(b.s1_mm - b.s0_mm for b in u.workpiece.burrs)
+    assert 0.5 * burr_mm < progress / (u.reward_scale * u.progress_weight) <= burr_mm + 1.0
     for name in ("sole_mask", "reconstructed_mask", "nominal_mask", "burr_mask"):
         m = getattr(u.truth, name)
         assert m.shape == (480, 640) and m.dtype == bool and m.any()
@@ -155,15 +159,15 @@ def test_vector_envs_in_two_processes():
 
     venv = gym.vector.AsyncVectorEnv([make, make], context="forkserver")
     obs, _ = venv.reset(seed=[0, 1])
-    assert obs.shape == (2, 29)
+    assert obs.shape == (2, 36)
     obs, r, term, trunc, info = venv.step(np.zeros((2, 3), np.float32))
-    assert obs.shape == (2, 29) and np.all(np.isfinite(r))
+    assert obs.shape == (2, 36) and np.all(np.isfinite(r))
     venv.close()
     sb3 = SubprocVecEnv([make, make], start_method="forkserver")
     sb3.seed(0)
-    assert sb3.reset().shape == (2, 29)
+    assert sb3.reset().shape == (2, 36)
     obs, r, done, info = sb3.step(np.zeros((2, 3), np.float32))
-    assert obs.shape == (2, 29)
+    assert obs.shape == (2, 36)
     sb3.close()
 
 
