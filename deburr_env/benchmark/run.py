@@ -122,6 +122,9 @@ def _done_rows(path: Path, suite_name: str, uncertainty: str = "none") -> dict[t
         if row.get("suite") != suite_name:
             raise ConfigError(f"{path} holds rows of suite {row.get('suite')!r} (line {n}), not {suite_name!r}: "
                               "give another --out")
+        if row.get("uncertainty", "none") != uncertainty:
+            raise ConfigError(f"{path} holds rows at uncertainty {row.get('uncertainty', 'none')!r} (line {n}), "
+                              f"not {uncertainty!r}: give another --out")
         if not str(row.get("failure", "")).startswith("error"):
             done[(row["planner"], int(row["seed"]))] = row
     return done

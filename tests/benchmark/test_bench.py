@@ -133,3 +133,15 @@ def test_an_unwritable_out_is_refused_before_any_episode(tmp_path):
                           f"main(['--planner', 'none', '--out', {str(blocker / 'out')!r}])"],
                          capture_output=True, text=True)
     assert out.returncode == 2 and "cannot write" in out.stderr and "smoke" not in out.stderr
+
+
+def test_an_uncertainty_level_is_kept_in_the_rows_and_a_resume_at_another_is_refused(tmp_path):
+    from deburr_env.benchmark.run import ROWS_FILE
+
+    rows_path = tmp_path / ROWS_FILE
+    rows = run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path, uncertainty="typical")
+    assert rows and all(r["uncertainty"] == "typical" for r in rows)
+    with pytest.raises(ConfigError, match="uncertainty"):
+        run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path)  # "none" into typical's rows
+    with pytest.raises(ConfigError, match="uncertainty"):
+        run_benchmark(["none"], "smoke", progress=False, uncertainty="huge")
