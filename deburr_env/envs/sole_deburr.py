@@ -162,7 +162,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | ik_config | IKConfig or None | None | mink IK settings |
 | cutting_config | CuttingConfig or None | None | material-removal model settings |
 | image_obs | str or None | None | ``"wrist_cam"`` or ``"overview"``: a Dict observation, state + image |
-| image_size | (int, int) | (160, 120) | (width, height) of the image observation [px] |
+| image_size | (int, int) | (160, 120) | (width, height) of the image observation [px], rendered at that size (≤ 640 x 480) |
 | planner | Planner or None | None | anything with ``plan(context) -> PlanResult``; None: the ``perception`` mode's |
 | max_tracking_error_mm | float | 10.0 | TCP distance from its target that ends the episode (``"tracking"``) [mm] |
 | max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
@@ -370,8 +370,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if image_obs not in (None, "wrist_cam", "overview"):
             raise ConfigError(f"image_obs must be None, 'wrist_cam' or 'overview', got {image_obs!r}")
         if not (isinstance(image_size, (tuple, list)) and len(image_size) == 2
-                and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 640 for v in image_size)):
-            raise ConfigError(f"image_size must be (width, height) in [16, 640] px, got {image_size!r}")
+                and all(isinstance(v, int) and not isinstance(v, bool) and v >= 16 for v in image_size)
+                and image_size[0] <= 640 and image_size[1] <= 480):
+            raise ConfigError(f"image_size must be (width, height) within 640 x 480 px and >= 16, got {image_size!r}")
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         lighting = _lighting("lighting", lighting)
@@ -437,6 +438,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self.observation_space = gym.spaces.Dict(
                 {"state": self._state_obs.space, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
         self._quat = np.zeros(4)
+        self._image: NDArray[np.uint8] | None = None
         self.path: ToolPath | None = None
         self.workpiece: Workpiece | None = None
         self._truth: StageMasks | None = None
@@ -680,13 +682,14 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         """The state vector, with the camera image when ``image_obs`` is set."""
         if self.image_obs is None:
             return state
-        import cv2
-
         if self.image_obs == "overview":
             mujoco.mj_camlight(self.model, self.data)
         self.scene.hide_burr_chunks(self.cutting.chunk_removed())
-        img = cv2.resize(self.scene.render(self.image_obs), self.image_size, interpolation=cv2.INTER_AREA)
-        return {"state": state, "image": img}
+        w, h = self.image_size
+        if self._image is None:
+            self._image = np.empty((h, w, 3), np.uint8)
+        img = self.scene.render_at(self.image_obs, w, h, out=self._image)  # at the agent's size, no resize
+        return {"state": state, "image": img.copy()}
 
     def _observation(self, e_pos=None, e_rot=None, delta: CutDelta = _NO_CUT) -> NDArray[np.float32]:
         path = self.path

@@ -327,6 +327,28 @@ class Scene:
         r.update_scene(self.data, camera)
         return r.render(out=out)
 
+    def render_at(self, camera: str, width: int, height: int, out: NDArray[np.uint8] | None = None
+                  ) -> NDArray[np.uint8]:
+        """Render ``camera`` at ``width`` x ``height`` px (at most the scene's 640x480), ``(H, W, 3)`` uint8.
+
+        The same renderer and GL context draw into a smaller viewport: an agent's image costs its
+        own pixels, not a full frame and a resize. The view is the camera's (same vertical field of
+        view; the aspect ratio is the viewport's).
+        """
+        intr = self.config.intrinsics
+        if not (0 < width <= intr.width and 0 < height <= intr.height):
+            raise ConfigError(f"render size {width}x{height} must be within the renderer's {intr.width}x{intr.height}")
+        r = self.renderer
+        r.update_scene(self.data, camera)
+        if r._gl_context is not None:
+            r._gl_context.make_current()
+        rect = mujoco.MjrRect(0, 0, width, height)
+        mujoco.mjr_render(rect, r._scene, r._mjr_context)
+        buf = np.empty((height, width, 3), np.uint8) if out is None else out
+        mujoco.mjr_readPixels(buf, None, rect, r._mjr_context)
+        buf[:] = buf[::-1]  # OpenGL's rows run bottom-up
+        return buf
+
     def close(self) -> None:
         """Free the renderer's GL resources (safe to call twice)."""
         if self._renderer is not None:

@@ -1,6 +1,6 @@
 """Measure SoleDeburr-v0 with zero residual: removal, gouge, path and tracking errors, reset time, throughput.
 
-    deburr-bench-env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000]
+    deburr-bench-env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000] [--image-steps 2000]
 
 Each mode runs ``--seeds`` episodes (reset seeds 0..n-1) to the end with a
 zero action. Throughput is measured in ``oracle`` mode without rendering in
@@ -89,7 +89,7 @@ def summary_table(results: dict[str, list[dict]]) -> str:
 def _bench(args: argparse.Namespace) -> None:
     from deburr_env.exceptions import ConfigError
 
-    if args.seeds < 1 or args.throughput_steps < 0:
+    if args.seeds < 1 or args.throughput_steps < 0 or args.image_steps < 0:
         raise ConfigError(f"--seeds must be >= 1 and --throughput-steps >= 0, got {args.seeds}, "
                           f"{args.throughput_steps}")
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
@@ -103,6 +103,10 @@ def _bench(args: argparse.Namespace) -> None:
         pusher = throughput("Pusher-v5", args.throughput_steps)
         print(f"\nthroughput (oracle, no render, 1 process): SoleDeburr-v0 {ours:.0f} steps/s, "
               f"Pusher-v5 {pusher:.0f} steps/s, ratio {ours / pusher:.3f}")
+    if args.image_steps:
+        image = throughput("SoleDeburr-v0", args.image_steps, perception="oracle", image_obs="wrist_cam",
+                           image_size=(160, 120))
+        print(f"image throughput (oracle, wrist_cam 160x120 observation, 1 process): {image:.0f} steps/s")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -111,6 +115,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"],
                         help="perception modes to run")
     parser.add_argument("--throughput-steps", type=int, default=20_000, help="steps of the throughput run (0: skip)")
+    parser.add_argument("--image-steps", type=int, default=2_000,
+                        help="steps of the image-observation throughput run (0: skip)")
     parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
     run(parser, _bench, argv)
 

@@ -192,6 +192,17 @@ def test_image_observation():
     obs, _ = e.reset(seed=0)
     assert obs["image"].shape == (60, 80, 3) and obs["image"].dtype == np.uint8 and obs["image"].std() > 5
     assert obs["state"].shape == (36,)
+    # rendered at the agent's size: the same picture as a full frame shrunk, within a few grey levels
+    import cv2
+
+    full = cv2.resize(e.scene.render("wrist_cam"), (80, 60), interpolation=cv2.INTER_AREA)
+    assert np.abs(full.astype(int) - obs["image"].astype(int)).mean() < 3.0
+    obs2, *_ = e.step(np.zeros(3, np.float32))
+    assert obs2["image"] is not obs["image"]  # each observation owns its image
+    with pytest.raises(ConfigError, match="render size"):
+        e.scene.render_at("wrist_cam", 800, 600)
     e.close()
     with pytest.raises(ConfigError):
         SoleDeburrEnv(image_obs="depth")
+    with pytest.raises(ConfigError, match="image_size"):
+        SoleDeburrEnv(image_obs="wrist_cam", image_size=(640, 640))
