@@ -162,7 +162,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | ik_config | IKConfig or None | None | mink IK settings |
 | cutting_config | CuttingConfig or None | None | material-removal model settings |
 | image_obs | str or None | None | ``"wrist_cam"`` or ``"overview"``: a Dict observation, state + image |
-| image_size | (int, int) | (160, 120) | (width, height) of the image observation [px], rendered at that size (≤ 640 x 480) |
+| image_size | (int, int) | (160, 120) | (width, height) of the image observation [px], rendered so (≤ 640 x 480) |
 | planner | Planner or None | None | anything with ``plan(context) -> PlanResult``; None: the ``perception`` mode's |
 | max_tracking_error_mm | float | 10.0 | TCP distance from its target that ends the episode (``"tracking"``) [mm] |
 | max_steps | int or None | None | truncate after this many steps, with the scores; None: the path's length |
