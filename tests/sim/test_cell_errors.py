@@ -113,8 +113,13 @@ def test_heights_cad_and_blade_follow_the_drawn_errors(cell):
     assert np.allclose(Rotation.from_matrix(R.T @ R_blade).as_rotvec(), e.tcp_tilt, atol=1e-9)
 
 
-def test_the_cell_task_is_registered_and_hides_the_errors():
+def test_the_cell_task_is_registered_passes_the_checkers_and_hides_the_errors():
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
     env = gym.make("SoleDeburrCell-v0")
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=False)
     obs, info = env.reset(seed=0)
     assert env.action_space.shape == (5,) and obs.shape == (38,)
     assert env.unwrapped.uncertainty == UNCERTAINTY_LEVELS["typical"]
