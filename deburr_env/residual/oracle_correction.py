@@ -17,7 +17,7 @@ sample ``k`` whose burr frame sits at the believed root point ``p_b``:
 from __future__ import annotations
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.sim.camera import project_points
+from deburr_env.sim.camera import backproject_to_plane, project_points
 from deburr_env.sim.cell_errors import belief_map, believed_camera
 
 import numpy as np
@@ -45,7 +45,7 @@ class OracleCorrection:
         # target is a fixed offset from it, so the whole target must move by that point's miss.
         p_b = path.T_base_burr[:, :3, 3]
         uv = project_points(intr_bel, T_bel, p_b)
-        p_t = _backproject_each(sc, uv, np.full(len(p_b), core._z_cut))
+        p_t = backproject_to_plane(sc.config.intrinsics, sc.T_world_cam_home, uv, core._z_cut)
         tip = np.einsum("kij,j->ki", path.T_base_tcp[:, :3, :3], e.tcp_offset_m)
         normal, up = path.T_base_burr[:, :3, 1], path.T_base_burr[:, :3, 2]
         # Along the normal: from where the normal line through the target meets the believed outline to
@@ -109,14 +109,5 @@ def _tangent_turn(ring_xy: NDArray[np.float64], p_xy: NDArray[np.float64], t_xy:
     a = shapely.get_coordinates(shapely.line_interpolate_point(outline, np.maximum(d - step_m, 0.0)))
     b = shapely.get_coordinates(shapely.line_interpolate_point(outline, np.minimum(d + step_m, outline.length)))
     v = b - a
-    v *= np.sign(np.einsum("ki,ki->k", v, t_xy))[:, None] + (np.einsum("ki,ki->k", v, t_xy) == 0)[:, None]
+    v[np.einsum("ki,ki->k", v, t_xy) < 0] *= -1.0  # the ring runs the other way round
     return np.arctan2(t_xy[:, 0] * v[:, 1] - t_xy[:, 1] * v[:, 0], np.einsum("ki,ki->k", t_xy, v))
-
-
-def _backproject_each(scene, uv: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
-    """True points of pixels ``uv`` on planes of heights ``z`` (one each), through the true camera."""
-    intr, T = scene.config.intrinsics, scene.T_world_cam_home
-    R, t = T[:3, :3], T[:3, 3]
-    rays = np.c_[(uv[:, 0] - intr.cx) / intr.fx, (uv[:, 1] - intr.cy) / intr.fy, np.ones(len(uv))] @ R.T
-    lam = (z - t[2]) / rays[:, 2]
-    return t + lam[:, None] * rays

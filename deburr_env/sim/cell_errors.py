@@ -30,7 +30,7 @@ Magnitudes (``"typical"`` / ``"severe"``, σ per axis), with their sources
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Callable
 
 from deburr_env.exceptions import ConfigError
@@ -147,8 +147,6 @@ def draw_cell_errors(config: CellErrorConfig, rng: np.random.Generator) -> CellE
 def believed_camera(errors: CellErrors, T_world_cam_true: NDArray[np.float64], intrinsics: CameraIntrinsics
                     ) -> tuple[NDArray[np.float64], CameraIntrinsics]:
     """The camera pose and intrinsics the cell believes it has, from the true ones."""
-    from dataclasses import replace
-
     T_bel = T_world_cam_true @ np.linalg.inv(errors.T_cam_believed_true)
     f = intrinsics.fx * errors.focal_scale
     return T_bel, replace(intrinsics, fx=f, fy=f)
