@@ -25,8 +25,10 @@ scored as a cut.
 from __future__ import annotations
 
 from deburr_env.control.ik import A0509_JOINT_SPEED_RAD_S
+from deburr_env.exceptions import ConfigError
 from deburr_env.planning.motion import resample_poses
 from deburr_env.planning.toolpath import ToolPath
+from deburr_env.validation import check_number
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,6 +74,13 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
         The same path where it was within both; elsewhere the same poses with interpolated poses
         between them. The first sample is kept as it is.
     """
+    q = np.asarray(q, np.float64)
+    if q.shape != (len(path), 6) or not np.all(np.isfinite(q)):
+        raise ConfigError(f"q must be the path's finite joint angles, ({len(path)}, 6) [rad] (PathCheck.q), "
+                          f"got shape {q.shape}")
+    check_number("max_speed_fraction", max_speed_fraction, 1e-6, 1.0)
+    if not max_speed_change > 0:
+        raise ConfigError(f"max_speed_change must be positive, got {max_speed_change!r}")
     s = speed_fractions(q, q_start, path.dt)
     if len(path) < 2 or (s.max() <= max_speed_fraction
                          and np.abs(np.diff(np.r_[0.0, s, 0.0])).max() <= max_speed_change * (1 + 1e-9)):

@@ -124,6 +124,13 @@ def test_bad_settings_are_refused(env):
         check_path(env.model, env.path, stride=0)
     with pytest.raises(ConfigError, match="max_speed_fraction"):
         check_path(env.model, env.path, max_speed_fraction=0.0)
+    from deburr_env.control.retime import retime_path
+
+    home = env.model.key("home").qpos
+    with pytest.raises(ConfigError, match="PathCheck.q"):
+        retime_path(env.path, np.zeros((3, 6)), home, 0.8)
+    with pytest.raises(ConfigError, match="max_speed_change"):
+        retime_path(env.path, np.zeros((len(env.path), 6)), home, 0.8, 0.0)
 
 
 def test_the_env_re_plans_a_path_that_grazes_a_clamp_and_runs_it_clean():
