@@ -37,6 +37,12 @@ from deburr_env.exceptions import (  # noqa: E402  (MUJOCO_GL must be set first)
 
 __version__ = "0.2.0"
 
+#: The arguments that make ``SoleDeburrEnv`` the residual task ``SoleDeburrCell-v0``: typical cell errors,
+#: rotation and normal/height offsets, tilts bounded to 2 deg (wider tilts run the tool's handle into the
+#: clamps under exploration) and turns about z to 15 deg (what cancelling the errors needs on curves).
+CELL_TASK_KWARGS = {"uncertainty": "typical", "action_mode": "orientation+offset+height", "max_offset_mm": 8.0,
+                    "max_residual_deg": (2.0, 2.0, 15.0)}
+
 def _register() -> None:
     import gymnasium as gym
 
@@ -45,8 +51,7 @@ def _register() -> None:
         gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv")
     if "SoleDeburrCell-v0" not in gym.registry:  # the residual task: a cell with typical errors
         gym.register(id="SoleDeburrCell-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
-                     kwargs={"uncertainty": "typical", "action_mode": "orientation+offset+height",
-                             "max_offset_mm": 8.0})
+                     kwargs=dict(CELL_TASK_KWARGS))
 
 
 _register()
@@ -64,6 +69,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'deburr_env' has no attribute {name!r}")
 
 __all__ = [
+    "CELL_TASK_KWARGS",
     "ActionError",
     "ConfigError",
     "DeburrError",

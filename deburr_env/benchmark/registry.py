@@ -118,10 +118,11 @@ def _constant_orientation(arg: str | None = None) -> BenchPlanner:
 @register_planner("oracle-correction", "oracle planner plus the residual that cancels the drawn cell errors "
                                       "(privileged: the ceiling of a residual agent)")
 def _oracle_correction(arg: str | None = None) -> BenchPlanner:
+    from deburr_env import CELL_TASK_KWARGS
     from deburr_env.residual.oracle_correction import OracleCorrection
 
     return BenchPlanner(OraclePlanner(), OracleCorrection(),
-                        {"action_mode": "orientation+offset+height", "max_offset_mm": 8.0})
+                        {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"})
 
 
 @register_planner("none", "plans nothing (scores zero)")

@@ -152,7 +152,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | lighting | Lighting, str or None | None | fixed lighting (a level name or a Lighting); None draws it per seed |
 | render_mode | str or None | None | ``"rgb_array"``: :meth:`render` returns the overview camera |
 | workpiece_config | WorkpieceConfig or None | None | distributions of the procedural soles |
-| max_residual_deg | float | 15.0 | bound of each residual rotation component [deg] |
+| max_residual_deg | float or 3 floats | 15.0 | bound of each residual rotation component (tangent, normal, z) [deg] |
 | max_offset_mm | float | 2.0 | bound of the normal offset [mm] |
 | reward_scale | float | 0.01 | reward per mm² |
 | gouge_weight | float | 1.0 | weight of gouge against removed burr |
@@ -187,8 +187,9 @@ image is rendered by the true camera and the real blade sits off the calibrated 
 the path misses the roots by about a millimetre or more; the scores use the exact truth.
 Neither the planner nor the observation sees the drawn errors (``env.unwrapped.cell_errors``
 holds them for privileged baselines such as ``oracle-correction``). ``SoleDeburrCell-v0``
-is this env with ``uncertainty="typical"``, ``action_mode="orientation+offset+height"``
-and ``max_offset_mm=8``: the residual learning task.
+is this env with ``uncertainty="typical"``, ``action_mode="orientation+offset+height"``,
+``max_offset_mm=8`` and ``max_residual_deg=(2, 2, 15)`` (``deburr_env.CELL_TASK_KWARGS``): the
+residual learning task.
 
 ## Version History
 
@@ -323,6 +324,14 @@ def _planner_config(value: PlannerConfig | dict | None, model: mujoco.MjModel) -
     return value
 
 
+def _per_axis(name: str, value, hi: float) -> NDArray[np.float64]:
+    """A number or three numbers in [0, hi] as a ``(3,)`` array (one per rotation axis); else a ConfigError."""
+    values = [value] * 3 if isinstance(value, (int, float, np.integer, np.floating)) else value
+    if not isinstance(values, (list, tuple, np.ndarray)) or len(values) != 3:
+        raise ConfigError(f"{name} must be a number or three numbers (tangent, normal, z), got {value!r}")
+    return np.array([check_number(name, v, 0.0, hi) for v in values])
+
+
 def _instance(name: str, value, cls):
     """``value`` when it is a ``cls`` or None, else a ConfigError naming ``name``."""
     if value is not None and not isinstance(value, cls):
@@ -343,7 +352,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         lighting: Lighting | str | None = None,
         render_mode: str | None = None,
         workpiece_config: WorkpieceConfig | None = None,
-        max_residual_deg: float = 15.0,
+        max_residual_deg: float | tuple[float, float, float] = 15.0,
         max_offset_mm: float = 2.0,
         reward_scale: float = 0.01,
         gouge_weight: float = 1.0,
@@ -376,8 +385,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         lighting = _lighting("lighting", lighting)
-        for name, v, lo, hi in (("max_residual_deg", max_residual_deg, 0.0, 90.0),
-                                ("max_offset_mm", max_offset_mm, 0.0, 10.0),
+        residual_deg = _per_axis("max_residual_deg", max_residual_deg, 90.0)
+        for name, v, lo, hi in (("max_offset_mm", max_offset_mm, 0.0, 10.0),
                                 ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
                                 ("action_cost", action_cost, 0.0, 1e3), ("progress_weight", progress_weight, 0.0, 1e3),
                                 ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3),
@@ -404,7 +413,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.outline = outline
         self.lighting = lighting
         self.workpiece_config = workpiece_config or WorkpieceConfig()
-        self.max_residual = math.radians(max_residual_deg)
+        #: Bound of each residual rotation component (tangent, normal, z) [rad].
+        self.max_residual = np.radians(residual_deg)
         self.max_offset = max_offset_mm * 1e-3
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
         self.progress_weight = progress_weight

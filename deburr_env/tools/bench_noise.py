@@ -2,6 +2,7 @@
 
     deburr-bench-noise [--seeds 20] [--uniform 0.1 0.3 1 3] [--white 0.3 1 3] [--smooth 1 3]
                        [--constant 2 5 10] [--workers 2] [--out docs/noise] [--figure docs/noise/noise.png]
+    deburr-bench-noise --explore [--seeds 20]   # random actions on SoleDeburrCell-v0 against the zero residual
 
 Every episode is a ``dev``-suite episode (oracle perception) run with a residual
 on the tool orientation, in degrees of rotation per axis (tangent, normal, z of the burr frame):
@@ -31,9 +32,10 @@ SMOOTH_TAU_S = 1.0
 _ENV: dict = {}
 
 
-def residual_sequence(kind: str, amp_deg: float, axis: int, n: int, dt: float, max_residual_deg: float,
+def residual_sequence(kind: str, amp_deg: float, axis: int, n: int, dt: float, max_residual_deg,
                       rng: np.random.Generator) -> np.ndarray:
-    """``(n, 3)`` actions in [-1, 1] for a condition (amplitudes in degrees, scaled by ``max_residual_deg``)."""
+    """``(n, 3)`` actions in [-1, 1] for a condition (amplitudes in degrees, scaled by ``max_residual_deg``,
+    a number or one per axis)."""
     if kind == "zero":
         deg = np.zeros((n, 3))
     elif kind == "uniform":
@@ -66,7 +68,7 @@ def _episode(task: tuple[str, float, int, int, dict]) -> dict:
     env.reset(seed=seed, options=options)
     rng = np.random.default_rng([seed, 0x9015E])
     actions = residual_sequence(kind, amp, axis, len(env.path) + 1, env.dt,
-                                float(np.degrees(env.max_residual)), rng)
+                                np.degrees(env.max_residual), rng)
     k = 0
     while True:
         _, _, term, trunc, info = env.step(actions[min(k, len(actions) - 1)])
@@ -76,6 +78,59 @@ def _episode(task: tuple[str, float, int, int, dict]) -> dict:
     return {"kind": kind, "amp_deg": amp, "axis": axis, "seed": seed, "failure": info["failure"],
             **{key: float(info[key]) for key in ("removed_clamp_free_fraction", "removed_burr_fraction",
                                                  "gouge_mm2", "tracking_error_mm", "tracking_error_max_mm")}}
+
+
+def _explore_episode(task: tuple[str, int, dict, tuple]) -> dict:
+    """One episode of the residual task ``SoleDeburrCell-v0`` under an exploring policy (random actions)."""
+    import gymnasium as gym
+
+    kind, seed, options, bounds = task
+    key = ("cell", bounds)
+    if key not in _ENV:
+        _ENV[key] = gym.make("deburr_env:SoleDeburrCell-v0", **({} if bounds is None else
+                                                                {"max_residual_deg": bounds}))
+    env = _ENV[key]
+    env.reset(seed=seed, options=options)
+    rng = np.random.default_rng([seed, 0xE8])
+    n = env.action_space.shape[0]
+    total = 0.0
+    while True:
+        if kind == "zero":
+            a = np.zeros(n, np.float32)
+        elif kind == "uniform":
+            a = rng.uniform(-1.0, 1.0, n).astype(np.float32)
+        else:  # a fresh SAC/PPO policy: Gaussian, std 0.5, clipped
+            a = np.clip(rng.normal(0.0, 0.5, n), -1.0, 1.0).astype(np.float32)
+        _, r, term, trunc, info = env.step(a)
+        total += r
+        if term or trunc:
+            break
+    return {"kind": kind, "seed": seed, "bounds": bounds, "return": total, "failure": info["failure"],
+            "removed_clamp_free_fraction": float(info["removed_clamp_free_fraction"]),
+            "gouge_mm2": float(info["gouge_mm2"])}
+
+
+def _explore(args: argparse.Namespace) -> None:
+    """``--explore``: does exploration destroy the task's reward? Random actions against the zero residual."""
+    import multiprocessing as mp
+
+    from deburr_env.benchmark.suites import suite
+
+    episodes = suite("dev")[: args.seeds]
+    tasks = [(kind, ep.seed, ep.options, bounds) for bounds in (None, (15.0, 15.0, 15.0))
+             for kind in ("zero", "gaussian", "uniform") for ep in episodes]
+    with mp.get_context("forkserver").Pool(args.workers) as pool:
+        rows = pool.map(_explore_episode, tasks)
+    print("| rotation bounds [deg] | actions | clamp-free removed | gouge [mm²] | return | failures |")
+    print("|---|---|---|---|---|---|")
+    for bounds in (None, (15.0, 15.0, 15.0)):
+        for kind in ("zero", "gaussian", "uniform"):
+            mine = [r for r in rows if r["kind"] == kind and r["bounds"] == bounds]
+            label = {"zero": "zero", "gaussian": "Gaussian, std 0.5", "uniform": "uniform in [-1, 1]"}[kind]
+            print(f"| {'task default (2, 2, 15)' if bounds is None else '15 on every axis'} | {label} | "
+                  f"{100 * np.mean([r['removed_clamp_free_fraction'] for r in mine]):.1f} % | "
+                  f"{np.mean([r['gouge_mm2'] for r in mine]):.1f} | {np.mean([r['return'] for r in mine]):.2f} | "
+                  f"{sum(bool(r['failure']) for r in mine)} |")
 
 
 def summarise(rows: list[dict]) -> list[dict]:
@@ -140,6 +195,9 @@ def figure(summary: list[dict], path: Path) -> None:
 def _bench(args: argparse.Namespace) -> None:
     import multiprocessing as mp
 
+    if args.explore:
+        _explore(args)
+        return
     from deburr_env.benchmark.suites import suite
 
     from tqdm import tqdm
@@ -180,6 +238,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=2, help="processes")
     parser.add_argument("--out", type=Path, default=None, help="folder for rows.json and summary.json")
     parser.add_argument("--figure", type=Path, default=None, help="PNG of removal and gouge against the residual")
+    parser.add_argument("--explore", action="store_true",
+                        help="instead: random actions on SoleDeburrCell-v0 (does exploration destroy the reward?)")
     run(parser, _bench, argv)
 
 

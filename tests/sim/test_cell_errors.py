@@ -145,3 +145,13 @@ def test_the_zero_residual_loses_and_the_oracle_correction_wins_it_back(cell):
     assert scores["zero"]["removed_clamp_free_fraction"] < 0.8
     assert scores["corrected"]["removed_clamp_free_fraction"] > 0.97
     assert scores["corrected"]["gouge_mm2"] < 0.25 * scores["zero"]["gouge_mm2"] + 5.0
+
+
+def test_rotation_bounds_per_axis():
+    env = SoleDeburrEnv(max_residual_deg=(2.0, 2.0, 15.0))
+    assert np.allclose(np.degrees(env.max_residual), (2.0, 2.0, 15.0))
+    assert np.allclose(np.degrees(SoleDeburrEnv(max_residual_deg=5).max_residual), 5.0)
+    for bad in ((1.0, 2.0), (1.0, -2.0, 3.0), "big"):
+        with pytest.raises(ConfigError, match="max_residual_deg"):
+            SoleDeburrEnv(max_residual_deg=bad)
+    env.close()
