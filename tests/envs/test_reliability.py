@@ -161,7 +161,7 @@ def test_a_strip_is_not_a_sole():
 def test_the_env_pickles_and_comes_back_with_its_arguments():
     e = SoleDeburrEnv(perception="oracle", max_residual_deg=5.0)
     clone = pickle.loads(pickle.dumps(e))
-    assert clone.max_residual == e.max_residual and clone is not e
+    assert np.array_equal(clone.max_residual, e.max_residual) and clone is not e
     o1, _ = e.reset(seed=4)
     o2, _ = clone.reset(seed=4)
     np.testing.assert_array_equal(o1, o2)
