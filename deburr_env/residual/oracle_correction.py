@@ -66,7 +66,7 @@ class OracleCorrection:
         r = -np.einsum("kij,j->ki", R_burr_tcp, e.tcp_tilt)
         # About z: turn the edge from the believed tangent to the true outline's tangent where it cuts
         # (a tangential miss on a curve turns the tangent by miss / radius).
-        hit = p_b[:, :2] + np.where(np.isfinite(along), along, projected)[:, None] * normal[:, :2]
+        hit = p_b[:, :2] + along[:, None] * normal[:, :2]
         r[:, 2] += _tangent_turn(true_ring[:, :2], hit, path.T_base_burr[:, :2, 0])
         acts = np.c_[r / core.max_residual, np.stack(offsets, axis=1) / core.max_offset]
         self._actions = np.clip(acts, -1.0, 1.0).astype(np.float32)

@@ -132,9 +132,8 @@ class CellErrors:
 
 def draw_cell_errors(config: CellErrorConfig, rng: np.random.Generator) -> CellErrors:
     """Draw one episode's errors (each Gaussian with its σ, cut at 3 σ)."""
-    def g(sigma: float, n: int | None = None):
-        x = np.clip(rng.standard_normal(3 if n is None else n), -3.0, 3.0) * sigma
-        return x
+    def g(sigma: float, n: int = 3) -> NDArray[np.float64]:
+        return np.clip(rng.standard_normal(n), -3.0, 3.0) * sigma
 
     c = config
     return CellErrors(
