@@ -35,6 +35,8 @@
       <geom name="tool_base" class="tool_visual" size="0.025 0.05" pos="0 0 0.05" material="tool_base_pla"
         mass="0.25"/>
       <geom class="tool_collision" type="cylinder" size="0.025 0.05" pos="0 0 0.05" density="0"/>
+      <!-- Flange face: the 6-axis force/torque sensor's frame (sensors added by the cell, deburr_env/sim/cell.py). -->
+      <site name="ft_sensor" pos="0 0 0"/>
       <!-- Handle of the manual tool, clamped in the base, on the tool axis. -->
       <geom name="tool_handle" class="tool_visual" size="0.006 0.025" pos="0 0 0.125" material="handle_steel"
         mass="0.04"/>

@@ -125,6 +125,17 @@ def _oracle_correction(arg: str | None = None) -> BenchPlanner:
                         {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"})
 
 
+@register_planner("force-control", "oracle planner plus an admittance loop on the normal offset that holds a "
+                                  "target cutting force (flange F/T sensor), learning the cell's rigid miss")
+def _force_control(arg: str | None = None) -> BenchPlanner:
+    from deburr_env import CELL_TASK_KWARGS
+    from deburr_env.residual.force_control import ForceControl, ForceControlConfig
+
+    config = ForceControlConfig() if arg is None else ForceControlConfig(target_force_n=float(arg))
+    return BenchPlanner(OraclePlanner(), ForceControl(config),
+                        {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"})
+
+
 @register_planner("none", "plans nothing (scores zero)")
 def _none(arg: str | None = None) -> BenchPlanner:
     return BenchPlanner(_NoPlanner())

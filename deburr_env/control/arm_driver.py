@@ -73,6 +73,9 @@ class ArmDriver:
         self._kv = -model.actuator_biasprm[:6, 2].copy()
         self._bias = np.zeros(6)
         self._q_before = np.zeros(6)
+        #: Mean of ``data.sensordata`` over the physics steps of the last control step (what a sensor
+        #: that filters at the control rate reads).
+        self.sensor_mean = np.zeros(model.nsensordata)
         #: Largest plausible joint travel in one control step [rad] (twice the speed limits).
         self._max_travel = 2.0 * np.asarray(A0509_JOINT_SPEED_RAD_S) * self.control_dt
         self._tcp = model.site("tcp").id
@@ -109,9 +112,13 @@ class ArmDriver:
         q_before = self._q_before
         q_before[:] = d.qpos[:6]
         n = self.n_substeps
+        acc = self.sensor_mean
+        acc[:] = 0.0
         for i in range(n):
             d.ctrl[:6] = self._q_prev + (i + 1) / n * (q_target - self._q_prev) + self._bias
             mujoco.mj_step(m, d)
+            acc += d.sensordata
+        acc /= n
         self._q_prev = q_target
         if (not np.all(np.isfinite(d.qpos)) or self._warnings() > self._warnings0
                 or np.any(np.abs(d.qpos[:6] - q_before) > self._max_travel)):

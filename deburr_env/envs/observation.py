@@ -34,8 +34,10 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "removed_step_cm2": slice(29, 30),       # burr removed this step
     "gouge_step_cm2": slice(30, 31),         # gouge this step
     "segment": slice(31, 36),                # one-hot: transit, approach, cut, exit, cross (SEGMENT_NAMES)
-    "offset": slice(36, 37),                 # the normal offset being applied (filtered action)
-    "height": slice(37, 38),                 # the height offset being applied (filtered action)
+    "force_n": slice(36, 39),                # flange F/T sensor: external force on the tool, sensor frame
+    "torque_nm": slice(39, 42),              # flange F/T sensor: external torque on the tool, sensor frame
+    "offset": slice(42, 43),                 # the normal offset being applied (filtered action)
+    "height": slice(43, 44),                 # the height offset being applied (filtered action)
 }
 
 
@@ -69,8 +71,8 @@ class StateObservation:
     def build(self, path: ToolPath, k: int, progress: float, T_world_tcp: NDArray[np.float64],
               curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
               e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,
-              cutting: bool = False, removed_step_mm2: float = 0.0, gouge_step_mm2: float = 0.0
-              ) -> NDArray[np.float32]:
+              cutting: bool = False, removed_step_mm2: float = 0.0, gouge_step_mm2: float = 0.0,
+              wrench: NDArray[np.float64] | None = None) -> NDArray[np.float32]:
         """The observation at path sample ``k`` (a copy; the buffer is reused).
 
         Args:
@@ -87,6 +89,7 @@ class StateObservation:
             cutting: Whether the blade cut this step.
             removed_step_mm2: Burr removed this step [mm²].
             gouge_step_mm2: Gouge this step [mm²].
+            wrench: The F/T sensor's reading, ``(6,)`` force [N] and torque [N·m], sensor frame.
         """
         o, s = self._o, self.structure
         o[:] = 0.0
@@ -110,6 +113,9 @@ class StateObservation:
         o[s["removed_step_cm2"]] = removed_step_mm2 * 0.01
         o[s["gouge_step_cm2"]] = gouge_step_mm2 * 0.01
         o[s["segment"].start + int(path.segment[k])] = 1.0
+        if wrench is not None:
+            o[s["force_n"]] = wrench[:3]
+            o[s["torque_nm"]] = wrench[3:]
         if "offset" in s:
             o[s["offset"]] = action[3]
         if "height" in s:

@@ -38,7 +38,7 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 
 ## Observation Space
 
-``Box(-inf, inf, (36,))`` (``(37,)`` with the offset, ``(38,)`` with the height too), float32, in this order (with
+``Box(-inf, inf, (42,))`` (``(43,)`` with the offset, ``(44,)`` with the height too), float32, in this order (with
 ``image_obs`` set, this vector is the ``"state"`` entry of a Dict beside the ``"image"``).
 ``env.unwrapped.observation_structure`` maps each block's name to its slice
 (:data:`~deburr_env.envs.observation.OBSERVATION_STRUCTURE`):
@@ -81,8 +81,20 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 | 33 | segment is cut | - | - |
 | 34 | segment is exit | - | - |
 | 35 | segment is cross (a cut across a burr, outward) | - | - |
-| 36 | applied normal offset (filtered action; with an offset only) | burr | - |
-| 37 | applied height offset (filtered action; ``"orientation+offset+height"`` only) | burr | - |
+| 36 | force on the tool, x (flange F/T sensor, weight removed) | flange | N |
+| 37 | force on the tool, y | flange | N |
+| 38 | force on the tool, z | flange | N |
+| 39 | torque on the tool, x (about the sensor's origin) | flange | N·m |
+| 40 | torque on the tool, y | flange | N·m |
+| 41 | torque on the tool, z | flange | N·m |
+| 42 | applied normal offset (filtered action; with an offset only) | burr | - |
+| 43 | applied height offset (filtered action; ``"orientation+offset+height"`` only) | burr | - |
+
+The F/T entries are what a 6-axis sensor between flange and tool reads, averaged over the
+control step, with the tool's weight removed (:mod:`~deburr_env.sim.force_torque`): the
+cutting force of the last step (about ``G_c t``, 1-2 N, in flash; ``nominal_factor`` times more
+per volume in the sole body: :mod:`~deburr_env.sim.cutting_force`), the tool's inertia and
+sensor noise (0.05 N, 0.003 N·m).
 
 ## Rewards
 
@@ -169,6 +181,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | check_paths | bool | True | check each planned path before it runs; re-plan or re-place the sole when it fails |
 | residual_filter_s | float | 0.25 | time constant of the filter between action and applied residual [s]; 0: none |
 | uncertainty | str or CellErrorConfig | ``"none"`` | cell errors per episode: ``"none"``, ``"typical"``, ``"severe"`` |
+| force_config | CuttingForceConfig or None | None | cutting force (``G_c``, ``κ``) and F/T sensor noise |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -229,7 +242,9 @@ from deburr_env.sim.cell_errors import (
     draw_cell_errors,
 )
 from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
+from deburr_env.sim.cutting_force import CuttingForceConfig, cutting_force_sole
 from deburr_env.sim.episode import draw_cell, show_cell
+from deburr_env.sim.force_torque import ForceTorqueSensor
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
 from deburr_env.sim.scene import Scene
 from deburr_env.sim.scoring import episode_scores
@@ -369,6 +384,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         check_paths: bool = True,
         residual_filter_s: float = 0.25,
         uncertainty: str | CellErrorConfig = "none",
+        force_config: CuttingForceConfig | None = None,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -404,6 +420,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         _instance("workpiece_config", workpiece_config, WorkpieceConfig)
         _instance("ik_config", ik_config, IKConfig)
         _instance("cutting_config", cutting_config, CuttingConfig)
+        _instance("force_config", force_config, CuttingForceConfig)
         self.perception_mode = perception
         #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
         self.uncertainty = cell_error_config(uncertainty)
@@ -426,6 +443,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.dt = self.planner_config.dt
         self.cutting_config = cutting_config or CuttingConfig()
         self.driver = ArmDriver(self.model, self.data, self.dt, ik_config, max_tracking_error_mm)
+        self.force_config = force_config or CuttingForceConfig()
+        #: The flange F/T sensor; it also puts the cutting force on the blade.
+        self.ft_sensor = ForceTorqueSensor(self.model, self.data, self.force_config)
+        self._wrench = np.zeros(6)
         #: Time constant of the first-order filter between the action and the applied residual [s].
         self.residual_filter_s = float(residual_filter_s)
         self._filter_gain = 1.0 - math.exp(-self.dt / residual_filter_s) if residual_filter_s > 0 else 1.0
@@ -499,6 +520,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._err_mm: list[float] = []
         self._err_deg: list[float] = []
         self.driver.reset()
+        self.ft_sensor.reset(np.random.default_rng([episode_seed, 0xF7]))
+        self._wrench[:] = 0.0
         self.path = path
         self.reset_seconds = perf_counter() - t0
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
@@ -651,6 +674,20 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             return _NO_CUT, segment
         return self.cutting.step(tip, heel), segment
 
+    def _apply_cutting_force(self, delta: CutDelta) -> float:
+        """Put this step's cutting force on the blade for the next control step; its magnitude [N].
+
+        The force comes from what the edge cut during the step just simulated, so the arm (and the
+        F/T sensor) feel it one control period later, as a real cut's resistance builds up.
+        """
+        F_sole = cutting_force_sole(delta.engagement, self.cutting_config.kerf_width_mm, self.force_config)
+        T = self._T_world_sole
+        if delta.engagement is None:
+            self.ft_sensor.apply(F_sole, T[:3, 3])  # zeros
+            return 0.0
+        self.ft_sensor.apply(T[:3, :3] @ F_sole, T[:3, :3] @ delta.engagement.point_sole_m + T[:3, 3])
+        return float(np.linalg.norm(F_sole))
+
     def step(self, action):
         if self.path is None:
             raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
@@ -663,7 +700,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         message = self.driver.step(target)
         if message:
             info["failure_message"] = message
+        self._wrench[:] = self.ft_sensor.read(self.driver.sensor_mean)
         delta, segment = self._cut(k)
+        force_n = self._apply_cutting_force(delta)
         self._removed_mm2 += delta.removed_mm2
         self._gouge_mm2 += delta.gouge_mm2
         T_now = self.driver.tcp_pose()
@@ -678,7 +717,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._k += 1
         info.update(terms)
         info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
-                     "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos))})
+                     "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos)),
+                     "cutting_force_n": force_n})
         failure = self.driver.failure
         terminated = self._k >= len(self.path) and not failure
         truncated = bool(failure) or (not terminated and self.max_steps is not None and self._k >= self.max_steps)
@@ -709,7 +749,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
-                                     delta.gouge_mm2)
+                                     delta.gouge_mm2, self._wrench)
 
     def episode_scores(self) -> dict:
         """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`), the POA and the failure."""

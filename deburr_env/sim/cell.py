@@ -75,6 +75,13 @@ def _add_robot(spec: mujoco.MjSpec, layout: CellLayout) -> None:
     spec.site("tool/blade_heel").name = "blade_heel"
     spec.body("tool/blade").name = "blade"
     spec.camera("d435i/wrist_cam").name = "wrist_cam"
+    # A 6-axis F/T sensor between flange and tool: what the tool (its weight, its inertia and the
+    # cutting force on the blade) exerts on the arm, in the flange frame.
+    spec.site("tool/ft_sensor").name = "ft_sensor"
+    spec.add_sensor(name="ft_force", type=mujoco.mjtSensor.mjSENS_FORCE, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname="ft_sensor")
+    spec.add_sensor(name="ft_torque", type=mujoco.mjtSensor.mjSENS_TORQUE, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname="ft_sensor")
 
 
 def _add_materials(spec: mujoco.MjSpec) -> None:

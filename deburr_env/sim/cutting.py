@@ -21,11 +21,18 @@ exact area of an interval in a column strip,
 ``A([a, b]) = w0 (b - a) + w1 (b^2 - a^2) / 2``, with the strip width
 ``w0 + w1 d`` at offset d (w1 is the curvature term).
 
+Deeper than D the sole is solid but not modelled column by column: a kerf swept there (its
+midpoint more than D inside the nearest column's foot) is gouge of area ``kerf width ×
+advance``, and cuts nothing else.
+
 Tolerance band b on both sides of the outline: nominal material removed at
 depth > b is gouge; burr material within b of the outline counts as removed
 whatever happens to it. So the *scored* burr is the burr beyond the band,
 removed = scored burr - burr left beyond the band, and an uncut sole scores
 0 removed.
+
+This file is long because the model is one state (the columns and their intervals) that
+every method updates in place; its inner loops live in ``cutting_kernels.py``.
 """
 
 from __future__ import annotations
@@ -41,7 +48,7 @@ from deburr_env.sim import cutting_kernels as kern
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CutDelta", "CuttingConfig", "CuttingModel", "CuttingScores"]
+__all__ = ["CutDelta", "CuttingConfig", "CuttingModel", "CuttingScores", "Engagement"]
 
 _EPS = 1e-9
 #: Fixed directions that close the kerf region around its ends (rounded caps).
@@ -91,6 +98,27 @@ class CuttingConfig:
 
 
 @dataclass(frozen=True)
+class Engagement:
+    """What the edge went through in one step, for the cutting force (:mod:`~deburr_env.sim.cutting_force`).
+
+    Attributes:
+        burr_mm3: Volume of burr (outside the nominal outline) the kerf cut [mm³]: kerf area × slab thickness.
+        nominal_mm3: Volume of nominal sole (inside the outline) the kerf cut [mm³].
+        advance_mm: How far the engaged part of the edge moved [mm] (its midpoint, in the sole plane).
+        direction_sole: ``(3,)`` unit direction of that motion, sole frame (z = 0).
+        point_sole_m: ``(3,)`` midpoint of the engaged part of the edge, sole frame [m]: where the force acts.
+        slab_mm: Thickness of the slab the edge cut in [mm].
+    """
+
+    burr_mm3: float
+    nominal_mm3: float
+    advance_mm: float
+    direction_sole: NDArray[np.float64]
+    point_sole_m: NDArray[np.float64]
+    slab_mm: float
+
+
+@dataclass(frozen=True)
 class CutDelta:
     """What one step changed.
 
@@ -100,12 +128,14 @@ class CutDelta:
         cutting: Whether the edge cut material this step.
         severed_mm: Length of burr, along the outline, that the kerf reached this step for the first time [mm]:
             progress before the burr falls off.
+        engagement: What the kerf cut, where and moving which way (None when it cut nothing).
     """
 
     removed_mm2: float
     gouge_mm2: float
     cutting: bool
     severed_mm: float = 0.0
+    engagement: Engagement | None = None
 
 
 @dataclass(frozen=True)
@@ -205,6 +235,7 @@ class CuttingModel:
         self._nearest = np.empty(4, np.int64)
         self._hint = 0
         self._sweep = np.empty((4, 2))
+        self._before, self._after = np.zeros(2), np.zeros(2)
         self._widths = np.where(self.burr_of >= 0, self.width, 0.0)
         self._burr_full = self._area(np.zeros(n), self._widths)
         self._burr_total = self._area(np.full(n, cfg.band_mm), self._widths)
@@ -240,6 +271,7 @@ class CuttingModel:
         self._prev_edge: NDArray[np.float64] | None = None
         self._severed[:] = False
         self._removed = self._gouge = 0.0
+        self._body_gouge = 0.0
 
     def lift(self) -> None:
         """Forget the last blade pose: the next :meth:`step` starts a new stroke and sweeps nothing."""
@@ -256,7 +288,7 @@ class CuttingModel:
             scored_burr_mm2=burr,
             removed_mm2=burr - remaining,
             remaining_mm2=remaining,
-            gouge_mm2=float(self._nominal_deep_total.sum() - self._deep.sum()),
+            gouge_mm2=float(self._nominal_deep_total.sum() - self._deep.sum()) + self._body_gouge,
             per_burr_removed_mm2=self._per_burr_total - per_left,
             per_burr_mm2=self._per_burr_total.copy(),
         )
@@ -295,6 +327,8 @@ class CuttingModel:
         n_changed = 0
         slabs_here = self.slab_of[window]
         slabs = (slabs_here[0],) if (slabs_here == slabs_here[0]).all() else np.unique(slabs_here)
+        volume = np.zeros(2)  # burr, nominal [mm³]
+        advance, engaged, moving = 0.0, None, None
         for slab in slabs:
             z_lo, z_hi = self._slabs[slab]
             seg0, seg1 = self._clip(prev, z_lo, z_hi), self._clip(edge, z_lo, z_hi)
@@ -304,14 +338,35 @@ class CuttingModel:
             dist = math.hypot(motion[0], motion[1])
             if dist < 1e-9 or motion @ cut_dir < cos_tol * dist:
                 continue
+            moving = (motion / dist, seg1, z_lo, z_hi, dist)
             self._sweep[:2], self._sweep[2:] = seg0, seg1
             n_planes = kern.kerf_half_planes(self._sweep, self.config.kerf_width_mm / 2, _CAP_DIRECTIONS,
                                              self._normals, self._offsets)
             cols = window if len(slabs) == 1 else window[slabs_here == slab]
-            n_changed += kern.subtract_kerf(self._lo, self._hi, cols, self.P, self.N, self._normals,
-                                            self._offsets, n_planes, self._changed[n_changed:])
-        if n_changed == 0:
-            return CutDelta(0.0, 0.0, False)
+            kern.material_area(self._lo, self._hi, cols, self._w0, self._w1, self._before)
+            cut = kern.subtract_kerf(self._lo, self._hi, cols, self.P, self.N, self._normals,
+                                     self._offsets, n_planes, self._changed[n_changed:])
+            if cut:
+                kern.material_area(self._lo, self._hi, cols, self._w0, self._w1, self._after)
+                volume += (self._before - self._after) * (z_hi - z_lo)
+                if dist > advance:
+                    advance, engaged = dist, (motion / dist, seg1, z_lo, z_hi)
+            n_changed += cut
+        body = self._body_area(moving)
+        if body > 0.0:
+            self._body_gouge += body
+            direction, seg, z_lo, z_hi, dist = moving
+            volume[1] += body * (z_hi - z_lo)
+            if engaged is None:
+                advance, engaged = dist, (direction, seg, z_lo, z_hi)
+        if engaged is None:
+            return CutDelta(0.0, 0.0, n_changed > 0)
+        direction, seg, z_lo, z_hi = engaged
+        engagement = Engagement(float(volume[0]), float(volume[1]), advance,
+                                np.array([direction[0], direction[1], 0.0]),
+                                np.array([*(0.5 * (seg[0] + seg[1])), 0.5 * (z_lo + z_hi)]) * 1e-3, z_hi - z_lo)
+        if n_changed == 0:  # the kerf ran in the sole body only
+            return CutDelta(0.0, body, True, 0.0, engagement)
         cols = self._changed[:n_changed].copy()
         fresh = cols[(self.burr_of[cols] >= 0) & ~self._severed[cols]]
         self._severed[fresh] = True
@@ -323,8 +378,25 @@ class CuttingModel:
         before = (self._burr_out[cols].sum(), self._deep[cols].sum())
         self._update_scores(cols)
         removed = float(before[0] - self._burr_out[cols].sum())
-        gouge = float(before[1] - self._deep[cols].sum())
-        return CutDelta(removed, gouge, True, len(fresh) * self._ds)
+        gouge = float(before[1] - self._deep[cols].sum()) + body
+        return CutDelta(removed, gouge, True, len(fresh) * self._ds, engagement)
+
+    def _body_area(self, moving: tuple | None) -> float:
+        """Area [mm²] the kerf swept in the sole body beyond the modelled strip (deeper than ``depth_inside_mm``).
+
+        The strip holds no material there, but the sole does: the part of the kerf beyond the strip's
+        bottom, ``kerf_width × advance`` when all of it, is gouge and resists like sole.
+        """
+        if moving is None:
+            return 0.0
+        direction, seg, z_lo, z_hi, dist = moving
+        mid = 0.5 * (seg[0] + seg[1])
+        kern.nearest_columns(self.P, mid[None, :], self._nearest[:1], self._hint, 200, 4.0)
+        c = int(self._nearest[0])
+        depth = float((mid - self.P[c]) @ self.N[c])
+        w = self.config.kerf_width_mm
+        beyond = min(max(-self.config.depth_inside_mm - (depth - 0.5 * w), 0.0), w)
+        return beyond * dist
 
     @staticmethod
     def _clip(edge: NDArray[np.float64], z_lo: float, z_hi: float) -> NDArray[np.float64] | None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["column_scores", "drop_detached", "kerf_half_planes", "nearest_columns", "subtract_kerf"]
+__all__ = ["column_scores", "drop_detached", "kerf_half_planes", "material_area", "nearest_columns", "subtract_kerf"]
 
 INF = np.inf
 
@@ -246,3 +246,25 @@ def column_scores(lo: np.ndarray, hi: np.ndarray, cols: np.ndarray, w0: np.ndarr
                     else:
                         s_deep += area
         burr_out[c], burr_any[c], deep[c] = s_out, s_any, s_deep
+
+
+@njit(cache=True)
+def material_area(lo: np.ndarray, hi: np.ndarray, cols: np.ndarray, w0: np.ndarray, w1: np.ndarray,
+                  out: np.ndarray) -> None:
+    """Material left in the columns ``cols``, summed: ``out[0]`` outside the outline (d > 0, burr),
+    ``out[1]`` inside it (d < 0, nominal sole) [mm²]."""
+    K = lo.shape[1]
+    s_burr = s_nom = 0.0
+    for ci in range(cols.shape[0]):
+        c = cols[ci]
+        for k in range(K):
+            a0, b0 = lo[c, k], hi[c, k]
+            if not b0 > a0:
+                break
+            a, b = max(a0, 0.0), b0
+            if b > a:
+                s_burr += w0[c] * (b - a) + w1[c] * (b * b - a * a) / 2.0
+            a, b = a0, min(b0, 0.0)
+            if b > a:
+                s_nom += w0[c] * (b - a) + w1[c] * (b * b - a * a) / 2.0
+    out[0], out[1] = s_burr, s_nom

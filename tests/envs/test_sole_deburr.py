@@ -7,6 +7,7 @@ import re
 import deburr_env  # noqa: F401
 from deburr_env.envs.sole_deburr import SoleDeburrEnv
 from deburr_env.exceptions import ActionError, ConfigError
+from deburr_env.planning.toolpath import CUT
 from deburr_env.sim.scoring import path_errors_mm
 
 import gymnasium as gym
@@ -34,11 +35,11 @@ def test_docstring_tables_match_the_spaces():
     for mode, n_act in (("orientation", 3), ("orientation+offset", 4), ("orientation+offset+height", 5)):
         e = SoleDeburrEnv(action_mode=mode)
         assert e.action_space.shape == (n_act,)
-        assert e.observation_space.shape == (33 + n_act,)
-        assert max(s.stop for s in e.observation_structure.values()) == 33 + n_act
+        assert e.observation_space.shape == (39 + n_act,)
+        assert max(s.stop for s in e.observation_structure.values()) == 39 + n_act
         e.close()
     assert len(_table_rows("Action Space")) == 5  # the last rows only with the offsets
-    assert len(_table_rows("Observation Space")) == 38
+    assert len(_table_rows("Observation Space")) == 44
 
 
 def test_gymnasium_and_sb3_checkers():
@@ -159,15 +160,15 @@ def test_vector_envs_in_two_processes():
 
     venv = gym.vector.AsyncVectorEnv([make, make], context="forkserver")
     obs, _ = venv.reset(seed=[0, 1])
-    assert obs.shape == (2, 36)
+    assert obs.shape == (2, 42)
     obs, r, term, trunc, info = venv.step(np.zeros((2, 3), np.float32))
-    assert obs.shape == (2, 36) and np.all(np.isfinite(r))
+    assert obs.shape == (2, 42) and np.all(np.isfinite(r))
     venv.close()
     sb3 = SubprocVecEnv([make, make], start_method="forkserver")
     sb3.seed(0)
-    assert sb3.reset().shape == (2, 36)
+    assert sb3.reset().shape == (2, 42)
     obs, r, done, info = sb3.step(np.zeros((2, 3), np.float32))
-    assert obs.shape == (2, 36)
+    assert obs.shape == (2, 42)
     sb3.close()
 
 
@@ -191,7 +192,7 @@ def test_image_observation():
     check_env(e, skip_render_check=True)
     obs, _ = e.reset(seed=0)
     assert obs["image"].shape == (60, 80, 3) and obs["image"].dtype == np.uint8 and obs["image"].std() > 5
-    assert obs["state"].shape == (36,)
+    assert obs["state"].shape == (42,)
     # rendered at the agent's size: the same picture as a full frame shrunk, within a few grey levels
     import cv2
 
@@ -206,3 +207,26 @@ def test_image_observation():
         SoleDeburrEnv(image_obs="depth")
     with pytest.raises(ConfigError, match="image_size"):
         SoleDeburrEnv(image_obs="wrist_cam", image_size=(640, 640))
+
+
+def test_the_force_torque_entries_read_the_cutting_force_in_cuts_and_almost_nothing_in_the_air():
+    env = gym.make("SoleDeburr-v0")
+    obs, _ = env.reset(seed=3)
+    s = env.unwrapped.observation_structure
+    sensed, model, segment = [], [], []
+    while True:
+        obs, _, terminated, truncated, info = env.step(np.zeros(3))
+        sensed.append(float(np.linalg.norm(obs[s["force_n"]])))
+        model.append(info["cutting_force_n"])
+        segment.append(info["segment"])
+        if terminated or truncated:
+            break
+    env.close()
+    sensed, model, segment = np.array(sensed), np.array(model), np.array(segment)
+    in_cut = segment == CUT
+    # On the root the kerf is half in flash, half in sole: (1 + κ) / 2 · G_c t, t = 1-2 mm.
+    assert 1.5 < np.median(sensed[in_cut]) < 6.0
+    assert np.median(sensed[~in_cut]) < 0.3
+    # Each reading is the force the last step's cut put on the blade, plus the tool's inertia and noise.
+    lagged = in_cut[1:] & in_cut[:-1]
+    assert np.median(np.abs(sensed[1:][lagged] - model[:-1][lagged])) < 0.2

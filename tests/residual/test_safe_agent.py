@@ -53,9 +53,9 @@ def test_an_agent_round_trips_through_the_safe_format(models, algo, tmp_path):
     folder = save_agent(m[algo], tmp_path / algo, env_kwargs={"action_mode": "orientation"},
                         training={"steps": 0})
     manifest = json.loads((folder / MANIFEST_NAME).read_text())
-    assert manifest["algo"] == algo and manifest["observation_space"]["shape"] == [36]
+    assert manifest["algo"] == algo and manifest["observation_space"]["shape"] == [42]
     agent = load_agent(folder)
-    obs = np.random.default_rng(0).normal(size=(5, 36)).astype(np.float32)
+    obs = np.random.default_rng(0).normal(size=(5, 42)).astype(np.float32)
     for o in obs:
         expected, _ = m[algo].predict(o, deterministic=True)
         np.testing.assert_allclose(agent(o), expected, atol=1e-6)

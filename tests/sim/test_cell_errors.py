@@ -121,7 +121,7 @@ def test_the_cell_task_is_registered_passes_the_checkers_and_hides_the_errors():
     check_env(env.unwrapped, skip_render_check=True)
     sb3_check_env(env.unwrapped, warn=False)
     obs, info = env.reset(seed=0)
-    assert env.action_space.shape == (5,) and obs.shape == (38,)
+    assert env.action_space.shape == (5,) and obs.shape == (44,)
     assert env.unwrapped.uncertainty == UNCERTAINTY_LEVELS["typical"]
     assert not any("error" in k and k != "path_check" for k in info)
     env.close()

@@ -1,0 +1,55 @@
+"""``force-control``: holds the blade on the root by the cutting force, and wins back what the cell's errors lose."""
+
+from __future__ import annotations
+
+import deburr_env  # noqa: F401
+from deburr_env.benchmark.registry import make_planner
+from deburr_env.exceptions import ConfigError
+from deburr_env.residual.force_control import ForceControl, ForceControlConfig
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+
+def run(env, policy, seed):
+    obs, _ = env.reset(seed=seed)
+    if policy is not None:
+        policy.on_reset(env)
+    while True:
+        action = np.zeros(env.action_space.shape, np.float32) if policy is None else policy(obs)
+        assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            return info
+
+
+def test_under_typical_errors_it_beats_the_zero_residual_on_removal_and_gouge():
+    env = gym.make("SoleDeburrCell-v0")
+    zero = [run(env, None, s) for s in (1, 2, 3)]
+    force = [run(env, ForceControl(), s) for s in (1, 2, 3)]
+    env.close()
+    assert all(i["failure"] == "" for i in zero + force)
+    removed = [np.mean([i["removed_clamp_free_fraction"] for i in r]) for r in (zero, force)]
+    gouge = [np.mean([i["gouge_mm2"] for i in r]) for r in (zero, force)]
+    assert removed[1] > removed[0] + 0.05
+    assert gouge[1] < 0.5 * gouge[0]
+
+
+def test_it_needs_an_offset_and_a_reset():
+    with pytest.raises(ConfigError, match="on_reset"):
+        ForceControl()(np.zeros(44, np.float32))
+    env = gym.make("SoleDeburr-v0")  # rotation only
+    env.reset(seed=0)
+    with pytest.raises(ConfigError, match="offset"):
+        ForceControl().on_reset(env)
+    env.close()
+    with pytest.raises(ConfigError, match="target_force_n"):
+        ForceControlConfig(target_force_n=-1.0)
+
+
+def test_the_registry_entry_runs_on_the_cell_task_settings():
+    bench = make_planner("force-control")
+    assert isinstance(bench.policy, ForceControl)
+    assert bench.env_kwargs["action_mode"] == "orientation+offset+height"
+    assert make_planner("force-control:3.0").policy.config.target_force_n == 3.0
