@@ -1,6 +1,6 @@
 """Where SoleDeburr's files live (one place, so moving a folder is one edit).
 
-The assets (MJCF, meshes, trained weights with their manifests) are found
+The assets (MJCF, meshes, trained weights with their manifests) and the shipped agents are found
 from the package itself, never from the working directory:
 
 * installed from a wheel or with ``pip install .``, they sit inside the package,
@@ -8,13 +8,15 @@ from the package itself, never from the working directory:
   by ``pyproject.toml``);
 * in a checkout or an editable install, they are the repository's ``assets/``
   beside the package.
+
+The same holds for ``agents/`` (``deburr_env/agents`` once installed).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["A0509_XML", "ASSETS_DIR", "BLADE_XML", "D435I_XML", "PACKAGE_DIR", "WEIGHTS_DIR"]
+__all__ = ["A0509_XML", "AGENTS_DIR", "ASSETS_DIR", "BLADE_XML", "D435I_XML", "PACKAGE_DIR", "WEIGHTS_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -37,3 +39,15 @@ BLADE_XML = ASSETS_DIR / "deburr_blade" / "blade.xml"
 D435I_XML = ASSETS_DIR / "realsense_d435i" / "d435i.xml"
 #: The shipped trained weights and their manifests.
 WEIGHTS_DIR = ASSETS_DIR / "weights"
+
+
+def _agents_dir() -> Path:
+    for candidate in (PACKAGE_DIR / "agents", PACKAGE_DIR.parent / "agents"):
+        if (candidate / "hyperparams").is_dir():
+            return candidate
+    return PACKAGE_DIR.parent / "agents"  # none shipped: names resolve nowhere, paths still work
+
+
+#: The shipped residual agents (one folder each) and their hyperparameter files (``hyperparams/``):
+#: the repository's top-level ``agents/``, mapped into the package as ``deburr_env/agents``.
+AGENTS_DIR = _agents_dir()

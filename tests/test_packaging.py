@@ -25,7 +25,7 @@ def _tracked(prefix: str) -> list[str]:
 def test_pyproject_lists_every_package():
     listed = set(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {str(p.parent.relative_to(REPO)).replace(os.sep, ".") for p in (REPO / "deburr_env").rglob("__init__.py")}
-    assert listed == found | {"deburr_env.assets"}
+    assert listed == found | {"deburr_env.assets", "deburr_env.agents"}
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def wheel(tmp_path_factory) -> Path:
 def test_the_wheel_holds_every_module_asset_and_weight_file(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     modules = [f for f in _tracked("deburr_env") if f.endswith(".py") or f.endswith("py.typed")]
-    assets = _tracked("assets")
+    assets = _tracked("assets") + _tracked("agents")
     assert any(a.endswith(".safetensors") for a in assets) and any(a.endswith(".xml") for a in assets)
     missing = [f for f in modules if f not in names]
     missing += [a for a in assets if "deburr_env/" + a not in names]

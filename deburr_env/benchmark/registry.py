@@ -27,7 +27,7 @@ from deburr_env.planning.toolpath import ToolPath
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["PLANNERS", "BenchPlanner", "make_planner", "register_planner"]
+__all__ = ["PLANNERS", "BenchPlanner", "agent_folder", "make_planner", "register_planner"]
 
 #: A vertical tool: TCP x against the burr tangent (the sharp side leads), z down.
 R_VERTICAL = np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]])
@@ -141,12 +141,33 @@ def _none(arg: str | None = None) -> BenchPlanner:
     return BenchPlanner(_NoPlanner())
 
 
-@register_planner("residual", "pipeline plus a residual agent: residual:DIR loads an agent folder (safe format)")
+@register_planner("residual", "a residual agent in the safe format: residual:NAME (shipped, agents/NAME) or "
+                              "residual:PATH (a folder); planner, env arguments and normalisation from its manifest")
 def _residual(arg: str | None = None) -> BenchPlanner:
     if arg is None:
         return BenchPlanner(PipelinePlanner())  # zero residual
     from deburr_env.residual.safe_agent import load_agent
 
-    agent = load_agent(arg)  # refuses pickled zips: nothing in the files runs
-    env_kwargs = {k: v for k, v in agent.manifest.get("env_kwargs", {}).items() if k not in ("perception", "planner")}
-    return BenchPlanner(PipelinePlanner(), agent, env_kwargs)
+    agent = load_agent(agent_folder(arg))  # refuses pickled zips: nothing in the files runs
+    env_kwargs = {k: v for k, v in agent.manifest.get("env_kwargs", {}).items() if k not in ("planner", "uncertainty")}
+    if env_kwargs.get("image_obs") is not None:
+        raise ConfigError(f"agent {arg!r} observes images; the safe format stores state-observation agents only")
+    perception = env_kwargs.pop("perception", "oracle")  # the env's default
+    planner = OraclePlanner() if perception == "oracle" else PipelinePlanner()
+    return BenchPlanner(planner, agent, env_kwargs)
+
+
+def agent_folder(name_or_path: str):
+    """The folder of a shipped agent (``agents/NAME``) or of an agent at a path; ConfigError naming the shipped ones."""
+    from pathlib import Path
+
+    from deburr_env.paths import AGENTS_DIR
+
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    shipped = AGENTS_DIR / name_or_path
+    if (shipped / "agent.json").is_file():
+        return shipped
+    names = sorted(p.parent.name for p in AGENTS_DIR.glob("*/agent.json"))
+    raise ConfigError(f"no agent {name_or_path!r}: not a path, and the shipped agents ({AGENTS_DIR}) are {names}")

@@ -22,6 +22,7 @@ import sys
 import time
 from pathlib import Path
 
+from deburr_env.benchmark.compare import paired_differences, paired_table
 from deburr_env.benchmark.suites import SUITES, Episode, suite
 from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS, cell_error_config
 
@@ -275,6 +276,9 @@ def build_parser():
     parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
     parser.add_argument("--plugin", nargs="+", action="extend", default=None, metavar="MODULE",
                         help="modules to import that register more planners (found from the current directory too)")
+    parser.add_argument("--baseline", default=None, metavar="NAME[:ARG]",
+                        help="one of the --planner names: add each other planner's paired difference to it "
+                             "(same episodes), with its 95 %% CI")
     parser.add_argument("--worst", type=int, default=4, help="episodes in the gallery of the worst (0: none)")
     parser.add_argument("--list", action="store_true", help="list the registered planners and exit")
     parser.add_argument("--fresh", action="store_true",
@@ -303,16 +307,22 @@ def _bench(args) -> None:
     if args.worst < 0:
         raise ConfigError(f"--worst must be >= 0, got {args.worst}")
     planners = list(dict.fromkeys(args.planner or ["pipeline"]))
+    if args.baseline is not None and args.baseline not in planners:
+        raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
     _check_writable(args.out)  # before the first episode, not after the last
     if args.fresh:
         (args.out / ROWS_FILE).unlink(missing_ok=True)
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
                          uncertainty=args.uncertainty)
     summary = summarise(rows)
+    paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
     _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,
-                                                         "rows": rows, "summary": summary}, indent=1))
+                                                         "rows": rows, "summary": summary, "paired": paired},
+                                                        indent=1))
     board = leaderboard(summary, args.suite if args.uncertainty == "none" else
                         f"{args.suite}, uncertainty {args.uncertainty}")
+    if paired:
+        board += "\n" + paired_table(paired)
     _write_atomic(args.out / "results.md", board)
     _figures([r for r in rows if not str(r["failure"]).startswith("error")], args.out, args.worst, plugins)
     print(board)

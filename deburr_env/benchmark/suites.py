@@ -13,8 +13,9 @@ from deburr_env.exceptions import ConfigError
 
 __all__ = ["SUITES", "Episode", "suite"]
 
-#: Suite name -> (number of episodes, first seed). Seed ranges are disjoint.
-SUITES = {"smoke": (5, 700_000), "dev": (50, 710_000), "test": (200, 720_000)}
+#: Suite name -> (number of episodes, first seed). Seed ranges are disjoint. ``val`` is the held-out
+#: suite agents are evaluated on while they train (``deburr-train``), so ``test`` stays unseen.
+SUITES = {"smoke": (5, 700_000), "dev": (50, 710_000), "test": (200, 720_000), "val": (50, 730_000)}
 LEVELS = ("standard", "brighter", "darker")
 
 

@@ -98,7 +98,7 @@ sensor noise (0.05 N, 0.003 N·m).
 
 ## Rewards
 
-``reward = reward_removed + reward_progress + reward_gouge + reward_action``, each in
+``reward = reward_removed + reward_progress + reward_gouge + reward_action + reward_failure``, each in
 ``info`` (:meth:`SoleDeburrEnv._get_rew` returns the reward and its terms):
 
 - ``reward_removed = reward_scale * Δremoved_mm2``: scored burr area cut off this step. The
@@ -114,6 +114,9 @@ sensor noise (0.05 N, 0.003 N·m).
 - ``reward_action = -action_cost * |a_t - a_{t-1}|²`` while the blade is in a cut (segments
   ``cut`` and ``cross``), 0 elsewhere: a steady correction, what a cell's errors call for, is
   free; jitter during a cut, which shakes the kerf, is not.
+- ``reward_failure = -reward_scale * remaining_mm2`` on the step the arm fails (``info["failure"]``),
+  0 otherwise: the burr still on the sole is forfeit. Without it, ending the episode early by a
+  collision would spare an agent every gouge still to come, and failing would pay.
 
 ## Starting State
 
@@ -654,13 +657,15 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         return F @ rel
 
     def _get_rew(self, delta: CutDelta, a: NDArray[np.float64], a_prev: NDArray[np.float64],
-                 segment: int) -> tuple[float, dict[str, float]]:
+                 segment: int, failed: bool = False) -> tuple[float, dict[str, float]]:
         """The step's reward and its terms (see Rewards); the reward is their sum."""
         change = a - a_prev
+        remaining = max(self._scored_mm2 - self._removed_mm2, 0.0)
         terms = {"reward_removed": self.reward_scale * delta.removed_mm2,
                  "reward_progress": self.reward_scale * self.progress_weight * delta.severed_mm,
                  "reward_gouge": -self.reward_scale * self.gouge_weight * delta.gouge_mm2,
-                 "reward_action": -self.action_cost * float(change @ change) if segment in (CUT, CROSS) else 0.0}
+                 "reward_action": -self.action_cost * float(change @ change) if segment in (CUT, CROSS) else 0.0,
+                 "reward_failure": -self.reward_scale * remaining if failed else 0.0}
         return sum(terms.values()), terms
 
     def _cut(self, k: int) -> tuple[CutDelta, int]:
@@ -711,7 +716,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if segment == CUT:
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
-        reward, terms = self._get_rew(delta, a, self._action, segment)
+        reward, terms = self._get_rew(delta, a, self._action, segment, bool(self.driver.failure))
         self._action = a
         self._target = target
         self._k += 1

@@ -174,8 +174,11 @@ def save_agent(model, folder: str | Path, *, env_id: str = "SoleDeburr-v0", env_
                 "clip_obs": float(vec_normalize.clip_obs), "epsilon": float(vec_normalize.epsilon)}
     weights = folder / WEIGHTS_NAME
     save_model(model.policy, str(weights))
+    policy_kwargs = dict(model.policy_kwargs)
+    if getattr(model, "use_sde", False):
+        policy_kwargs["use_sde"] = True  # on-policy algorithms pass it to the policy, not in policy_kwargs
     manifest = {"format": AGENT_FORMAT, "format_version": FORMAT_VERSION, "algo": name,
-                "policy_kwargs": _kwargs_to_json(model.policy_kwargs),
+                "policy_kwargs": _kwargs_to_json(policy_kwargs),
                 "observation_space": _box_to_json(model.observation_space),
                 "action_space": _box_to_json(model.action_space), "env_id": env_id, "env_kwargs": env_kwargs or {},
                 "normalization": norm, "weights": WEIGHTS_NAME, "sha256": _sha256(weights),

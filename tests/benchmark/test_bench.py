@@ -145,3 +145,38 @@ def test_an_uncertainty_level_is_kept_in_the_rows_and_a_resume_at_another_is_ref
         run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path)  # "none" into typical's rows
     with pytest.raises(ConfigError, match="uncertainty"):
         run_benchmark(["none"], "smoke", progress=False, uncertainty="huge")
+
+
+def test_paired_differences_pair_seeds_and_leave_errors_out():
+    from deburr_env.benchmark.compare import paired_differences, paired_table
+
+    def row(planner, seed, removed, failure=""):
+        return {"planner": planner, "seed": seed, "failure": failure, "removed_burr_fraction": removed,
+                "removed_clamp_free_fraction": removed, "gouge_mm2": 1.0, "net_removed_mm2": 100 * removed}
+
+    rows = [row("a", s, 0.5 + 0.01 * s) for s in range(4)] + [row("b", s, 0.6 + 0.01 * s) for s in range(4)]
+    rows.append(row("b", 9, 1.0))  # no partner: left out
+    rows[1]["failure"] = "error: boom"  # a's seed 1 raised: its pair is left out
+    paired = paired_differences(rows, "a")
+    assert paired["b"]["episodes"] == 3
+    assert paired["b"]["removed_burr_fraction"]["mean"] == pytest.approx(0.1)
+    assert paired["b"]["removed_burr_fraction"]["ci95"] == pytest.approx(0.0, abs=1e-12)
+    assert "`b` | 3 | +10.0" in paired_table(paired)
+
+
+def test_the_cli_baseline_must_be_one_of_the_planners(tmp_path):
+    with pytest.raises(SystemExit):
+        main(["--planner", "none", "--baseline", "oracle", "--out", str(tmp_path)])
+    main(["--planner", "none", "oracle", "--baseline", "none", "--suite", "smoke", "--out", str(tmp_path),
+          "--worst", "0"])
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["paired"]["oracle"]["episodes"] == 5 and data["paired"]["oracle"]["net_removed_mm2"]["mean"] > 0
+    assert "Paired differences to `none`" in (tmp_path / "results.md").read_text()
+
+
+def test_a_residual_agent_is_found_by_name_or_path_and_a_wrong_name_lists_the_shipped_ones(tmp_path):
+    from deburr_env.benchmark.registry import agent_folder
+
+    assert agent_folder(str(tmp_path)) == tmp_path
+    with pytest.raises(ConfigError, match="shipped agents"):
+        make_planner("residual:no-such-agent")

@@ -52,6 +52,9 @@ def test_full_residuals_into_the_plate_end_as_a_collision_or_tracking_failure():
     term, trunc, info = _run(e, np.array([1.0, 1.0, 1.0], np.float32))
     assert trunc and info["failure"] in ("collision", "tracking")
     assert all(k in info for k in END_KEYS)
+    # The burr left is forfeit on the failing step: failing never pays more than carrying on.
+    left = info["burr_mm2"] - info["removed_burr_mm2"]
+    assert info["reward_failure"] == pytest.approx(-e.reward_scale * left, rel=1e-6) and left > 0
     e.close()
 
 
@@ -59,7 +62,7 @@ def test_a_time_limit_carries_the_scores():
     e = gym.make("SoleDeburr-v0", max_steps=50)
     e.reset(seed=0)
     term, trunc, info = _run(e, np.zeros(3, np.float32))
-    assert trunc and not term and info["failure"] == ""
+    assert trunc and not term and info["failure"] == "" and info["reward_failure"] == 0.0
     assert all(k in info for k in END_KEYS)
     e.close()
 

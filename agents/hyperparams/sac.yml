@@ -1,0 +1,35 @@
+# SAC hyperparameters in rl-baselines3-zoo's format, one entry per env id. Trains with
+#   deburr-train --algo sac --env SoleDeburrCell-v0 --conf agents/hyperparams/sac.yml --out runs/sac
+#   python -m rl_zoo3.train --algo sac --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/sac.yml
+# Why these values: agents/README.md.
+SoleDeburrCell-v0:
+  n_timesteps: !!float 2e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 3e-4
+  buffer_size: 200000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: 'auto'
+  use_sde: True
+  sde_sample_freq: 8
+  policy_kwargs: "dict(log_std_init=-3, net_arch=[256, 256])"
+
+SoleDeburr-v0:
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 3e-4
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.01
+  ent_coef: 'auto'
+  use_sde: True
+  sde_sample_freq: 8
+  policy_kwargs: "dict(log_std_init=-3, net_arch=[256, 256])"

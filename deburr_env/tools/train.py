@@ -1,0 +1,72 @@
+"""``deburr-train``: train a residual agent from an rl-zoo hyperparameter file, resumably, into the safe format.
+
+    deburr-train --algo sac --env SoleDeburrCell-v0 --conf agents/hyperparams/sac.yml --out runs/sac-typical
+
+Logs the training episodes (Monitor CSVs), evaluates the deterministic policy on held-out
+episodes of the ``val`` suite every ``--eval-every`` steps (``eval.csv``), checkpoints every
+``--checkpoint-every`` steps (run the same command again to carry on after a stop), and at
+the end writes ``OUT/agent`` (safetensors + manifest: command, seed, steps, wall time,
+machine, held-out scores, sha256) and ``OUT/learning_curves.png``. ``--ship agents/NAME``
+copies the agent and its curves there, where ``deburr-bench --planner residual:NAME`` finds it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import shutil
+import sys
+from pathlib import Path
+
+from deburr_env.cli import make_parser, run
+
+
+def _train(args: argparse.Namespace) -> None:
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.residual.safe_agent import load_agent
+    from deburr_env.training.hyperparams import load_hyperparams
+    from deburr_env.training.train import TrainSettings, train
+
+    for name in ("steps", "eval_every", "eval_episodes", "checkpoint_every"):
+        v = getattr(args, name)
+        if v is not None and v < (0 if name == "eval_every" else 1):
+            raise ConfigError(f"--{name.replace('_', '-')} must be positive, got {v}")
+    hp = load_hyperparams(args.conf, args.env, args.algo)
+    settings = TrainSettings(seed=args.seed, timesteps=args.steps, eval_every=args.eval_every,
+                             eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
+                             resume=not args.fresh, command=shlex.join(["deburr-train", *sys.argv[1:]]))
+    if args.fresh and args.out.exists():
+        shutil.rmtree(args.out)
+    folder = train(hp, args.out, settings)
+    agent = load_agent(folder)
+    held = agent.manifest["training"]["held_out"]
+    print(f"wrote {folder}: {agent.manifest['training']['timesteps']} steps, held-out removed "
+          f"{100 * held['removed_burr_fraction']:.1f} %, gouge {held['gouge_mm2']:.1f} mm², "
+          f"{int(held['failures'])} failures")
+    if args.ship is not None:
+        args.ship.mkdir(parents=True, exist_ok=True)
+        for f in folder.iterdir():
+            shutil.copy2(f, args.ship / f.name)
+        shutil.copy2(args.out / "learning_curves.png", args.ship / "learning_curves.png")
+        shutil.copy2(args.out / "eval.csv", args.ship / "eval.csv")
+        print(f"shipped to {args.ship}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = make_parser("deburr-train", __doc__)
+    parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3"), help="algorithm")
+    parser.add_argument("--env", default="SoleDeburrCell-v0", help="Gymnasium id (its entry in --conf)")
+    parser.add_argument("--conf", type=Path, required=True, help="rl-zoo hyperparameter YAML (agents/hyperparams)")
+    parser.add_argument("--out", type=Path, required=True, help="run folder (resumed when it holds a checkpoint)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the algorithm and the training envs")
+    parser.add_argument("--steps", type=int, default=None, help="steps to train (default: the file's n_timesteps)")
+    parser.add_argument("--eval-every", type=int, default=20_000, help="steps between held-out evaluations (0: end)")
+    parser.add_argument("--eval-episodes", type=int, default=10, help="val-suite episodes per evaluation")
+    parser.add_argument("--checkpoint-every", type=int, default=10_000, help="steps between checkpoints")
+    parser.add_argument("--fresh", action="store_true", help="delete --out and start over instead of resuming")
+    parser.add_argument("--ship", type=Path, default=None, help="copy the agent here at the end (agents/NAME)")
+    run(parser, _train, argv)
+
+
+if __name__ == "__main__":
+    main()

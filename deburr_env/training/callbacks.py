@@ -1,0 +1,140 @@
+"""Callbacks of ``deburr-train``: evaluation on held-out episodes, and checkpoints a stopped run resumes from.
+
+Checkpoints are Stable-Baselines3 zips and pickles (model, replay buffer, ``VecNormalize``):
+they are the run's own scratch files, read back only by the same run's ``--resume``; what
+ships is the safe agent format (:mod:`~deburr_env.residual.safe_agent`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from pathlib import Path
+
+from deburr_env.benchmark.suites import suite
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+__all__ = ["EVAL_FIELDS", "Checkpoint", "HeldOutEval", "evaluate_model"]
+
+#: Columns of ``eval.csv``.
+EVAL_FIELDS = ("timesteps", "wall_s", "return", "removed_burr_fraction", "removed_clamp_free_fraction", "gouge_mm2",
+               "tracking_error_mm", "failures", "episodes")
+
+
+def evaluate_model(model, env, episodes, vec_normalize=None) -> dict[str, float]:
+    """Mean scores of the deterministic policy of ``model`` on suite ``episodes`` of ``env`` (a single env)."""
+    rows = []
+    for ep in episodes:
+        obs, _ = env.reset(seed=ep.seed, options=ep.options)
+        total = 0.0
+        while True:
+            x = obs if vec_normalize is None else vec_normalize.normalize_obs(obs)
+            action, _ = model.predict(x, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            if terminated or truncated:
+                break
+        rows.append({"return": total, **{k: float(info[k]) for k in EVAL_FIELDS[3:7]},
+                     "failures": float(bool(info["failure"]))})
+    out = {k: float(np.mean([r[k] for r in rows])) for k in EVAL_FIELDS[2:7]}
+    out["failures"] = float(sum(r["failures"] for r in rows))
+    out["episodes"] = float(len(rows))
+    return out
+
+
+class HeldOutEval(BaseCallback):
+    """Every ``every`` steps, score the deterministic policy on the first ``n_episodes`` of a suite; log to CSV.
+
+    Args:
+        make_env: Builds the evaluation env (the training env's id and arguments).
+        every: Steps between evaluations.
+        n_episodes: Episodes of the suite per evaluation.
+        log_path: ``eval.csv`` (appended, so a resumed run continues it).
+        suite_name: Held-out suite (``val``: not the benchmark's ``test``).
+        clock: Wall time of the run before this process [s] (a resumed run).
+    """
+
+    def __init__(self, make_env, every: int, n_episodes: int, log_path: Path, suite_name: str = "val",
+                 clock: float = 0.0) -> None:
+        super().__init__()
+        self.make_env, self.every, self.log_path = make_env, int(every), Path(log_path)
+        self.episodes = suite(suite_name)[:n_episodes]
+        self._env = None
+        self._next = 0
+        self._clock0, self._t0 = clock, time.perf_counter()
+        self.last: dict[str, float] = {}
+
+    def _init_callback(self) -> None:
+        self._next = (self.model.num_timesteps // self.every + 1) * self.every  # a resumed run: from its steps
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.run()
+        return True
+
+    def run(self) -> dict[str, float]:
+        """Evaluate now and append the row."""
+        if self._env is None:
+            self._env = self.make_env()
+        scores = evaluate_model(self.model, self._env, self.episodes, self.model.get_vec_normalize_env())
+        row = {"timesteps": self.num_timesteps, "wall_s": self._clock0 + time.perf_counter() - self._t0, **scores}
+        new = not self.log_path.is_file()
+        with self.log_path.open("a", newline="") as f:
+            writer = csv.DictWriter(f, EVAL_FIELDS)
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
+        self.last = row
+        return row
+
+
+class Checkpoint(BaseCallback):
+    """Every ``every`` steps, save what ``--resume`` needs into ``folder`` (replacing the last checkpoint).
+
+    Args:
+        folder: Checkpoint folder: ``model.zip``, ``replay_buffer.pkl`` (off-policy), ``vecnormalize.pkl``,
+            ``progress.json`` (steps and wall time so far).
+        every: Steps between checkpoints.
+        clock: Wall time of the run before this process [s].
+    """
+
+    def __init__(self, folder: Path, every: int, clock: float = 0.0) -> None:
+        super().__init__()
+        self.folder, self.every = Path(folder), int(every)
+        self._clock0, self._t0 = clock, time.perf_counter()
+        self._next = 0
+
+    def _init_callback(self) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._next = (self.model.num_timesteps // self.every + 1) * self.every  # a resumed run: from its steps
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.save()
+        return True
+
+    def wall_s(self) -> float:
+        """Wall time of the whole run so far [s]."""
+        return self._clock0 + time.perf_counter() - self._t0
+
+    def save(self) -> None:
+        """Write the checkpoint; files are replaced whole, so a stop mid-save keeps the last one usable."""
+        def atomic(name: str, write) -> None:
+            tmp = self.folder / (name + ".tmp")
+            write(tmp)
+            os.replace(tmp, self.folder / name)
+
+        atomic("model.zip", lambda p: self.model.save(p))  # "model.zip.tmp" has a suffix: SB3 keeps the name
+        if hasattr(self.model, "replay_buffer") and self.model.replay_buffer is not None:
+            atomic("replay_buffer.pkl", lambda p: self.model.save_replay_buffer(p))
+        vec = self.model.get_vec_normalize_env()
+        if vec is not None:
+            atomic("vecnormalize.pkl", lambda p: vec.save(p))
+        atomic("progress.json", lambda p: p.write_text(json.dumps(
+            {"timesteps": int(self.num_timesteps), "wall_s": self.wall_s()})))

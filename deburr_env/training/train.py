@@ -1,0 +1,131 @@
+"""Train a residual agent from a hyperparameter entry; resume it after a stop; ship it in the safe format.
+
+A run folder holds ``monitor/`` (SB3 Monitor CSVs of the training episodes), ``eval.csv``
+(held-out evaluations), ``checkpoint/`` (what ``resume`` needs), ``learning_curves.png`` and,
+at the end, ``agent/``: the policy as safetensors with its manifest (command, seeds, steps,
+wall time, machine, held-out scores, sha256).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from deburr_env.exceptions import ConfigError
+from deburr_env.training.hyperparams import Hyperparams, build_algo_kwargs
+
+__all__ = ["TrainSettings", "effective_env_kwargs", "train"]
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """How one training run goes.
+
+    Attributes:
+        seed: Seed of the algorithm and of the training envs.
+        timesteps: Steps to train (None: the hyperparameters' ``n_timesteps``).
+        eval_every: Steps between held-out evaluations (0: only at the end).
+        eval_episodes: Episodes of the ``val`` suite per evaluation.
+        checkpoint_every: Steps between checkpoints.
+        resume: Carry on from the run folder's checkpoint when there is one.
+        command: The command line, for the manifest.
+    """
+
+    seed: int = 0
+    timesteps: int | None = None
+    eval_every: int = 20_000
+    eval_episodes: int = 10
+    checkpoint_every: int = 10_000
+    resume: bool = True
+    command: str = ""
+
+
+def effective_env_kwargs(env_id: str, extra: dict) -> dict:
+    """The env's arguments as it runs: the registered ones of ``env_id`` with ``extra`` on top."""
+    import deburr_env  # noqa: F401  (registers the ids)
+
+    import gymnasium as gym
+
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error as exc:
+        raise ConfigError(f"unknown env id {env_id!r}: {exc}") from None
+    return {**dict(spec.kwargs or {}), **extra}
+
+
+def _algo_class(name: str):
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
+
+
+def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainSettings()) -> Path:
+    """Train (or resume) ``hp`` in ``run_dir``; the shipped agent folder (``run_dir/agent``)."""
+    from deburr_env.residual.safe_agent import save_agent
+    from deburr_env.training.callbacks import Checkpoint, HeldOutEval
+    from deburr_env.training.curves import plot_learning_curves
+
+    import gymnasium as gym
+    import torch
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    run = Path(run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    ckpt = run / "checkpoint"
+    env_kwargs = effective_env_kwargs(hp.env_id, hp.env_kwargs)
+    total = int(settings.timesteps or hp.n_timesteps)
+    if total <= 0:
+        raise ConfigError(f"timesteps must be positive, got {total}")
+    # One thread: for 256-wide networks on a batch of 256 it is as fast as two, and it does not spin
+    # against the env (or a second run) for the other core (measured: 0.5 s an SAC update when
+    # two threads met a busy core, against a few ms).
+    torch.set_num_threads(1)
+    resuming = settings.resume and (ckpt / "model.zip").is_file()
+    progress = json.loads((ckpt / "progress.json").read_text()) if resuming else {"timesteps": 0, "wall_s": 0.0}
+
+    venv = make_vec_env(hp.env_id, n_envs=hp.n_envs, seed=settings.seed + progress["timesteps"],
+                        monitor_dir=str(run / "monitor"), env_kwargs=hp.env_kwargs,
+                        vec_env_cls=DummyVecEnv if hp.n_envs == 1 else SubprocVecEnv,
+                        monitor_kwargs={"override_existing": False})
+    algo = _algo_class(hp.algo)
+    if resuming:
+        if hp.normalize is not None:
+            venv = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), venv)
+        model = algo.load(ckpt / "model.zip", env=venv, device="cpu")
+        if (ckpt / "replay_buffer.pkl").is_file():
+            model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+    else:
+        if hp.normalize is not None:
+            venv = VecNormalize(venv, **{"norm_reward": False, **hp.normalize})
+        kwargs = build_algo_kwargs(hp, venv.action_space.shape[0])
+        model = algo(hp.policy, venv, seed=settings.seed, device="cpu", verbose=0, **kwargs)
+
+    def make_eval_env():
+        return gym.make(hp.env_id, **hp.env_kwargs)
+
+    evaluator = HeldOutEval(make_eval_env, settings.eval_every or 10**12, settings.eval_episodes, run / "eval.csv",
+                            clock=progress["wall_s"])
+    checkpoint = Checkpoint(ckpt, settings.checkpoint_every, clock=progress["wall_s"])
+    t0 = time.perf_counter()
+    remaining = total - model.num_timesteps
+    if remaining > 0:
+        model.learn(remaining, callback=[checkpoint, evaluator], reset_num_timesteps=False, progress_bar=False)
+        checkpoint.save()
+    final = evaluator.run() if not evaluator.last or evaluator.last["timesteps"] != model.num_timesteps \
+        else evaluator.last
+    vec = model.get_vec_normalize_env()
+    training = {"command": settings.command, "seed": settings.seed, "timesteps": int(model.num_timesteps),
+                "wall_s": round(checkpoint.wall_s(), 1), "this_process_s": round(time.perf_counter() - t0, 1),
+                "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or platform.system()}",
+                "torch_threads": torch.get_num_threads(), "hyperparams": hp.entry,
+                "held_out": {"suite": "val", "episodes": settings.eval_episodes, **final}}
+    agent = save_agent(model, run / "agent", env_id=hp.env_id, env_kwargs=env_kwargs, vec_normalize=vec,
+                       training=training)
+    plot_learning_curves(run, run / "learning_curves.png", f"{hp.algo.upper()} on {hp.env_id}")
+    venv.close()
+    return agent

@@ -1,0 +1,50 @@
+"""Training smoke runs of every shipped algorithm: a few hundred steps, resumed, saved, loaded, same actions."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import replace
+
+from deburr_env.paths import AGENTS_DIR
+from deburr_env.residual.safe_agent import load_agent
+from deburr_env.training.hyperparams import load_hyperparams
+from deburr_env.training.train import TrainSettings, train
+
+import numpy as np
+import pytest
+
+#: Few enough steps to run in seconds, with updates in them.
+SMOKE = {"sac": {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000},
+         "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1}}
+
+
+@pytest.mark.parametrize("algo", sorted(p.stem for p in (AGENTS_DIR / "hyperparams").glob("*.yml")))
+def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(algo, tmp_path):
+    import stable_baselines3 as sb3
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    hp = load_hyperparams(AGENTS_DIR / "hyperparams" / f"{algo}.yml", "SoleDeburrCell-v0", algo)
+    hp = replace(hp, algo_kwargs={**hp.algo_kwargs, **SMOKE.get(algo, {})}, env_kwargs={"max_steps": 40})
+    settings = TrainSettings(seed=1, timesteps=100, eval_every=0, eval_episodes=1, checkpoint_every=50)
+    train(hp, tmp_path, settings)
+    folder = train(hp, tmp_path, replace(settings, timesteps=150))  # resumes from the checkpoint at 100
+    progress = json.loads((tmp_path / "checkpoint" / "progress.json").read_text())
+    assert progress["timesteps"] >= 150
+    with (tmp_path / "eval.csv").open() as f:
+        evals = list(csv.DictReader(f))
+    assert [int(e["timesteps"]) for e in evals] == sorted(int(e["timesteps"]) for e in evals)
+    agent = load_agent(folder)
+    t = agent.manifest["training"]
+    assert t["timesteps"] >= 150 and t["wall_s"] > 0 and "cores" in t["machine"] and t["held_out"]["episodes"] == 1
+    assert agent.manifest["env_kwargs"]["uncertainty"] == "typical"  # the registered task's own arguments
+    assert (tmp_path / "learning_curves.png").stat().st_size > 0
+    model = getattr(sb3, algo.upper()).load(tmp_path / "checkpoint" / "model.zip", device="cpu")
+    with open(tmp_path / "checkpoint" / "vecnormalize.pkl", "rb") as f:
+        import pickle
+
+        vec: VecNormalize = pickle.load(f)  # noqa: S301  (this test's own checkpoint)
+    obs = np.random.default_rng(0).normal(size=(8, *agent.observation_space.shape)).astype(np.float32)
+    for o in obs:
+        expected, _ = model.predict(vec.normalize_obs(o), deterministic=True)
+        assert np.allclose(agent(o), expected, atol=1e-6)
