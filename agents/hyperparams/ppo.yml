@@ -3,20 +3,20 @@
 #   python -m rl_zoo3.train --algo ppo --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/ppo.yml
 # Why these values: agents/README.md.
 SoleDeburrCell-v0:
-  n_timesteps: !!float 5e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=False)"
   n_steps: 2048
   batch_size: 256
   gamma: 0.99
   gae_lambda: 0.95
-  n_epochs: 10
+  n_epochs: 5
   ent_coef: 0.0
-  learning_rate: !!float 3e-4
-  clip_range: 0.2
+  learning_rate: !!float 1e-4
+  clip_range: 0.1
   use_sde: True
   sde_sample_freq: 8
-  policy_kwargs: "dict(log_std_init=-2, ortho_init=False, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+  policy_kwargs: "dict(log_std_init=-3, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
 
 SoleDeburr-v0:
   n_timesteps: !!float 2e5
@@ -30,4 +30,4 @@ SoleDeburr-v0:
   learning_rate: !!float 3e-4
   use_sde: True
   sde_sample_freq: 8
-  policy_kwargs: "dict(log_std_init=-2, ortho_init=False, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+  policy_kwargs: "dict(log_std_init=-3, net_arch=dict(pi=[256, 256], vf=[256, 256]))"

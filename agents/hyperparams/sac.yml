@@ -3,19 +3,20 @@
 #   python -m rl_zoo3.train --algo sac --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/sac.yml
 # Why these values: agents/README.md.
 SoleDeburrCell-v0:
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=False)"
-  learning_rate: !!float 3e-4
-  buffer_size: 200000
+  learning_rate: !!float 1e-4
+  buffer_size: 100000
   batch_size: 256
-  learning_starts: 5000
+  learning_starts: 10000
   gamma: 0.99
   tau: 0.01
-  train_freq: 1
+  train_freq: 4
   gradient_steps: 1
   ent_coef: 'auto'
   use_sde: True
+  use_sde_at_warmup: True
   sde_sample_freq: 8
   policy_kwargs: "dict(log_std_init=-3, net_arch=[256, 256])"
 

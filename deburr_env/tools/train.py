@@ -34,7 +34,8 @@ def _train(args: argparse.Namespace) -> None:
     hp = load_hyperparams(args.conf, args.env, args.algo)
     settings = TrainSettings(seed=args.seed, timesteps=args.steps, eval_every=args.eval_every,
                              eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
-                             resume=not args.fresh, command=shlex.join(["deburr-train", *sys.argv[1:]]))
+                             resume=not args.fresh, command=shlex.join(["deburr-train", *sys.argv[1:]]),
+                             pretrain=args.pretrain, pretrain_episodes=args.pretrain_episodes)
     if args.fresh and args.out.exists():
         shutil.rmtree(args.out)
     folder = train(hp, args.out, settings)
@@ -63,6 +64,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--eval-every", type=int, default=20_000, help="steps between held-out evaluations (0: end)")
     parser.add_argument("--eval-episodes", type=int, default=10, help="val-suite episodes per evaluation")
     parser.add_argument("--checkpoint-every", type=int, default=10_000, help="steps between checkpoints")
+    parser.add_argument("--pretrain", default=None, metavar="POLICY",
+                        help="a registered planner with a policy (force-control) whose actions a fresh policy "
+                             "imitates before RL")
+    parser.add_argument("--pretrain-episodes", type=int, default=20, help="episodes of it to imitate")
     parser.add_argument("--fresh", action="store_true", help="delete --out and start over instead of resuming")
     parser.add_argument("--ship", type=Path, default=None, help="copy the agent here at the end (agents/NAME)")
     run(parser, _train, argv)

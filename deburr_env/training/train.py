@@ -18,7 +18,9 @@ from pathlib import Path
 from deburr_env.exceptions import ConfigError
 from deburr_env.training.hyperparams import Hyperparams, build_algo_kwargs
 
-__all__ = ["TrainSettings", "effective_env_kwargs", "train"]
+import numpy as np
+
+__all__ = ["TrainSettings", "effective_env_kwargs", "start_at_zero_residual", "train"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,8 @@ class TrainSettings:
         checkpoint_every: Steps between checkpoints.
         resume: Carry on from the run folder's checkpoint when there is one.
         command: The command line, for the manifest.
+        pretrain: A registered policy (``force-control``) the fresh policy imitates before RL, or None.
+        pretrain_episodes: Episodes of it recorded (seeds 20 000 000 on: no suite's).
     """
 
     seed: int = 0
@@ -42,6 +46,8 @@ class TrainSettings:
     checkpoint_every: int = 10_000
     resume: bool = True
     command: str = ""
+    pretrain: str | None = None
+    pretrain_episodes: int = 20
 
 
 def effective_env_kwargs(env_id: str, extra: dict) -> dict:
@@ -55,6 +61,52 @@ def effective_env_kwargs(env_id: str, extra: dict) -> dict:
     except gym.error.Error as exc:
         raise ConfigError(f"unknown env id {env_id!r}: {exc}") from None
     return {**dict(spec.kwargs or {}), **extra}
+
+
+def start_at_zero_residual(model) -> None:
+    """Zero the layer that outputs the action (mean), so that a fresh policy acts as the zero residual.
+
+    Residual RL starts from the base controller (Johannink et al. 2019, "Residual Reinforcement
+    Learning for Robot Control"): here, the planned path. SB3's default initialisation gives a
+    mean action of a few tenths of the bound, which is millimetres of offset and a blade lifted
+    off the slab; the exploration noise (``log_std_init``) is left as configured. rl_zoo3 does
+    not do this; its agents start from SB3's initialisation.
+    """
+    import torch
+
+    policy = model.policy
+    layer = getattr(policy, "action_net", None)  # PPO
+    if layer is None and hasattr(policy, "actor"):
+        layer = policy.actor.mu  # SAC, TD3
+    with torch.no_grad():
+        for p in layer.parameters():
+            p.zero_()
+    if getattr(policy, "actor_target", None) is not None:  # TD3
+        policy.actor_target.load_state_dict(policy.actor.state_dict())
+
+
+def _pretrain(model, hp: Hyperparams, venv, settings: TrainSettings) -> dict:
+    """Record the baseline's episodes, fit the normaliser on them, clone its actions; a summary for the manifest."""
+    import gymnasium as gym
+
+    from deburr_env.benchmark.registry import make_planner
+    from deburr_env.training.pretrain import behaviour_clone, record_demonstrations
+
+    teacher = make_planner(settings.pretrain).policy
+    if teacher is None:
+        raise ConfigError(f"--pretrain {settings.pretrain!r} is a planner with no policy: nothing to imitate")
+    env = gym.make(hp.env_id, **hp.env_kwargs)
+    t0 = time.perf_counter()
+    seeds = 20_000_000 + 1000 * settings.seed + np.arange(settings.pretrain_episodes)
+    obs, actions = record_demonstrations(env, teacher, seeds)
+    env.close()
+    vec = model.get_vec_normalize_env()
+    if vec is not None:
+        vec.obs_rms.mean, vec.obs_rms.var, vec.obs_rms.count = obs.mean(0), obs.var(0), float(len(obs))
+        obs = vec.normalize_obs(obs)
+    loss = behaviour_clone(model, obs, actions, seed=settings.seed)
+    return {"policy": settings.pretrain, "episodes": settings.pretrain_episodes, "samples": len(obs),
+            "mse": round(loss, 5), "seconds": round(time.perf_counter() - t0, 1)}
 
 
 def _algo_class(name: str):
@@ -104,6 +156,11 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
             venv = VecNormalize(venv, **{"norm_reward": False, **hp.normalize})
         kwargs = build_algo_kwargs(hp, venv.action_space.shape[0])
         model = algo(hp.policy, venv, seed=settings.seed, device="cpu", verbose=0, **kwargs)
+        start_at_zero_residual(model)
+        if settings.pretrain:
+            summary = _pretrain(model, hp, venv, settings)
+            (run / "pretrain.json").write_text(json.dumps(summary))
+            progress["wall_s"] += summary["seconds"]
 
     def make_eval_env():
         return gym.make(hp.env_id, **hp.env_kwargs)
@@ -112,6 +169,9 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
                             clock=progress["wall_s"])
     checkpoint = Checkpoint(ckpt, settings.checkpoint_every, clock=progress["wall_s"])
     t0 = time.perf_counter()
+    if not resuming:
+        evaluator.init_callback(model)
+        evaluator.run()  # where RL starts from: the zero residual, or the imitated baseline
     remaining = total - model.num_timesteps
     if remaining > 0:
         model.learn(remaining, callback=[checkpoint, evaluator], reset_num_timesteps=False, progress_bar=False)
@@ -119,7 +179,9 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
     final = evaluator.run() if not evaluator.last or evaluator.last["timesteps"] != model.num_timesteps \
         else evaluator.last
     vec = model.get_vec_normalize_env()
+    pretrain = json.loads((run / "pretrain.json").read_text()) if (run / "pretrain.json").is_file() else None
     training = {"command": settings.command, "seed": settings.seed, "timesteps": int(model.num_timesteps),
+                "pretrain": pretrain,
                 "wall_s": round(checkpoint.wall_s(), 1), "this_process_s": round(time.perf_counter() - t0, 1),
                 "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or platform.system()}",
                 "torch_threads": torch.get_num_threads(), "hyperparams": hp.entry,

@@ -48,3 +48,42 @@ def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(
     for o in obs:
         expected, _ = model.predict(vec.normalize_obs(o), deterministic=True)
         assert np.allclose(agent(o), expected, atol=1e-6)
+
+
+@pytest.mark.parametrize("algo", ["sac", "ppo", "td3"])
+def test_a_fresh_policy_acts_as_the_zero_residual(algo):
+    import gymnasium as gym
+    import stable_baselines3 as sb3
+
+    from deburr_env.training.train import start_at_zero_residual
+
+    env = gym.make("SoleDeburrCell-v0", max_steps=5)
+    model = getattr(sb3, algo.upper())("MlpPolicy", env, device="cpu", **({"use_sde": True} if algo != "td3" else {}))
+    obs, _ = env.reset(seed=0)
+    assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 1e-3  # SB3's own start is not zero
+    start_at_zero_residual(model)
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], np.zeros(5, np.float32))
+    env.close()
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_a_pretrained_policy_imitates_the_teacher(algo, tmp_path):
+    import gymnasium as gym
+    import stable_baselines3 as sb3
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from deburr_env.benchmark.registry import make_planner
+    from deburr_env.training.pretrain import behaviour_clone, record_demonstrations
+
+    env = gym.make("SoleDeburrCell-v0", max_steps=150)
+    obs, actions = record_demonstrations(env, make_planner("force-control").policy, [3])
+    assert obs.shape == (150, 44) and actions.shape == (150, 5)
+    vec = VecNormalize(DummyVecEnv([lambda: gym.make("SoleDeburrCell-v0", max_steps=5)]), norm_reward=False)
+    vec.obs_rms.mean, vec.obs_rms.var = obs.mean(0), obs.var(0)
+    model = getattr(sb3, algo.upper())("MlpPolicy", vec, device="cpu", seed=0)
+    x = vec.normalize_obs(obs)
+    before = np.mean((model.predict(x, deterministic=True)[0] - np.clip(actions, -1, 1)) ** 2)
+    loss = behaviour_clone(model, x, actions, epochs=200, batch_size=64)
+    after = np.mean((model.predict(x, deterministic=True)[0] - np.clip(actions, -1, 1)) ** 2)
+    assert after < 0.25 * before and loss < 0.25 * before
+    env.close()
