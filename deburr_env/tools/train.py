@@ -27,15 +27,16 @@ def _train(args: argparse.Namespace) -> None:
     from deburr_env.training.hyperparams import load_hyperparams
     from deburr_env.training.train import TrainSettings, train
 
-    for name in ("steps", "eval_every", "eval_episodes", "checkpoint_every"):
+    for name in ("steps", "eval_every", "eval_episodes", "checkpoint_every", "pretrain_episodes", "critic_warmup"):
         v = getattr(args, name)
-        if v is not None and v < (0 if name == "eval_every" else 1):
+        if v is not None and v < (0 if name in ("eval_every", "critic_warmup") else 1):
             raise ConfigError(f"--{name.replace('_', '-')} must be positive, got {v}")
     hp = load_hyperparams(args.conf, args.env, args.algo)
     settings = TrainSettings(seed=args.seed, timesteps=args.steps, eval_every=args.eval_every,
                              eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
                              resume=not args.fresh, command=shlex.join(["deburr-train", *sys.argv[1:]]),
-                             pretrain=args.pretrain, pretrain_episodes=args.pretrain_episodes)
+                             pretrain=args.pretrain, pretrain_episodes=args.pretrain_episodes,
+                             critic_warmup=args.critic_warmup)
     if args.fresh and args.out.exists():
         shutil.rmtree(args.out)
     folder = train(hp, args.out, settings)
@@ -68,6 +69,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="a registered planner with a policy (force-control) whose actions a fresh policy "
                              "imitates before RL")
     parser.add_argument("--pretrain-episodes", type=int, default=20, help="episodes of it to imitate")
+    parser.add_argument("--critic-warmup", type=int, default=0,
+                        help="steps at the start during which only the critic learns (after --pretrain)")
     parser.add_argument("--fresh", action="store_true", help="delete --out and start over instead of resuming")
     parser.add_argument("--ship", type=Path, default=None, help="copy the agent here at the end (agents/NAME)")
     run(parser, _train, argv)

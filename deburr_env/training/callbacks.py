@@ -18,7 +18,7 @@ from deburr_env.benchmark.suites import suite
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-__all__ = ["EVAL_FIELDS", "Checkpoint", "HeldOutEval", "evaluate_model"]
+__all__ = ["EVAL_FIELDS", "Checkpoint", "CriticWarmUp", "HeldOutEval", "actor_parameters", "evaluate_model"]
 
 #: Columns of ``eval.csv``.
 EVAL_FIELDS = ("timesteps", "wall_s", "return", "removed_burr_fraction", "removed_clamp_free_fraction", "gouge_mm2",
@@ -138,3 +138,46 @@ class Checkpoint(BaseCallback):
             atomic("vecnormalize.pkl", lambda p: vec.save(p))
         atomic("progress.json", lambda p: p.write_text(json.dumps(
             {"timesteps": int(self.num_timesteps), "wall_s": self.wall_s()})))
+
+
+def actor_parameters(model) -> list:
+    """The parameters that shape the actions: the actor of SAC / TD3, PPO's policy branch and ``log_std``."""
+    policy = model.policy
+    if hasattr(policy, "actor"):
+        return list(policy.actor.parameters())
+    return [p for n, p in policy.named_parameters() if not n.startswith(("value_net", "mlp_extractor.value"))]
+
+
+class CriticWarmUp(BaseCallback):
+    """Hold the policy still for the first ``steps`` steps, while the critic learns its values.
+
+    A policy cloned from a baseline (``--pretrain``) starts next to a critic that knows
+    nothing; the first policy updates then follow noise and undo the cloning (measured: PPO
+    from 68 % to 5 % held-out removal in 100 000 steps, SAC from 76 % to 0 in 25 000). With the
+    actor's parameters frozen (no gradient reaches them), only the critic trains until ``steps``.
+    """
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = int(steps)
+        self._frozen: list = []
+
+    def _on_training_start(self) -> None:
+        if self.model.num_timesteps < self.steps:
+            self._frozen = [p for p in actor_parameters(self.model) if p.requires_grad]
+            for p in self._frozen:
+                p.requires_grad_(False)
+
+    def _on_step(self) -> bool:
+        if self._frozen and self.num_timesteps >= self.steps:
+            self.release()
+        return True
+
+    def release(self) -> None:
+        """Let the policy train again."""
+        for p in self._frozen:
+            p.requires_grad_(True)
+        self._frozen = []
+
+    def _on_training_end(self) -> None:
+        self.release()

@@ -72,7 +72,7 @@ def behaviour_clone(model, obs: NDArray[np.float32], actions: NDArray[np.float32
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
-            total, n = total + float(loss) * len(idx), n + len(idx)
+            total, n = total + float(loss.detach()) * len(idx), n + len(idx)
         loss_value = total / n
     policy.set_training_mode(False)
     if getattr(policy, "actor_target", None) is not None:

@@ -37,6 +37,7 @@ class TrainSettings:
         command: The command line, for the manifest.
         pretrain: A registered policy (``force-control``) the fresh policy imitates before RL, or None.
         pretrain_episodes: Episodes of it recorded (seeds 20 000 000 on: no suite's).
+        critic_warmup: Steps at the start during which only the critic learns (the policy is held).
     """
 
     seed: int = 0
@@ -48,6 +49,7 @@ class TrainSettings:
     command: str = ""
     pretrain: str | None = None
     pretrain_episodes: int = 20
+    critic_warmup: int = 0
 
 
 def effective_env_kwargs(env_id: str, extra: dict) -> dict:
@@ -87,10 +89,10 @@ def start_at_zero_residual(model) -> None:
 
 def _pretrain(model, hp: Hyperparams, venv, settings: TrainSettings) -> dict:
     """Record the baseline's episodes, fit the normaliser on them, clone its actions; a summary for the manifest."""
-    import gymnasium as gym
-
     from deburr_env.benchmark.registry import make_planner
     from deburr_env.training.pretrain import behaviour_clone, record_demonstrations
+
+    import gymnasium as gym
 
     teacher = make_planner(settings.pretrain).policy
     if teacher is None:
@@ -118,7 +120,7 @@ def _algo_class(name: str):
 def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainSettings()) -> Path:
     """Train (or resume) ``hp`` in ``run_dir``; the shipped agent folder (``run_dir/agent``)."""
     from deburr_env.residual.safe_agent import save_agent
-    from deburr_env.training.callbacks import Checkpoint, HeldOutEval
+    from deburr_env.training.callbacks import Checkpoint, CriticWarmUp, HeldOutEval
     from deburr_env.training.curves import plot_learning_curves
 
     import gymnasium as gym
@@ -174,14 +176,15 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
         evaluator.run()  # where RL starts from: the zero residual, or the imitated baseline
     remaining = total - model.num_timesteps
     if remaining > 0:
-        model.learn(remaining, callback=[checkpoint, evaluator], reset_num_timesteps=False, progress_bar=False)
+        callbacks = [checkpoint, evaluator, CriticWarmUp(settings.critic_warmup)]
+        model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=False)
         checkpoint.save()
     final = evaluator.run() if not evaluator.last or evaluator.last["timesteps"] != model.num_timesteps \
         else evaluator.last
     vec = model.get_vec_normalize_env()
     pretrain = json.loads((run / "pretrain.json").read_text()) if (run / "pretrain.json").is_file() else None
     training = {"command": settings.command, "seed": settings.seed, "timesteps": int(model.num_timesteps),
-                "pretrain": pretrain,
+                "pretrain": pretrain, "critic_warmup": settings.critic_warmup,
                 "wall_s": round(checkpoint.wall_s(), 1), "this_process_s": round(time.perf_counter() - t0, 1),
                 "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or platform.system()}",
                 "torch_threads": torch.get_num_threads(), "hyperparams": hp.entry,

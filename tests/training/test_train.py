@@ -52,10 +52,10 @@ def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(
 
 @pytest.mark.parametrize("algo", ["sac", "ppo", "td3"])
 def test_a_fresh_policy_acts_as_the_zero_residual(algo):
+    from deburr_env.training.train import start_at_zero_residual
+
     import gymnasium as gym
     import stable_baselines3 as sb3
-
-    from deburr_env.training.train import start_at_zero_residual
 
     env = gym.make("SoleDeburrCell-v0", max_steps=5)
     model = getattr(sb3, algo.upper())("MlpPolicy", env, device="cpu", **({"use_sde": True} if algo != "td3" else {}))
@@ -68,12 +68,12 @@ def test_a_fresh_policy_acts_as_the_zero_residual(algo):
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_a_pretrained_policy_imitates_the_teacher(algo, tmp_path):
+    from deburr_env.benchmark.registry import make_planner
+    from deburr_env.training.pretrain import behaviour_clone, record_demonstrations
+
     import gymnasium as gym
     import stable_baselines3 as sb3
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-    from deburr_env.benchmark.registry import make_planner
-    from deburr_env.training.pretrain import behaviour_clone, record_demonstrations
 
     env = gym.make("SoleDeburrCell-v0", max_steps=150)
     obs, actions = record_demonstrations(env, make_planner("force-control").policy, [3])
