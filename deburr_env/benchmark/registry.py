@@ -164,7 +164,7 @@ def agent_folder(name_or_path: str):
     from deburr_env.paths import AGENTS_DIR
 
     path = Path(name_or_path)
-    if path.exists():
+    if path.exists() or len(path.parts) > 1 or path.suffix:  # a path: load_agent says what is wrong with it
         return path
     shipped = AGENTS_DIR / name_or_path
     if (shipped / "agent.json").is_file():

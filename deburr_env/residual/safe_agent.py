@@ -248,8 +248,14 @@ def load_agent(path: str | Path) -> SafeAgent:
 
 
 def convert_sb3_zip(zip_path: str | Path, folder: str | Path, *, allow_pickle: bool = False,
-                    vec_normalize_path: str | Path | None = None, env_kwargs: dict | None = None) -> Path:
-    """Load a Stable-Baselines3 zip (unpickling: ``allow_pickle`` must be True) and write it in the safe format."""
+                    vec_normalize_path: str | Path | None = None, env_kwargs: dict | None = None,
+                    env_id: str = "SoleDeburr-v0") -> Path:
+    """Load a Stable-Baselines3 zip (unpickling: ``allow_pickle`` must be True) and write it in the safe format.
+
+    ``env_id`` and ``env_kwargs`` say what it was trained on (an rl_zoo3 run's ``--env`` and
+    ``env_kwargs``); the registered arguments of ``env_id`` are added, so that the benchmark
+    rebuilds the same task.
+    """
     if not allow_pickle:
         raise ConfigError(f"converting {zip_path} unpickles it, which runs any code it holds; pass allow_pickle=True "
                           "(--allow-pickle) only for a file you trust")
@@ -277,5 +283,11 @@ def convert_sb3_zip(zip_path: str | Path, folder: str | Path, *, allow_pickle: b
             vec = pickle.load(f)  # noqa: S301  (the user opted in with allow_pickle)
         if not isinstance(vec, VecNormalize):
             raise ConfigError(f"{vec_normalize_path} holds no VecNormalize")
-    return save_agent(model, folder, env_kwargs=env_kwargs, vec_normalize=vec,
-                      training={"converted_from": str(zip_path)})
+    import gymnasium as gym
+
+    try:
+        registered = dict(gym.spec(env_id).kwargs or {})
+    except gym.error.Error as exc:
+        raise ConfigError(f"unknown env id {env_id!r}: {exc}") from None
+    return save_agent(model, folder, env_id=env_id, env_kwargs={**registered, **(env_kwargs or {})},
+                      vec_normalize=vec, training={"converted_from": str(zip_path)})
