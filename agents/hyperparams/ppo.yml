@@ -8,8 +8,8 @@ SoleDeburrCell-v0:
   normalize: "dict(norm_obs=True, norm_reward=False)"
   n_steps: 2048
   batch_size: 256
-  gamma: 0.99
-  gae_lambda: 0.95
+  gamma: 0.999
+  gae_lambda: 0.98
   n_epochs: 5
   ent_coef: 0.0
   learning_rate: !!float 1e-4

@@ -10,7 +10,7 @@ SoleDeburrCell-v0:
   buffer_size: 100000
   batch_size: 256
   learning_starts: 10000
-  gamma: 0.99
+  gamma: 0.999
   tau: 0.01
   train_freq: 4
   gradient_steps: 1

@@ -18,9 +18,8 @@ from deburr_env.cli import make_parser, run
 
 
 def _convert(args: argparse.Namespace) -> None:
-    from deburr_env.residual.safe_agent import convert_sb3_zip, load_agent
-
     import deburr_env  # noqa: F401  (registers the env ids)
+    from deburr_env.residual.safe_agent import convert_sb3_zip, load_agent
 
     out = convert_sb3_zip(args.zip, args.out, allow_pickle=args.allow_pickle, vec_normalize_path=args.vec_normalize,
                           env_id=args.env)

@@ -6,8 +6,9 @@ Logs the training episodes (Monitor CSVs), evaluates the deterministic policy on
 episodes of the ``val`` suite every ``--eval-every`` steps (``eval.csv``), checkpoints every
 ``--checkpoint-every`` steps (run the same command again to carry on after a stop), and at
 the end writes ``OUT/agent`` (safetensors + manifest: command, seed, steps, wall time,
-machine, held-out scores, sha256) and ``OUT/learning_curves.png``. ``--ship agents/NAME``
-copies the agent and its curves there, where ``deburr-bench --planner residual:NAME`` finds it.
+machine, held-out scores, sha256), ``OUT/best`` (the policy with the best held-out return)
+and ``OUT/learning_curves.png``. ``--ship agents/NAME`` copies the best policy and the curves
+there, where ``deburr-bench --planner residual:NAME`` finds it.
 """
 
 from __future__ import annotations
@@ -46,8 +47,12 @@ def _train(args: argparse.Namespace) -> None:
           f"{100 * held['removed_burr_fraction']:.1f} %, gouge {held['gouge_mm2']:.1f} mm², "
           f"{int(held['failures'])} failures")
     if args.ship is not None:
+        chosen = folder if args.ship_last or not (args.out / "best").is_dir() else args.out / "best"
+        held = load_agent(chosen).manifest["training"]
+        print(f"shipping {chosen.name}: the policy at {held['timesteps']} steps, held-out return "
+              f"{held['held_out']['return']:.2f}")
         args.ship.mkdir(parents=True, exist_ok=True)
-        for f in folder.iterdir():
+        for f in chosen.iterdir():
             shutil.copy2(f, args.ship / f.name)
         shutil.copy2(args.out / "learning_curves.png", args.ship / "learning_curves.png")
         shutil.copy2(args.out / "eval.csv", args.ship / "eval.csv")
@@ -72,7 +77,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--critic-warmup", type=int, default=0,
                         help="steps at the start during which only the critic learns (after --pretrain)")
     parser.add_argument("--fresh", action="store_true", help="delete --out and start over instead of resuming")
-    parser.add_argument("--ship", type=Path, default=None, help="copy the agent here at the end (agents/NAME)")
+    parser.add_argument("--ship", type=Path, default=None,
+                        help="copy the policy with the best held-out return here at the end (agents/NAME)")
+    parser.add_argument("--ship-last", action="store_true", help="ship the last policy instead of the best")
     run(parser, _train, argv)
 
 

@@ -56,12 +56,16 @@ class HeldOutEval(BaseCallback):
         log_path: ``eval.csv`` (appended, so a resumed run continues it).
         suite_name: Held-out suite (``val``: not the benchmark's ``test``).
         clock: Wall time of the run before this process [s] (a resumed run).
+        on_best: Called with the evaluation's row when its mean return is the best so far.
+        best_return: The best mean return of the run before this process (a resumed run).
     """
 
     def __init__(self, make_env, every: int, n_episodes: int, log_path: Path, suite_name: str = "val",
-                 clock: float = 0.0) -> None:
+                 clock: float = 0.0, on_best=None, best_return: float = -float("inf")) -> None:
         super().__init__()
         self.make_env, self.every, self.log_path = make_env, int(every), Path(log_path)
+        #: Called with the row of each evaluation whose mean return beats every one before (keeps the best policy).
+        self.on_best, self.best_return = on_best, best_return
         self.episodes = suite(suite_name)[:n_episodes]
         self._env = None
         self._next = 0
@@ -82,7 +86,8 @@ class HeldOutEval(BaseCallback):
         if self._env is None:
             self._env = self.make_env()
         scores = evaluate_model(self.model, self._env, self.episodes, self.model.get_vec_normalize_env())
-        row = {"timesteps": self.num_timesteps, "wall_s": self._clock0 + time.perf_counter() - self._t0, **scores}
+        row = {"timesteps": self.model.num_timesteps, "wall_s": self._clock0 + time.perf_counter() - self._t0,
+               **scores}
         new = not self.log_path.is_file()
         with self.log_path.open("a", newline="") as f:
             writer = csv.DictWriter(f, EVAL_FIELDS)
@@ -90,6 +95,9 @@ class HeldOutEval(BaseCallback):
                 writer.writeheader()
             writer.writerow(row)
         self.last = row
+        if self.on_best is not None and row["return"] > self.best_return:
+            self.best_return = row["return"]
+            self.on_best(row)
         return row
 
 

@@ -14,13 +14,13 @@ def read_monitor(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     """(cumulative steps at each episode's end, its return) from the Monitor CSVs in ``folder``."""
     lengths, returns, times = [], [], []
     for path in sorted(Path(folder).glob("*.monitor.csv")):
-        with path.open() as f:
-            if not f.readline().startswith("#"):  # the JSON header line; an empty file: no episode yet
-                continue
-            for row in csv.DictReader(f):
-                returns.append(float(row["r"]))
-                lengths.append(float(row["l"]))
-                times.append(float(row["t"]))
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or line.startswith("r,") or not line.strip():
+                continue  # the JSON header, the column names (a resumed run appends without them)
+            r, n, t = line.split(",")[:3]
+            returns.append(float(r))
+            lengths.append(float(n))
+            times.append(float(t))
     if not returns:
         return np.zeros(0), np.zeros(0)
     order = np.argsort(times, kind="stable")

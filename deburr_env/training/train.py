@@ -1,9 +1,10 @@
 """Train a residual agent from a hyperparameter entry; resume it after a stop; ship it in the safe format.
 
 A run folder holds ``monitor/`` (SB3 Monitor CSVs of the training episodes), ``eval.csv``
-(held-out evaluations), ``checkpoint/`` (what ``resume`` needs), ``learning_curves.png`` and,
-at the end, ``agent/``: the policy as safetensors with its manifest (command, seeds, steps,
-wall time, machine, held-out scores, sha256).
+(held-out evaluations), ``checkpoint/`` (what ``resume`` needs), ``best/`` (the policy with the
+best held-out return so far), ``learning_curves.png`` and, at the end, ``agent/`` (the last
+policy). Both are safetensors with a manifest (command, seeds, steps, wall time, machine,
+held-out scores, sha256).
 """
 
 from __future__ import annotations
@@ -111,6 +112,25 @@ def _pretrain(model, hp: Hyperparams, venv, settings: TrainSettings) -> dict:
             "mse": round(loss, 5), "seconds": round(time.perf_counter() - t0, 1)}
 
 
+def _last_evaluation(path: Path) -> dict:
+    """The last row of ``eval.csv`` as numbers ({} when there is none)."""
+    import csv
+
+    if not path.is_file():
+        return {}
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    return {k: float(v) for k, v in rows[-1].items()} if rows else {}
+
+
+def _best_return(folder: Path) -> float:
+    """Held-out mean return of the best policy kept in ``folder`` (-inf: none yet)."""
+    manifest = folder / "agent.json"
+    if not manifest.is_file():
+        return -float("inf")
+    return float(json.loads(manifest.read_text())["training"]["held_out"]["return"])
+
+
 def _algo_class(name: str):
     import stable_baselines3 as sb3
 
@@ -145,7 +165,7 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
     venv = make_vec_env(hp.env_id, n_envs=hp.n_envs, seed=settings.seed + progress["timesteps"],
                         monitor_dir=str(run / "monitor"), env_kwargs=hp.env_kwargs,
                         vec_env_cls=DummyVecEnv if hp.n_envs == 1 else SubprocVecEnv,
-                        monitor_kwargs={"override_existing": False})
+                        monitor_kwargs={"override_existing": not resuming})  # a resumed run appends
     algo = _algo_class(hp.algo)
     if resuming:
         if hp.normalize is not None:
@@ -167,8 +187,25 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
     def make_eval_env():
         return gym.make(hp.env_id, **hp.env_kwargs)
 
+    def record(held_out: dict) -> dict:
+        pretrain = json.loads((run / "pretrain.json").read_text()) if (run / "pretrain.json").is_file() else None
+        return {"command": settings.command, "seed": settings.seed, "timesteps": int(model.num_timesteps),
+                "pretrain": pretrain, "critic_warmup": settings.critic_warmup,
+                "wall_s": round(checkpoint.wall_s(), 1), "this_process_s": round(time.perf_counter() - t0, 1),
+                "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+                           f"{platform.processor() or platform.system()}",
+                "torch_threads": torch.get_num_threads(), "hyperparams": hp.entry,
+                "held_out": {"suite": "val", "episodes": settings.eval_episodes, **held_out}}
+
+    def keep_best(row: dict) -> None:
+        # The policy with the best held-out return so far, as rl-zoo keeps best_model.zip: RL can also make
+        # a policy worse, and the shipped agent should be the best one the run saw.
+        save_agent(model, run / "best", env_id=hp.env_id, env_kwargs=env_kwargs,
+                   vec_normalize=model.get_vec_normalize_env(), training=record(row))
+
+    best = _best_return(run / "best")
     evaluator = HeldOutEval(make_eval_env, settings.eval_every or 10**12, settings.eval_episodes, run / "eval.csv",
-                            clock=progress["wall_s"])
+                            clock=progress["wall_s"], on_best=keep_best, best_return=best)
     checkpoint = Checkpoint(ckpt, settings.checkpoint_every, clock=progress["wall_s"])
     t0 = time.perf_counter()
     if not resuming:
@@ -179,18 +216,13 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
         callbacks = [checkpoint, evaluator, CriticWarmUp(settings.critic_warmup)]
         model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=False)
         checkpoint.save()
+    if getattr(evaluator, "model", None) is None:  # a resumed run with nothing left to train
+        evaluator.init_callback(model)
+        evaluator.last = _last_evaluation(run / "eval.csv")
     final = evaluator.run() if not evaluator.last or evaluator.last["timesteps"] != model.num_timesteps \
         else evaluator.last
-    vec = model.get_vec_normalize_env()
-    pretrain = json.loads((run / "pretrain.json").read_text()) if (run / "pretrain.json").is_file() else None
-    training = {"command": settings.command, "seed": settings.seed, "timesteps": int(model.num_timesteps),
-                "pretrain": pretrain, "critic_warmup": settings.critic_warmup,
-                "wall_s": round(checkpoint.wall_s(), 1), "this_process_s": round(time.perf_counter() - t0, 1),
-                "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or platform.system()}",
-                "torch_threads": torch.get_num_threads(), "hyperparams": hp.entry,
-                "held_out": {"suite": "val", "episodes": settings.eval_episodes, **final}}
-    agent = save_agent(model, run / "agent", env_id=hp.env_id, env_kwargs=env_kwargs, vec_normalize=vec,
-                       training=training)
+    agent = save_agent(model, run / "agent", env_id=hp.env_id, env_kwargs=env_kwargs,
+                       vec_normalize=model.get_vec_normalize_env(), training=record(final))
     plot_learning_curves(run, run / "learning_curves.png", f"{hp.algo.upper()} on {hp.env_id}")
     venv.close()
     return agent

@@ -29,16 +29,20 @@ def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(
     settings = TrainSettings(seed=1, timesteps=100, eval_every=0, eval_episodes=1, checkpoint_every=50)
     train(hp, tmp_path, settings)
     folder = train(hp, tmp_path, replace(settings, timesteps=150))  # resumes from the checkpoint at 100
+    train(hp, tmp_path, replace(settings, timesteps=150))  # nothing left to train: no new evaluation
     progress = json.loads((tmp_path / "checkpoint" / "progress.json").read_text())
     assert progress["timesteps"] >= 150
     with (tmp_path / "eval.csv").open() as f:
         evals = list(csv.DictReader(f))
-    assert [int(e["timesteps"]) for e in evals] == sorted(int(e["timesteps"]) for e in evals)
+    steps = [int(e["timesteps"]) for e in evals]
+    assert steps == sorted(set(steps)) and steps[0] == 0  # in order, once each, from the start
     agent = load_agent(folder)
     t = agent.manifest["training"]
     assert t["timesteps"] >= 150 and t["wall_s"] > 0 and "cores" in t["machine"] and t["held_out"]["episodes"] == 1
     assert agent.manifest["env_kwargs"]["uncertainty"] == "typical"  # the registered task's own arguments
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
+    best = load_agent(tmp_path / "best").manifest["training"]["held_out"]  # the best evaluation is kept
+    assert best["return"] == max(float(e["return"]) for e in evals)
     model = getattr(sb3, algo.upper()).load(tmp_path / "checkpoint" / "model.zip", device="cpu")
     with open(tmp_path / "checkpoint" / "vecnormalize.pkl", "rb") as f:
         import pickle
