@@ -8,7 +8,7 @@ from deburr_env.exceptions import ConfigError
 
 import numpy as np
 
-__all__ = ["check_integer", "check_number"]
+__all__ = ["check_integer", "check_number", "check_ranges"]
 
 
 def check_number(name: str, value, lo: float = -math.inf, hi: float = math.inf) -> float:
@@ -26,3 +26,9 @@ def check_integer(name: str, value, lo: int, hi: int | None = None) -> int:
         bound = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
         raise ConfigError(f"{name}={value!r} must be an integer {bound}")
     return int(value)
+
+
+def check_ranges(config, ranges: dict[str, tuple[float, float]]) -> None:
+    """Check each field ``name`` of a config with :func:`check_number` against ``ranges[name] = (lo, hi)``."""
+    for name, (lo, hi) in ranges.items():
+        check_number(f"{type(config).__name__}.{name}", getattr(config, name), lo, hi)

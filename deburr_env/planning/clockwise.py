@@ -40,7 +40,7 @@ from deburr_env.geometry.polygon import polygon_area_mm2
 from deburr_env.planning.motion import line_poses, slerp_matrices, wind_transits
 from deburr_env.planning.orientation import R_FINAL, pose_from_rotation
 from deburr_env.planning.toolpath import APPROACH, CROSS, CUT, EXIT, TRANSIT, ToolPath
-from deburr_env.validation import check_integer, check_number
+from deburr_env.validation import check_integer, check_ranges
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,8 +140,7 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         check_integer("PlannerConfig.alpha", self.alpha, 1, 50)
-        for name, (lo, hi) in _RANGES.items():
-            check_number(f"PlannerConfig.{name}", getattr(self, name), lo, hi)
+        check_ranges(self, _RANGES)
         if self.dt <= 0:
             raise ConfigError(f"PlannerConfig.dt must be positive, got {self.dt}")
         if self.yaw_window_rad is not None and not (

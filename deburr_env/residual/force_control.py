@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.planning.toolpath import CUT
-from deburr_env.validation import check_number
+from deburr_env.validation import check_ranges
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,13 +66,9 @@ class ForceControlConfig:
     ridge_deg: float = 1.0
 
     def __post_init__(self) -> None:
-        check_number("ForceControlConfig.target_force_n", self.target_force_n, 0.01, 100.0)
-        check_number("ForceControlConfig.gain_mm_s_per_n", self.gain_mm_s_per_n, 0.0, 1e3)
-        check_number("ForceControlConfig.max_rate_mm_s", self.max_rate_mm_s, 0.0, 1e3)
-        check_number("ForceControlConfig.travel_rate_mm_s", self.travel_rate_mm_s, 0.0, 1e3)
-        check_number("ForceControlConfig.on_target_n", self.on_target_n, 0.0, 100.0)
-        check_number("ForceControlConfig.ridge_mm", self.ridge_mm, 1e-3, 1e3)
-        check_number("ForceControlConfig.ridge_deg", self.ridge_deg, 1e-3, 90.0)
+        check_ranges(self, {"target_force_n": (0.01, 100.0), "gain_mm_s_per_n": (0.0, 1e3),
+                            "max_rate_mm_s": (0.0, 1e3), "travel_rate_mm_s": (0.0, 1e3), "on_target_n": (0.0, 100.0),
+                            "ridge_mm": (1e-3, 1e3), "ridge_deg": (1e-3, 90.0)})
 
 
 class ForceControl:

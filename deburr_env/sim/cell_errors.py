@@ -34,7 +34,7 @@ from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Callable
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.validation import check_number
+from deburr_env.validation import check_ranges
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,8 +74,7 @@ class CellErrorConfig:
     def __post_init__(self) -> None:
         bounds = {"hand_eye_mm": 20.0, "hand_eye_deg": 5.0, "focal_rel": 0.05, "plate_height_mm": 5.0,
                   "sole_thickness_mm": 3.0, "tcp_mm": 5.0, "tcp_tilt_deg": 5.0, "outline_scale_rel": 0.05}
-        for f in fields(self):
-            check_number(f"CellErrorConfig.{f.name}", getattr(self, f.name), 0.0, bounds[f.name])
+        check_ranges(self, {f.name: (0.0, bounds[f.name]) for f in fields(self)})
 
 
 #: The named levels: ``"none"`` is the thesis reproduction (no errors).

@@ -44,6 +44,7 @@ from deburr_env.exceptions import ConfigError, InputError
 from deburr_env.geometry.burrs import BURR_CHUNKS, arclength_mm, points_on_outline
 from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.sim import cutting_kernels as kern
+from deburr_env.validation import check_ranges
 
 import numpy as np
 from numpy.typing import NDArray
@@ -82,15 +83,9 @@ class CuttingConfig:
     max_intervals: int = 8
 
     def __post_init__(self) -> None:
-        checks = {
-            "res_mm": (0.01, 1.0), "kerf_width_mm": (0.01, 5.0), "band_mm": (0.0, 5.0),
-            "direction_tolerance_deg": (0.0, 90.0), "depth_inside_mm": (1.0, 50.0),
-            "default_slab_mm": (0.1, 10.0),
-        }
-        for name, (lo, hi) in checks.items():
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
-                raise ConfigError(f"CuttingConfig.{name}={v!r} must be a finite number in [{lo}, {hi}]")
+        check_ranges(self, {"res_mm": (0.01, 1.0), "kerf_width_mm": (0.01, 5.0), "band_mm": (0.0, 5.0),
+                            "direction_tolerance_deg": (0.0, 90.0), "depth_inside_mm": (1.0, 50.0),
+                            "default_slab_mm": (0.1, 10.0)})
         if self.band_mm >= self.depth_inside_mm:
             raise ConfigError("band_mm must be smaller than depth_inside_mm")
         if not (isinstance(self.max_intervals, int) and 2 <= self.max_intervals <= 64):

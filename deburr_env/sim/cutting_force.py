@@ -31,7 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from deburr_env.sim.cutting import Engagement
-from deburr_env.validation import check_number
+from deburr_env.validation import check_ranges
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,10 +57,8 @@ class CuttingForceConfig:
     sensor_noise_nm: float = 0.003
 
     def __post_init__(self) -> None:
-        check_number("CuttingForceConfig.fracture_energy_j_m2", self.fracture_energy_j_m2, 0.0, 1e5)
-        check_number("CuttingForceConfig.nominal_factor", self.nominal_factor, 1.0, 100.0)
-        check_number("CuttingForceConfig.sensor_noise_n", self.sensor_noise_n, 0.0, 10.0)
-        check_number("CuttingForceConfig.sensor_noise_nm", self.sensor_noise_nm, 0.0, 1.0)
+        check_ranges(self, {"fracture_energy_j_m2": (0.0, 1e5), "nominal_factor": (1.0, 100.0),
+                            "sensor_noise_n": (0.0, 10.0), "sensor_noise_nm": (0.0, 1.0)})
 
 
 def cutting_force_sole(engagement: Engagement | None, kerf_width_mm: float,
