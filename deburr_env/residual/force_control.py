@@ -117,9 +117,11 @@ class ForceControl:
             raise ConfigError("ForceControl: call on_reset(env) after each reset")
         core, cfg = self._env, self.config
         state = obs["state"] if isinstance(obs, dict) else obs
+        if not len(self._normal):  # nothing planned: nothing to hold
+            return np.zeros(core.action_space.shape, np.float32)
         k = min(core._k, len(self._normal) - 1)
-        in_cut = len(self._normal) > 0 and int(np.argmax(state[self._segment])) == CUT
-        if not in_cut and len(self._normal):
+        in_cut = int(np.argmax(state[self._segment])) == CUT
+        if not in_cut:
             # Off the burr, glide toward where the rigid fit puts the root, so that the next cut starts there.
             step = cfg.travel_rate_mm_s * 1e-3 * core.dt
             predicted = float(self._basis[k] @ self._rigid)

@@ -53,3 +53,14 @@ def test_the_registry_entry_runs_on_the_cell_task_settings():
     assert isinstance(bench.policy, ForceControl)
     assert bench.env_kwargs["action_mode"] == "orientation+offset+height"
     assert make_planner("force-control:3.0").policy.config.target_force_n == 3.0
+
+
+def test_with_nothing_planned_it_holds_still():
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+
+    env = SoleDeburrEnv(planner=make_planner("none").planner, **make_planner("force-control").env_kwargs)
+    obs, _ = env.reset(seed=0)
+    policy = ForceControl()
+    policy.on_reset(env)
+    assert not policy(obs).any()
+    env.close()
