@@ -107,6 +107,10 @@ def _pretrain(model, hp: Hyperparams, venv, settings: TrainSettings) -> dict:
     if vec is not None:
         vec.obs_rms.mean, vec.obs_rms.var, vec.obs_rms.count = obs.mean(0), obs.var(0), float(len(obs))
         obs = vec.normalize_obs(obs)
+        # Fixed from here on: the cloned network was fitted to these statistics, and a running
+        # normaliser refit on new data moved its inputs (PPO's held-out removal fell from 61 % to
+        # 44 % while the actor itself was frozen).
+        vec.training = False
     loss = behaviour_clone(model, obs, actions, seed=settings.seed)
     return {"policy": settings.pretrain, "episodes": settings.pretrain_episodes, "samples": len(obs),
             "mse": round(loss, 5), "seconds": round(time.perf_counter() - t0, 1)}
@@ -170,6 +174,7 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
     if resuming:
         if hp.normalize is not None:
             venv = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), venv)
+            venv.training = not (run / "pretrain.json").is_file()  # a cloned policy keeps its normaliser
         model = algo.load(ckpt / "model.zip", env=venv, device="cpu")
         if (ckpt / "replay_buffer.pkl").is_file():
             model.load_replay_buffer(ckpt / "replay_buffer.pkl")

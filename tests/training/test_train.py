@@ -91,3 +91,19 @@ def test_a_pretrained_policy_imitates_the_teacher(algo, tmp_path):
     after = np.mean((model.predict(x, deterministic=True)[0] - np.clip(actions, -1, 1)) ** 2)
     assert after < 0.25 * before and loss < 0.25 * before
     env.close()
+
+
+def test_a_cloned_run_keeps_the_normaliser_it_was_fitted_to(tmp_path):
+    import pickle
+
+    hp = load_hyperparams(AGENTS_DIR / "hyperparams" / "ppo.yml", "SoleDeburrCell-v0", "ppo")
+    hp = replace(hp, algo_kwargs={**hp.algo_kwargs, **SMOKE["ppo"]}, env_kwargs={"max_steps": 40})
+    settings = TrainSettings(seed=2, timesteps=128, eval_every=0, eval_episodes=1, checkpoint_every=64,
+                             pretrain="force-control", pretrain_episodes=1)
+    folder = train(hp, tmp_path, settings)
+    pretrain = json.loads((tmp_path / "pretrain.json").read_text())
+    assert pretrain["samples"] == 40 and pretrain["policy"] == "force-control"
+    with open(tmp_path / "checkpoint" / "vecnormalize.pkl", "rb") as f:
+        vec = pickle.load(f)  # noqa: S301  (this test's own checkpoint)
+    assert vec.obs_rms.count == 40  # the demonstrations' statistics, not updated by the 128 RL steps
+    assert load_agent(folder).manifest["training"]["pretrain"]["episodes"] == 1
