@@ -230,7 +230,7 @@ class CuttingModel:
         self._nearest = np.empty(4, np.int64)
         self._hint = 0
         self._sweep = np.empty((4, 2))
-        self._before, self._after = np.zeros(2), np.zeros(2)
+        self._before, self._after, self._volume = np.zeros(2), np.zeros(2), np.zeros(2)
         self._widths = np.where(self.burr_of >= 0, self.width, 0.0)
         self._burr_full = self._area(np.zeros(n), self._widths)
         self._burr_total = self._area(np.full(n, cfg.band_mm), self._widths)
@@ -322,7 +322,8 @@ class CuttingModel:
         n_changed = 0
         slabs_here = self.slab_of[window]
         slabs = (slabs_here[0],) if (slabs_here == slabs_here[0]).all() else np.unique(slabs_here)
-        volume = np.zeros(2)  # burr, nominal [mm³]
+        volume = self._volume  # burr, nominal [mm³]
+        volume[:] = 0.0
         advance, engaged, moving = 0.0, None, None
         for slab in slabs:
             z_lo, z_hi = self._slabs[slab]

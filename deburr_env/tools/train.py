@@ -64,7 +64,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3"), help="algorithm")
     parser.add_argument("--env", default="SoleDeburrCell-v0", help="Gymnasium id (its entry in --conf)")
     parser.add_argument("--conf", type=Path, required=True, help="rl-zoo hyperparameter YAML (agents/hyperparams)")
-    parser.add_argument("--out", type=Path, required=True, help="run folder (resumed when it holds a checkpoint)")
+    parser.add_argument("--out", type=Path, required=True,
+                        help="run folder, resumed when it holds a checkpoint; resuming unpickles the checkpoint "
+                             "(SB3 zip, replay buffer, VecNormalize), so resume only run folders you wrote")
     parser.add_argument("--seed", type=int, default=0, help="seed of the algorithm and the training envs")
     parser.add_argument("--steps", type=int, default=None, help="steps to train (default: the file's n_timesteps)")
     parser.add_argument("--eval-every", type=int, default=20_000, help="steps between held-out evaluations (0: end)")

@@ -46,7 +46,34 @@ def evaluate_model(model, env, episodes, vec_normalize=None) -> dict[str, float]
     return out
 
 
-class HeldOutEval(BaseCallback):
+class _Periodic(BaseCallback):
+    """Calls :meth:`fire` every ``every`` steps, counted from the run's own steps (so a resumed run keeps the beat);
+    ``clock`` is the run's wall time before this process [s]."""
+
+    def __init__(self, every: int, clock: float = 0.0) -> None:
+        super().__init__()
+        self.every = int(every)
+        self._next = 0
+        self._clock0, self._t0 = clock, time.perf_counter()
+
+    def wall_s(self) -> float:
+        """Wall time of the whole run so far [s]."""
+        return self._clock0 + time.perf_counter() - self._t0
+
+    def _init_callback(self) -> None:
+        self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.fire()
+        return True
+
+    def fire(self) -> None:
+        raise NotImplementedError
+
+
+class HeldOutEval(_Periodic):
     """Every ``every`` steps, score the deterministic policy on the first ``n_episodes`` of a suite; log to CSV.
 
     Args:
@@ -62,32 +89,23 @@ class HeldOutEval(BaseCallback):
 
     def __init__(self, make_env, every: int, n_episodes: int, log_path: Path, suite_name: str = "val",
                  clock: float = 0.0, on_best=None, best_return: float = -float("inf")) -> None:
-        super().__init__()
-        self.make_env, self.every, self.log_path = make_env, int(every), Path(log_path)
+        super().__init__(every, clock)
+        self.make_env, self.log_path = make_env, Path(log_path)
         #: Called with the row of each evaluation whose mean return beats every one before (keeps the best policy).
         self.on_best, self.best_return = on_best, best_return
         self.episodes = suite(suite_name)[:n_episodes]
         self._env = None
-        self._next = 0
-        self._clock0, self._t0 = clock, time.perf_counter()
         self.last: dict[str, float] = {}
 
-    def _init_callback(self) -> None:
-        self._next = (self.model.num_timesteps // self.every + 1) * self.every  # a resumed run: from its steps
-
-    def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.every
-            self.run()
-        return True
+    def fire(self) -> None:
+        self.run()
 
     def run(self) -> dict[str, float]:
         """Evaluate now and append the row."""
         if self._env is None:
             self._env = self.make_env()
         scores = evaluate_model(self.model, self._env, self.episodes, self.model.get_vec_normalize_env())
-        row = {"timesteps": self.model.num_timesteps, "wall_s": self._clock0 + time.perf_counter() - self._t0,
-               **scores}
+        row = {"timesteps": self.model.num_timesteps, "wall_s": self.wall_s(), **scores}
         new = not self.log_path.is_file()
         with self.log_path.open("a", newline="") as f:
             writer = csv.DictWriter(f, EVAL_FIELDS)
@@ -101,7 +119,7 @@ class HeldOutEval(BaseCallback):
         return row
 
 
-class Checkpoint(BaseCallback):
+class Checkpoint(_Periodic):
     """Every ``every`` steps, save what ``--resume`` needs into ``folder`` (replacing the last checkpoint).
 
     Args:
@@ -112,24 +130,15 @@ class Checkpoint(BaseCallback):
     """
 
     def __init__(self, folder: Path, every: int, clock: float = 0.0) -> None:
-        super().__init__()
-        self.folder, self.every = Path(folder), int(every)
-        self._clock0, self._t0 = clock, time.perf_counter()
-        self._next = 0
+        super().__init__(every, clock)
+        self.folder = Path(folder)
 
     def _init_callback(self) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
-        self._next = (self.model.num_timesteps // self.every + 1) * self.every  # a resumed run: from its steps
+        super()._init_callback()
 
-    def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.every
-            self.save()
-        return True
-
-    def wall_s(self) -> float:
-        """Wall time of the whole run so far [s]."""
-        return self._clock0 + time.perf_counter() - self._t0
+    def fire(self) -> None:
+        self.save()
 
     def save(self) -> None:
         """Write the checkpoint; files are replaced whole, so a stop mid-save keeps the last one usable."""
