@@ -52,6 +52,9 @@ def _register() -> None:
     if "SoleDeburrCell-v0" not in gym.registry:  # the residual task: a cell with typical errors
         gym.register(id="SoleDeburrCell-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
                      kwargs=dict(CELL_TASK_KWARGS))
+    if "SoleDeburrCellForce-v0" not in gym.registry:  # the same task, the agent's action added to force-control's
+        gym.register(id="SoleDeburrCellForce-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
+                     kwargs=dict(CELL_TASK_KWARGS, base_policy="force-control"))
 
 
 _register()

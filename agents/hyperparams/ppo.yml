@@ -31,3 +31,23 @@ SoleDeburr-v0:
   use_sde: True
   sde_sample_freq: 8
   policy_kwargs: "dict(log_std_init=-3, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+
+# The residual on force-control (residual policy learning): the action is added to the
+# controller's, so a fresh policy starts at its score. State-independent noise (no gSDE:
+# its noise scales with the latent features' norm, millimetres at log_std -3), std 0.02:
+# i.i.d. noise of std 0.05 already costs 14 points of removal (deburr-bench-noise --explore).
+SoleDeburrCellForce-v0:
+  n_timesteps: !!float 3e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 8192
+  batch_size: 512
+  gamma: 0.999
+  gae_lambda: 0.98
+  n_epochs: 5
+  ent_coef: 0.0
+  learning_rate: !!float 3e-5
+  clip_range: 0.1
+  target_kl: 0.02
+  use_sde: False
+  policy_kwargs: "dict(log_std_init=-4, net_arch=dict(pi=[256, 256], vf=[256, 256]))"

@@ -34,3 +34,23 @@ SoleDeburr-v0:
   use_sde: True
   sde_sample_freq: 8
   policy_kwargs: "dict(log_std_init=-3, net_arch=[256, 256])"
+
+# The residual on force-control (residual policy learning): the action is added to the
+# controller's, so a fresh policy starts at its score. No gSDE (its noise scales with the
+# latent features' norm); the state-dependent std starts at 0.1 and the entropy target
+# (-5, SB3's default) keeps it near 0.1.
+SoleDeburrCellForce-v0:
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 1e-4
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.999
+  tau: 0.01
+  train_freq: 4
+  gradient_steps: 1
+  ent_coef: 'auto_0.01'
+  use_sde: False
+  policy_kwargs: "dict(log_std_init=-2.3, net_arch=[256, 256])"

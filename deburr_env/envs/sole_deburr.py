@@ -185,6 +185,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | residual_filter_s | float | 0.25 | time constant of the filter between action and applied residual [s]; 0: none |
 | uncertainty | str or CellErrorConfig | ``"none"`` | cell errors per episode: ``"none"``, ``"typical"``, ``"severe"`` |
 | force_config | CuttingForceConfig or None | None | cutting force (``G_c``, ``κ``) and F/T sensor noise |
+| base_policy | str or None | None | ``"force-control"``: the action is added to that controller's (below); None: the action is the residual |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -206,6 +207,14 @@ holds them for privileged baselines such as ``oracle-correction``). ``SoleDeburr
 is this env with ``uncertainty="typical"``, ``action_mode="orientation+offset+height"``,
 ``max_offset_mm=8`` and ``max_residual_deg=(2, 2, 15)`` (``deburr_env.CELL_TASK_KWARGS``): the
 residual learning task.
+
+## A residual on a controller
+
+With ``base_policy="force-control"`` the action is not the residual itself but a correction
+added to what the ``force-control`` baseline would do on the same observation,
+``clip(a_base + a, -1, 1)`` (:mod:`~deburr_env.residual.base_policies`): residual policy
+learning on a working controller. A zero action then scores as ``force-control`` does.
+``SoleDeburrCellForce-v0`` is ``SoleDeburrCell-v0`` with this argument.
 
 ## Version History
 
@@ -235,6 +244,7 @@ from deburr_env.planning.clockwise import PlannerConfig
 from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
 from deburr_env.planning.targets import clamp_keep_out
 from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
+from deburr_env.residual.base_policies import BASE_POLICIES, make_base_policy
 from deburr_env.sim.cell_errors import (
     UNCERTAINTY_LEVELS,
     CellErrorConfig,
@@ -388,6 +398,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         residual_filter_s: float = 0.25,
         uncertainty: str | CellErrorConfig = "none",
         force_config: CuttingForceConfig | None = None,
+        base_policy: str | None = None,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -424,6 +435,11 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         _instance("ik_config", ik_config, IKConfig)
         _instance("cutting_config", cutting_config, CuttingConfig)
         _instance("force_config", force_config, CuttingForceConfig)
+        if base_policy is not None and base_policy not in BASE_POLICIES:
+            raise ConfigError(f"base_policy must be None or one of {sorted(BASE_POLICIES)}, got {base_policy!r}")
+        if base_policy is not None and _ACTION_SIZES[action_mode] < 4:
+            raise ConfigError(f"base_policy {base_policy!r} acts on the normal offset: use action_mode "
+                              f"'orientation+offset' or 'orientation+offset+height', not {action_mode!r}")
         self.perception_mode = perception
         #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
         self.uncertainty = cell_error_config(uncertainty)
@@ -458,6 +474,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.metadata = dict(self.metadata, render_fps=round(1.0 / self.dt))
         self._closed = False
         self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
+        #: The controller the action is added to (``base_policy``), or None.
+        self.base_policy = None if base_policy is None else make_base_policy(base_policy)
+        self._base_state: NDArray[np.float32] | None = None  # the observation the base policy acts on
 
         n_act = _ACTION_SIZES[action_mode]
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
@@ -530,7 +549,11 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
                 "path_check": self.path_check.reason, "path_replans": self.path_replans,
                 "path_retimes": self.path_retimes}
-        return self._full_observation(self._observation()), info
+        state = self._observation()
+        if self.base_policy is not None:
+            self.base_policy.on_reset(self)
+            self._base_state = state
+        return self._full_observation(state), info
 
     def _place_and_plan(self, wp: Workpiece, rng: np.random.Generator, lighting: Lighting | None):
         """Draw the cell, plan, and check the path (:func:`~deburr_env.control.path_check.check_path`).
@@ -698,6 +721,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
                               if not self._closed else "the env is closed; make a new one")
         a = self._check_action(action)
+        if self.base_policy is not None:
+            a = np.clip(a + self.base_policy(self._base_state), -1.0, 1.0)
         k = min(self._k, len(self.path) - 1)
         self._residual += self._filter_gain * (a - self._residual)  # in place: the residual the arm applies
         target = self._target_pose(k, self._residual) if len(self.path) else self._target
@@ -729,8 +754,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         truncated = bool(failure) or (not terminated and self.max_steps is not None and self._k >= self.max_steps)
         if terminated or truncated:
             info.update(self.episode_scores())
-        obs = self._full_observation(self._observation(e_pos, e_rot, delta))
-        return obs, float(reward), bool(terminated), truncated, info
+        state = self._observation(e_pos, e_rot, delta)
+        self._base_state = state
+        return self._full_observation(state), float(reward), bool(terminated), truncated, info
 
     # -- observation, scores, rendering -----------------------------------------------------
     def _full_observation(self, state: NDArray[np.float32]):

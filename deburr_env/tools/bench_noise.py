@@ -2,7 +2,8 @@
 
     deburr-bench-noise [--seeds 20] [--uniform 0.1 0.3 1 3] [--white 0.3 1 3] [--smooth 1 3]
                        [--constant 2 5 10] [--workers 2] [--out docs/noise] [--figure docs/noise/noise.png]
-    deburr-bench-noise --explore [--seeds 20]   # random actions on SoleDeburrCell-v0 against the zero residual
+    deburr-bench-noise --explore [--seeds 20] [--explore-env SoleDeburrCell-v0 SoleDeburrCellForce-v0]
+                       [--explore-std 0.05 0.1 0.5]   # random actions on the residual tasks against zero
 
 Every episode is a ``dev``-suite episode (oracle perception) run with a residual
 on the tool orientation, in degrees of rotation per axis (tangent, normal, z of the burr frame):
@@ -80,15 +81,14 @@ def _episode(task: tuple[str, float, int, int, dict]) -> dict:
                                                  "gouge_mm2", "tracking_error_mm", "tracking_error_max_mm")}}
 
 
-def _explore_episode(task: tuple[str, int, dict, tuple]) -> dict:
-    """One episode of the residual task ``SoleDeburrCell-v0`` under an exploring policy (random actions)."""
+def _explore_episode(task: tuple[str, str, float, int, dict, tuple]) -> dict:
+    """One episode of a residual task (``SoleDeburrCell-v0``) under an exploring policy (random actions)."""
     import gymnasium as gym
 
-    kind, seed, options, bounds = task
-    key = ("cell", bounds)
+    env_id, kind, std, seed, options, bounds = task
+    key = (env_id, bounds)
     if key not in _ENV:
-        _ENV[key] = gym.make("deburr_env:SoleDeburrCell-v0", **({} if bounds is None else
-                                                                {"max_residual_deg": bounds}))
+        _ENV[key] = gym.make(f"deburr_env:{env_id}", **({} if bounds is None else {"max_residual_deg": bounds}))
     env = _ENV[key]
     env.reset(seed=seed, options=options)
     rng = np.random.default_rng([seed, 0xE8])
@@ -99,14 +99,14 @@ def _explore_episode(task: tuple[str, int, dict, tuple]) -> dict:
             a = np.zeros(n, np.float32)
         elif kind == "uniform":
             a = rng.uniform(-1.0, 1.0, n).astype(np.float32)
-        else:  # a fresh SAC/PPO policy: Gaussian, std 0.5, clipped
-            a = np.clip(rng.normal(0.0, 0.5, n), -1.0, 1.0).astype(np.float32)
+        else:  # a fresh SAC/PPO policy with state-independent noise: Gaussian, clipped
+            a = np.clip(rng.normal(0.0, std, n), -1.0, 1.0).astype(np.float32)
         _, r, term, trunc, info = env.step(a)
         total += r
         if term or trunc:
             break
-    return {"kind": kind, "seed": seed, "bounds": bounds, "return": total, "failure": info["failure"],
-            "removed_clamp_free_fraction": float(info["removed_clamp_free_fraction"]),
+    return {"env": env_id, "kind": kind, "std": std, "seed": seed, "bounds": bounds, "return": total,
+            "failure": info["failure"], "removed_clamp_free_fraction": float(info["removed_clamp_free_fraction"]),
             "gouge_mm2": float(info["gouge_mm2"])}
 
 
@@ -117,20 +117,24 @@ def _explore(args: argparse.Namespace) -> None:
     from deburr_env.benchmark.suites import suite
 
     episodes = suite("dev")[: args.seeds]
-    tasks = [(kind, ep.seed, ep.options, bounds) for bounds in (None, (15.0, 15.0, 15.0))
-             for kind in ("zero", "gaussian", "uniform") for ep in episodes]
+    conditions = [(env_id, None, kind, std) for env_id in args.explore_env
+                  for kind, std in [("zero", 0.0)] + [("gaussian", s) for s in args.explore_std] + [("uniform", 1.0)]]
+    # Wide tilts: why the cell task bounds them (the handle meets the clamps).
+    conditions += [("SoleDeburrCell-v0", (15.0, 15.0, 15.0), kind, std)
+                   for kind, std in (("zero", 0.0), ("gaussian", 0.5), ("uniform", 1.0))]
+    tasks = [(env_id, kind, std, ep.seed, ep.options, bounds)
+             for env_id, bounds, kind, std in conditions for ep in episodes]
     with mp.get_context("forkserver").Pool(args.workers) as pool:
         rows = pool.map(_explore_episode, tasks)
-    print("| rotation bounds [deg] | actions | clamp-free removed | gouge [mm²] | return | failures |")
-    print("|---|---|---|---|---|---|")
-    for bounds in (None, (15.0, 15.0, 15.0)):
-        for kind in ("zero", "gaussian", "uniform"):
-            mine = [r for r in rows if r["kind"] == kind and r["bounds"] == bounds]
-            label = {"zero": "zero", "gaussian": "Gaussian, std 0.5", "uniform": "uniform in [-1, 1]"}[kind]
-            print(f"| {'task default (2, 2, 15)' if bounds is None else '15 on every axis'} | {label} | "
-                  f"{100 * np.mean([r['removed_clamp_free_fraction'] for r in mine]):.1f} % | "
-                  f"{np.mean([r['gouge_mm2'] for r in mine]):.1f} | {np.mean([r['return'] for r in mine]):.2f} | "
-                  f"{sum(bool(r['failure']) for r in mine)} |")
+    print("| env | rotation bounds [deg] | actions | clamp-free removed | gouge [mm²] | return | failures |")
+    print("|---|---|---|---|---|---|---|")
+    for env_id, bounds, kind, std in conditions:
+        mine = [r for r in rows if (r["env"], r["bounds"], r["kind"], r["std"]) == (env_id, bounds, kind, std)]
+        label = {"zero": "zero", "gaussian": f"Gaussian, std {std:g}", "uniform": "uniform in [-1, 1]"}[kind]
+        print(f"| {env_id} | {'task default (2, 2, 15)' if bounds is None else '15 on every axis'} | {label} | "
+              f"{100 * np.mean([r['removed_clamp_free_fraction'] for r in mine]):.1f} % | "
+              f"{np.mean([r['gouge_mm2'] for r in mine]):.1f} | {np.mean([r['return'] for r in mine]):.2f} | "
+              f"{sum(bool(r['failure']) for r in mine)} |")
 
 
 def summarise(rows: list[dict]) -> list[dict]:
@@ -238,6 +242,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=2, help="processes")
     parser.add_argument("--out", type=Path, default=None, help="folder for rows.json and summary.json")
     parser.add_argument("--figure", type=Path, default=None, help="PNG of removal and gouge against the residual")
+    parser.add_argument("--explore-env", nargs="+", default=["SoleDeburrCell-v0"],
+                        help="--explore: the residual tasks to explore")
+    parser.add_argument("--explore-std", type=float, nargs="+", default=[0.5],
+                        help="--explore: std of the Gaussian actions (in action units)")
     parser.add_argument("--explore", action="store_true",
                         help="instead: random actions on SoleDeburrCell-v0 (does exploration destroy the reward?)")
     run(parser, _bench, argv)

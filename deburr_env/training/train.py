@@ -74,6 +74,8 @@ def start_at_zero_residual(model) -> None:
     mean action of a few tenths of the bound, which is millimetres of offset and a blade lifted
     off the slab; the exploration noise (``log_std_init``) is left as configured. rl_zoo3 does
     not do this; its agents start from SB3's initialisation.
+
+    SAC without gSDE also starts its state-dependent log-std at ``policy_kwargs["log_std_init"]``.
     """
     import torch
 
@@ -84,6 +86,12 @@ def start_at_zero_residual(model) -> None:
     with torch.no_grad():
         for p in layer.parameters():
             p.zero_()
+        actor = getattr(policy, "actor", None)
+        if actor is not None and not getattr(actor, "use_sde", True) and hasattr(actor, "log_std"):
+            # SAC without gSDE outputs its log-std from the state; SB3 starts it near 0 (std 1, a
+            # random blade). Start it at the configured ``log_std_init``, as PPO and gSDE do.
+            actor.log_std.weight.zero_()
+            actor.log_std.bias.fill_(actor.log_std_init)
     if getattr(policy, "actor_target", None) is not None:  # TD3
         policy.actor_target.load_state_dict(policy.actor.state_dict())
 

@@ -70,6 +70,23 @@ def test_a_fresh_policy_acts_as_the_zero_residual(algo):
     env.close()
 
 
+def test_sac_without_gsde_starts_at_the_configured_noise():
+    from deburr_env.training.train import start_at_zero_residual
+
+    import gymnasium as gym
+    import stable_baselines3 as sb3
+    import torch
+
+    env = gym.make("SoleDeburrCell-v0", max_steps=5)
+    model = sb3.SAC("MlpPolicy", env, device="cpu", seed=0, policy_kwargs={"log_std_init": -2.5})
+    start_at_zero_residual(model)
+    obs, _ = env.reset(seed=0)
+    with torch.no_grad():
+        mean, log_std, _ = model.actor.get_action_dist_params(torch.as_tensor(obs[None]))
+    assert torch.all(mean == 0) and torch.allclose(log_std, torch.full_like(log_std, -2.5))
+    env.close()
+
+
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_a_pretrained_policy_imitates_the_teacher(algo, tmp_path):
     from deburr_env.benchmark.registry import make_planner
