@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["A0509_XML", "AGENTS_DIR", "ASSETS_DIR", "BLADE_XML", "D435I_XML", "PACKAGE_DIR", "WEIGHTS_DIR"]
+__all__ = ["A0509_XML", "AGENTS_DIR", "ASSETS_DIR", "BLADE_XML", "D435I_XML", "HAND_TOOL_XML", "PACKAGE_DIR", "WEIGHTS_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -36,6 +36,8 @@ def _assets_dir() -> Path:
 ASSETS_DIR = _assets_dir()
 A0509_XML = ASSETS_DIR / "doosan_a0509" / "a0509.xml"
 BLADE_XML = ASSETS_DIR / "deburr_blade" / "blade.xml"
+#: The manual tool and the expert's hand of the demonstrations.
+HAND_TOOL_XML = ASSETS_DIR / "deburr_blade" / "hand_tool.xml"
 D435I_XML = ASSETS_DIR / "realsense_d435i" / "d435i.xml"
 #: The shipped trained weights and their manifests.
 WEIGHTS_DIR = ASSETS_DIR / "weights"

@@ -4,6 +4,7 @@ weights unless asked."""
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import os
 import subprocess
@@ -41,12 +42,15 @@ def _parser_of(name: str, monkeypatch):
 @pytest.mark.parametrize("name", sorted(SCRIPTS))
 def test_every_option_has_help_and_the_help_shows_defaults(name, monkeypatch):
     parser = _parser_of(name, monkeypatch)
-    for action in parser._actions:
-        assert action.help, f"{name}: option {action.option_strings} has no help"
-    text = parser.format_help()
-    assert "--version" in text
-    if any(a.default not in (None, False) and a.option_strings for a in parser._actions if a.dest != "help"):
-        assert "(default:" in text
+    assert "--version" in parser.format_help()
+    parsers = [parser] + [p for a in parser._actions if isinstance(a, argparse._SubParsersAction)
+                          for p in a.choices.values()]
+    for p in parsers:  # the command and each of its subcommands
+        for action in p._actions:
+            assert action.help, f"{p.prog}: option {action.option_strings} has no help"
+        if any(a.default not in (None, False, argparse.SUPPRESS) and a.option_strings
+               for a in p._actions if a.dest != "help"):
+            assert "(default:" in p.format_help(), p.prog
 
 
 @pytest.mark.parametrize("name", sorted(SCRIPTS))

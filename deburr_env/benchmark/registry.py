@@ -136,6 +136,15 @@ def _force_control(arg: str | None = None) -> BenchPlanner:
                         {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"})
 
 
+@register_planner("lfd", "pipeline perception with the tool orientation learned from demonstration videos "
+                        "(assets/weights/lfd_orientation.json, or lfd:PATH to a file deburr-lfd learn wrote)")
+def _lfd(arg: str | None = None) -> BenchPlanner:
+    from deburr_env.lfd.orientation import LEARNED_ORIENTATION, load_learned_orientation
+
+    R, _ = load_learned_orientation(LEARNED_ORIENTATION if arg is None else arg)
+    return BenchPlanner(PipelinePlanner(T_burr_tcp=pose_from_rotation(R)))
+
+
 @register_planner("none", "plans nothing (scores zero)")
 def _none(arg: str | None = None) -> BenchPlanner:
     return BenchPlanner(_NoPlanner())

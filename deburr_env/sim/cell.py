@@ -18,7 +18,7 @@ from pathlib import Path
 from deburr_env.geometry.burrs import BURR_CHUNKS, CHUNK_POINTS
 from deburr_env.geometry.mesh import prism_mesh
 from deburr_env.geometry.workpiece import MAX_BURRS, OUTLINE_POINTS
-from deburr_env.paths import A0509_XML, BLADE_XML, D435I_XML
+from deburr_env.paths import A0509_XML, BLADE_XML, D435I_XML, HAND_TOOL_XML
 from deburr_env.sim.camera import CameraIntrinsics
 
 import mujoco
@@ -171,11 +171,46 @@ def _add_workpiece_slots(spec: mujoco.MjSpec, layout: CellLayout) -> None:
                        pos=[0, 0, 2 * r + 0.002], **static)
 
 
-def build_cell_spec(layout: CellLayout | None = None, intrinsics: CameraIntrinsics | None = None) -> mujoco.MjSpec:
+def _camera_xyaxes(pos, target) -> list[float]:
+    """MuJoCo ``xyaxes`` of a camera at ``pos`` looking at ``target`` with the image's up toward world +z."""
+    forward = np.subtract(target, pos, dtype=float)
+    forward /= np.linalg.norm(forward)
+    x = np.cross(forward, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(x, forward)  # MuJoCo cameras look along -z: y = z x x with z = -forward
+    return [*x, *y]
+
+
+def _add_demonstration(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntrinsics) -> None:
+    """The expert's hand tool and hand (mocap bodies, parked under the table) and the camera that films them.
+
+    The demonstration camera is a second D435i on a stand beside the fixture, looking at the
+    plate's centre from 30 deg above the plate, 0.42 m away: from there the tool is seen side
+    on. From the home camera (straight down) a tool held nearly upright is seen end on and its
+    depth along the handle is hardly observable.
+    """
+    frame = spec.worldbody.add_frame()
+    child = mujoco.MjSpec.from_file(str(HAND_TOOL_XML))
+    for name in ("hand_tool", "hand"):
+        frame.attach_body(child.body(name), "demo/", "")
+        spec.body(f"demo/{name}").name = name
+    spec.site("demo/hand_tool_tcp").name = "hand_tool_tcp"
+    px, py = layout.plate_centre
+    target = np.array([px, py, layout.plate_top_z + 0.02])
+    elevation, azimuth = np.radians(30.0), np.radians(-20.0)
+    pos = target + 0.42 * np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
+                                    np.sin(elevation)])
+    spec.worldbody.add_camera(name="demo_cam", pos=list(pos), xyaxes=_camera_xyaxes(pos, target), fovy=intr.fovy_deg,
+                              resolution=[intr.width, intr.height])
+
+
+def build_cell_spec(layout: CellLayout | None = None, intrinsics: CameraIntrinsics | None = None,
+                    demonstration: bool = False) -> mujoco.MjSpec:
     """Assemble the full cell as an :class:`mujoco.MjSpec` (not compiled).
 
     The robot's ``home`` keyframe (from ``a0509.xml``) is kept: attaching bodies
-    without joints leaves ``nq`` and ``nu`` unchanged.
+    without joints leaves ``nq`` and ``nu`` unchanged. ``demonstration`` adds the expert's
+    hand tool, hand and the demonstration camera ``demo_cam`` (:func:`_add_demonstration`).
     """
     layout = layout or CellLayout()
     intr = intrinsics or CameraIntrinsics()
@@ -187,4 +222,6 @@ def build_cell_spec(layout: CellLayout | None = None, intrinsics: CameraIntrinsi
     _add_materials(spec)
     _add_cell(spec, layout, intr)
     _add_workpiece_slots(spec, layout)
+    if demonstration:
+        _add_demonstration(spec, layout, intr)
     return spec

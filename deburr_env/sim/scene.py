@@ -50,6 +50,7 @@ class SceneConfig:
         lighting: Initial lighting condition.
         background: Fixture plate look, one of :data:`BACKGROUNDS`.
         clamps: Whether the four ring clamps are mounted.
+        demonstration: Add the expert's hand tool, hand and camera ``demo_cam`` (learning from demonstration).
     """
 
     layout: CellLayout = field(default_factory=CellLayout)
@@ -57,6 +58,7 @@ class SceneConfig:
     lighting: Lighting = field(default_factory=Lighting)
     background: str = "aluminium"
     clamps: bool = True
+    demonstration: bool = False
 
     def __post_init__(self) -> None:
         if self.background not in BACKGROUNDS:
@@ -136,7 +138,7 @@ class Scene:
 
     def __init__(self, config: SceneConfig | None = None) -> None:
         self.config = config or SceneConfig()
-        self.spec = build_cell_spec(self.config.layout, self.config.intrinsics)
+        self.spec = build_cell_spec(self.config.layout, self.config.intrinsics, self.config.demonstration)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model

@@ -1,0 +1,178 @@
+"""The work of ``deburr-lfd``: make the pose dataset, train the networks, evaluate them, learn T' from videos.
+
+    deburr-lfd data  [--out data/lfd_pose] [--train 6000] [--val 500] [--test 500] [--workers 2]
+    deburr-lfd train locator|pose [--data data/lfd_pose] [--out runs/lfd | --install] [--epochs N]
+    deburr-lfd eval  [--data data/lfd_pose] [--weights DIR] [--videos 3]
+    deburr-lfd learn [--videos 3] [--weights DIR] [--out runs/lfd/lfd_orientation.json | --install]
+
+``eval`` prints ADD-S (10 % of the tool's diameter) with the rotation and translation errors on
+the held-out test split (with and without the hand) and on the frames of evaluation videos
+(seeds :data:`EVAL_VIDEO_SEEDS` on: the hand hides part of the tool), the thesis' figure
+beside ours. ``learn`` records the learning videos (seeds :data:`LEARN_VIDEO_SEEDS` on; the
+thesis' protocol: three videos of 116 frames), estimates every frame's tool pose, averages T'
+and compares it with the expert's own T'.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["EVAL_VIDEO_SEEDS", "LEARN_VIDEO_SEEDS", "THESIS_ADD_S"]
+
+#: First seed of the learning videos and of the evaluation videos (disjoint from the pose dataset's).
+LEARN_VIDEO_SEEDS, EVAL_VIDEO_SEEDS = 43_000_000, 44_000_000
+#: The thesis' ADD-S of EfficientPose on its test frames (10 % of the diameter).
+THESIS_ADD_S = 0.6485
+
+
+def data_command(args: argparse.Namespace) -> None:
+    from deburr_env.lfd.pose_dataset import generate_pose_dataset
+
+    for split in ("val", "test", "train"):
+        n = getattr(args, split)
+        if n:
+            t0 = time.perf_counter()
+            path = generate_pose_dataset(split, n, args.out, workers=args.workers)
+            print(f"{split}: {n} samples -> {path} ({time.perf_counter() - t0:.0f} s)", flush=True)
+
+
+def train_command(args: argparse.Namespace) -> None:
+    import sys
+
+    from deburr_env.lfd.pose_training import TrainConfig, train_network
+    from deburr_env.perception.weights import training_out_dir
+
+    out = training_out_dir(args.out, args.install, "lfd")
+    cfg = TrainConfig(epochs=args.epochs if args.epochs else (15 if args.network == "pose" else 10),
+                      threads=args.threads, seed=args.seed)
+    path = train_network(args.network, args.data, out, cfg, command="deburr-lfd " + " ".join(sys.argv[1:]))
+    print(f"wrote {path}")
+
+
+def _pose_rows(estimator, images, T_true, hand=None) -> list[dict]:
+    from deburr_env.lfd.metrics import add, add_s, rotation_error_deg, translation_error_m
+
+    rows = []
+    for i in range(0, len(images), 32):
+        for j, est in enumerate(estimator.estimate(images[i:i + 32])):
+            T = T_true[i + j]
+            rows.append({"add_s_m": add_s(T, est.T_cam_tool), "add_m": add(T, est.T_cam_tool),
+                         "rotation_deg": rotation_error_deg(T[:3, :3], est.T_cam_tool[:3, :3]),
+                         "translation_mm": 1e3 * translation_error_m(T, est.T_cam_tool),
+                         "reprojection_px": est.reprojection_px,
+                         "hand": bool(hand[i + j]) if hand is not None else True})
+    return rows
+
+
+def _summary(rows: list[dict], extra: dict | None = None) -> dict:
+    from deburr_env.lfd.metrics import ADD_S_THRESHOLD_M
+
+    a = np.array([r["add_s_m"] for r in rows])
+    return {"n": len(rows), "add_s_accuracy": float(np.mean(a <= ADD_S_THRESHOLD_M)),
+            "add_accuracy": float(np.mean(np.array([r["add_m"] for r in rows]) <= ADD_S_THRESHOLD_M)),
+            "add_s_median_mm": float(1e3 * np.median(a)),
+            "rotation_median_deg": float(np.median([r["rotation_deg"] for r in rows])),
+            "translation_median_mm": float(np.median([r["translation_mm"] for r in rows])), **(extra or {})}
+
+
+def _record_videos(first_seed: int, n: int, render: bool = True):
+    from deburr_env.lfd.demonstration import demo_scene, record_demonstration
+
+    scene = demo_scene()
+    try:
+        return [record_demonstration(first_seed + i, scene=scene, render=render) for i in range(n)]
+    finally:
+        scene.close()
+
+
+def eval_command(args: argparse.Namespace) -> None:
+    from deburr_env.lfd.metrics import ADD_S_THRESHOLD_M
+    from deburr_env.lfd.pose_dataset import load_pose_dataset
+    from deburr_env.lfd.pose_estimate import PoseEstimator
+    from deburr_env.sim.camera import CameraIntrinsics
+
+    estimator = PoseEstimator(args.weights)
+    test = load_pose_dataset(Path(args.data) / "test.npz")
+    if "image" not in test:
+        from deburr_env.exceptions import ConfigError
+
+        raise ConfigError(f"{args.data}/test.npz has no full frames: make it again with 'deburr-lfd data'")
+    images = test["image"]
+    t0 = time.perf_counter()
+    rows = _pose_rows(estimator, images, test["T_cam_tool"], test["hand"])
+    per_frame_ms = 1e3 * (time.perf_counter() - t0) / len(rows)
+    results = {"test": _summary(rows, {"ms_per_frame": per_frame_ms}),
+               "test_with_hand": _summary([r for r in rows if r["hand"]]),
+               "test_without_hand": _summary([r for r in rows if not r["hand"]])}
+    if args.videos:
+        videos = _record_videos(EVAL_VIDEO_SEEDS, args.videos)
+        T_cam_world = [np.linalg.inv(v.T_world_cam) for v in videos]
+        video_rows = []
+        for v, Tcw in zip(videos, T_cam_world):
+            video_rows += _pose_rows(estimator, v.images, Tcw @ v.T_world_tool)
+        visible = np.concatenate([v.visible_fraction for v in videos])
+        results["demonstration_frames"] = _summary(video_rows, {"visible_fraction_mean": float(visible.mean())})
+    K = CameraIntrinsics()
+    print(f"ADD-S threshold: {1e3 * ADD_S_THRESHOLD_M:.1f} mm (10 % of the tool's diameter); camera "
+          f"{K.width}x{K.height}")
+    print("| set | frames | ADD-S | ADD | ADD-S median [mm] | rotation median [deg] | translation median [mm] |")
+    print("|---|---|---|---|---|---|---|")
+    print(f"| thesis (EfficientPose, its test frames) | | {100 * THESIS_ADD_S:.2f} % | | | | |")
+    for name, s in results.items():
+        print(f"| {name} | {s['n']} | {100 * s['add_s_accuracy']:.2f} % | {100 * s['add_accuracy']:.2f} % | "
+              f"{s['add_s_median_mm']:.2f} | {s['rotation_median_deg']:.2f} | {s['translation_median_mm']:.2f} |")
+    print(f"inference: {per_frame_ms:.1f} ms a frame (locator, pose network, PnP; 2-core CPU)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+
+
+def learn_command(args: argparse.Namespace) -> None:
+    import sys
+
+    from deburr_env.lfd.metrics import rotation_error_deg
+    from deburr_env.lfd.orientation import (
+        LEARNED_ORIENTATION, learn_orientation, save_learned_orientation,
+    )
+    from deburr_env.lfd.pose_estimate import PoseEstimator
+    from deburr_env.planning.orientation import R_FINAL
+
+    estimator = PoseEstimator(args.weights)
+    t0 = time.perf_counter()
+    videos = _record_videos(LEARN_VIDEO_SEEDS, args.videos)
+    record_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    inputs = []
+    for v in videos:
+        poses = estimator.estimate(v.images)
+        inputs.append((v.draw, v.T_world_cam, np.stack([p.T_cam_tool for p in poses]),
+                       np.array([p.reprojection_px for p in poses])))
+    learned = learn_orientation(inputs, args.max_reprojection_px)
+    learn_s = time.perf_counter() - t0
+    R_expert = videos[0].T_prime_expert[:3, :3]
+    truth_mean = np.stack([v.T_prime[:, :3, :3] for v in videos]).reshape(-1, 3, 3)
+    from deburr_env.lfd.rotation_average import geodesic_median
+
+    figures = {
+        "error_to_expert_deg": rotation_error_deg(R_expert, learned.R),
+        "error_to_expert_chordal_deg": rotation_error_deg(R_expert, learned.R_chordal),
+        "per_video_error_to_expert_deg": [rotation_error_deg(R_expert, R) for R in learned.per_video],
+        "demonstrated_mean_to_expert_deg": rotation_error_deg(R_expert, geodesic_median(truth_mean)),
+        "error_to_R_final_deg": rotation_error_deg(R_FINAL, learned.R),
+        "frames_used": list(learned.frames_used), "frames_total": list(learned.frames_total),
+        "record_s": round(record_s, 1), "estimate_and_average_s": round(learn_s, 1),
+    }
+    manifest = {"command": "deburr-lfd " + " ".join(sys.argv[1:]),
+                "videos": {"seeds": [LEARN_VIDEO_SEEDS, LEARN_VIDEO_SEEDS + args.videos - 1],
+                           "frames": list(learned.frames_total)},
+                "estimator": {"pose": estimator.manifest.get("sha256"),
+                              "locator": estimator.locator_manifest.get("sha256")},
+                "average": "L1 geodesic median (Weiszfeld on SO(3))", "figures": figures}
+    out = LEARNED_ORIENTATION if args.install else Path(args.out)
+    save_learned_orientation(out, learned, manifest)
+    print(json.dumps(figures, indent=2))
+    print(f"learned T' (Euler XYZ): {np.round(learned.euler_xyz_deg, 2)} deg; wrote {out}")

@@ -1,0 +1,131 @@
+"""T' from the videos (thesis §6.2.2, eq. 6.3) and the learned orientation file the ``lfd`` planner uses.
+
+Per frame ``k`` with the estimated tool pose ``T_cam_tool(k)``:
+
+    T'_k = T_burr(k)^-1 · T_world_cam · T_cam_tool(k) · T_tool_tcp
+
+where ``T_burr(k)`` is the burr frame at the outline point nearest to the estimated tip (the
+sole's pose on the fixture is known: the cell clamped it there), at the parting line. The
+orientations of all frames of all videos are averaged by the L1 geodesic median
+(:func:`~deburr_env.lfd.rotation_average.geodesic_median`): robust to the frames where the
+network failed. Frames whose keypoints reproject worse than ``max_reprojection_px`` are
+dropped first.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from deburr_env.exceptions import WeightsError
+from deburr_env.geometry.burrs import points_on_outline
+from deburr_env.geometry.frames import burr_frames_sole
+from deburr_env.lfd.hand_tool import T_TOOL_TCP
+from deburr_env.lfd.rotation_average import chordal_mean, geodesic_median
+from deburr_env.paths import WEIGHTS_DIR
+from deburr_env.sim.episode import CellDraw
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+__all__ = ["LEARNED_ORIENTATION", "LearnedOrientation", "frame_orientations", "learn_orientation",
+           "load_learned_orientation", "nearest_burr_frame", "save_learned_orientation"]
+
+#: The shipped learned orientation (``assets/weights``).
+LEARNED_ORIENTATION = WEIGHTS_DIR / "lfd_orientation.json"
+
+
+def nearest_burr_frame(draw: CellDraw, p_world: NDArray[np.float64], step_mm: float = 0.25) -> NDArray[np.float64]:
+    """The burr frame (world, 4x4 [m]) at the outline point nearest to ``p_world`` (in the plate's plane)."""
+    wp = draw.workpiece
+    s = np.arange(0.0, wp.perimeter_mm, step_mm)
+    pts, _ = points_on_outline(wp.nominal_mm, s)
+    T_sole_world = np.linalg.inv(draw.T_world_sole)
+    p = (T_sole_world[:3, :3] @ p_world + T_sole_world[:3, 3]) * 1e3
+    k = int(np.argmin(np.sum((pts - p[:2]) ** 2, axis=1)))
+    return draw.T_world_sole @ burr_frames_sole(wp.nominal_mm, s[k:k + 1], wp.parting_z_mm)[0]
+
+
+def frame_orientations(draw: CellDraw, T_world_cam: NDArray[np.float64], T_cam_tool: NDArray[np.float64]
+                       ) -> NDArray[np.float64]:
+    """``(F, 4, 4)`` T' of each frame from the estimated tool poses ``(F, 4, 4)``."""
+    T_world_tcp = T_world_cam @ T_cam_tool @ T_TOOL_TCP
+    return np.stack([np.linalg.inv(nearest_burr_frame(draw, T[:3, 3])) @ T for T in T_world_tcp])
+
+
+@dataclass(frozen=True)
+class LearnedOrientation:
+    """The orientation learned from the videos.
+
+    Attributes:
+        R: 3x3 TCP orientation in the burr frame (the geodesic median over all kept frames).
+        R_chordal: The L2 chordal mean of the same frames, for comparison.
+        per_video: ``(V, 3, 3)`` the median of each video alone.
+        frames_used: Frames kept per video.
+        frames_total: Frames per video.
+    """
+
+    R: NDArray[np.float64]
+    R_chordal: NDArray[np.float64]
+    per_video: NDArray[np.float64]
+    frames_used: tuple[int, ...]
+    frames_total: tuple[int, ...]
+
+    @property
+    def euler_xyz_deg(self) -> NDArray[np.float64]:
+        """Extrinsic XYZ Euler angles of ``R`` [deg] (the thesis' convention for R_final)."""
+        return Rotation.from_matrix(self.R).as_euler("xyz", degrees=True)
+
+
+def learn_orientation(videos: list[tuple[CellDraw, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]],
+                      max_reprojection_px: float = 3.0) -> LearnedOrientation:
+    """Average T' over ``videos``: each ``(draw, T_world_cam, T_cam_tool (F, 4, 4), reprojection_px (F,))``.
+
+    Raises:
+        ValueError: no frame of some video passes the reprojection test.
+    """
+    per_video, kept, totals = [], [], []
+    for i, (draw, T_world_cam, T_cam_tool, reproj) in enumerate(videos):
+        ok = np.asarray(reproj) <= max_reprojection_px
+        if not np.any(ok):
+            raise ValueError(f"video {i}: no frame reprojects within {max_reprojection_px} px; the pose network "
+                             f"does not see the tool there")
+        kept.append(frame_orientations(draw, T_world_cam, np.asarray(T_cam_tool)[ok])[:, :3, :3])
+        totals.append(len(ok))
+    per_video = np.stack([geodesic_median(R) for R in kept])
+    all_R = np.concatenate(kept)
+    return LearnedOrientation(geodesic_median(all_R), chordal_mean(all_R), per_video,
+                              tuple(len(R) for R in kept), tuple(totals))
+
+
+def load_learned_orientation(path: str | Path = LEARNED_ORIENTATION) -> tuple[NDArray[np.float64], dict]:
+    """The learned T' rotation (3x3) and its manifest; WeightsError when missing, corrupt or not a rotation."""
+    path = Path(path)
+    if not path.is_file():
+        raise WeightsError(f"learned orientation {path} not found; learn it with 'deburr-lfd learn' or restore it")
+    try:
+        manifest = json.loads(path.read_text())
+        R = np.asarray(manifest["R"], dtype=np.float64)
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise WeightsError(f"{path} is not a learned-orientation file ({exc!r}); learn it again with "
+                           f"'deburr-lfd learn'") from None
+    digest = hashlib.sha256(json.dumps(manifest["R"]).encode()).hexdigest()
+    if manifest.get("sha256_R") != digest:
+        raise WeightsError(f"{path}: R does not match its sha256_R: the file was edited or is corrupt")
+    if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) <= 0:
+        raise WeightsError(f"{path}: R is not a rotation matrix")
+    return R, manifest
+
+
+def save_learned_orientation(path: str | Path, learned: LearnedOrientation, manifest: dict) -> Path:
+    """Write ``learned`` with ``manifest`` (command, videos, figures) and a checksum of R as JSON."""
+    R = [[float(v) for v in row] for row in learned.R]
+    out = dict(manifest, R=R, euler_xyz_deg=[float(v) for v in learned.euler_xyz_deg],
+               sha256_R=hashlib.sha256(json.dumps(R).encode()).hexdigest())
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2, sort_keys=True) + "\n")
+    return path

@@ -1,0 +1,51 @@
+import json
+
+from deburr_env.exceptions import WeightsError
+from deburr_env.lfd.demonstration import DemonstrationConfig, record_demonstration
+from deburr_env.lfd.expert_motion import ExpertMotionConfig
+from deburr_env.lfd.metrics import rotation_error_deg
+from deburr_env.lfd.orientation import (
+    LearnedOrientation, learn_orientation, load_learned_orientation, nearest_burr_frame, save_learned_orientation,
+)
+
+import numpy as np
+import pytest
+
+STILL = DemonstrationConfig(frames=12, motion=ExpertMotionConfig(drift_deg=0.0, tremor_deg=0.0, tremor_mm=0.0))
+
+
+def test_the_burr_frame_of_a_root_point_is_found(demo):
+    d = record_demonstration(11, STILL, demo, render=False)
+    for T in d.T_world_burr[::4]:
+        found = nearest_burr_frame(d.draw, T[:3, 3] + 0.001 * T[:3, 2])  # 1 mm above the root
+        assert np.linalg.norm(found[:3, 3] - T[:3, 3]) < 2e-4
+        assert rotation_error_deg(found[:3, :3], T[:3, :3]) < 1.0
+
+
+def test_true_tool_poses_give_back_the_experts_orientation(demo):
+    videos = []
+    for seed in (11, 12):
+        d = record_demonstration(seed, STILL, demo, render=False)
+        videos.append((d.draw, d.T_world_cam, d.T_cam_tool, np.zeros(len(d.T_cam_tool))))
+    learned = learn_orientation(videos)
+    assert rotation_error_deg(learned.R, d.T_prime_expert[:3, :3]) < 0.5
+    assert learned.frames_used == (12, 12)
+    with pytest.raises(ValueError, match="no frame"):
+        learn_orientation([(d.draw, d.T_world_cam, d.T_cam_tool, np.full(12, 9.0))])
+
+
+def test_the_learned_file_is_checked(tmp_path):
+    R = np.eye(3)[[1, 0, 2]] * np.array([1, 1, -1])  # a proper rotation
+    learned = LearnedOrientation(R, R, R[None], (1,), (1,))
+    path = save_learned_orientation(tmp_path / "t.json", learned, {"command": "test"})
+    assert np.allclose(load_learned_orientation(path)[0], R)
+    doc = json.loads(path.read_text())
+    doc["R"][0][0] = 0.5
+    path.write_text(json.dumps(doc))
+    with pytest.raises(WeightsError, match="sha256"):
+        load_learned_orientation(path)
+    path.write_text("{")
+    with pytest.raises(WeightsError, match="not a learned-orientation"):
+        load_learned_orientation(path)
+    with pytest.raises(WeightsError, match="not found"):
+        load_learned_orientation(tmp_path / "missing.json")
