@@ -59,7 +59,8 @@ def _register() -> None:
 
 _register()
 
-_SUBPACKAGES = ("benchmark", "control", "envs", "geometry", "perception", "planning", "sim", "tools", "viz")
+_SUBPACKAGES = ("benchmark", "control", "envs", "geometry", "lfd", "perception", "planning", "residual", "sim", "tools",
+                "training", "viz")
 
 
 def __getattr__(name: str):

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["A0509_XML", "AGENTS_DIR", "ASSETS_DIR", "BLADE_XML", "D435I_XML", "HAND_TOOL_XML", "PACKAGE_DIR", "WEIGHTS_DIR"]
+__all__ = ["A0509_XML", "AGENTS_DIR", "ASSETS_DIR", "BLADE_XML", "D435I_XML", "HAND_TOOL_XML", "PACKAGE_DIR",
+           "WEIGHTS_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 

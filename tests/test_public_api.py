@@ -10,7 +10,7 @@ import sys
 import pytest
 
 PACKAGES = ["deburr_env", "deburr_env.geometry", "deburr_env.sim", "deburr_env.perception", "deburr_env.planning",
-            "deburr_env.residual", "deburr_env.control", "deburr_env.envs", "deburr_env.benchmark"]
+            "deburr_env.residual", "deburr_env.control", "deburr_env.envs", "deburr_env.benchmark", "deburr_env.lfd"]
 
 
 @pytest.mark.parametrize("name", PACKAGES)

@@ -37,8 +37,9 @@ SoleDeburr-v0:
 
 # The residual on force-control (residual policy learning): the action is added to the
 # controller's, so a fresh policy starts at its score. No gSDE (its noise scales with the
-# latent features' norm); the state-dependent std starts at 0.1 and the entropy target
-# (-5, SB3's default) keeps it near 0.1.
+# latent features' norm). The std starts at 0.018 and the entropy target (-15: about 0.01 per
+# axis) keeps it small: i.i.d. noise of std 0.05 already costs 14 points of removal
+# (deburr-bench-noise --explore), and SB3's default target (-5) would drive it to about 0.1.
 SoleDeburrCellForce-v0:
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
@@ -51,6 +52,7 @@ SoleDeburrCellForce-v0:
   tau: 0.01
   train_freq: 4
   gradient_steps: 1
-  ent_coef: 'auto_0.01'
+  ent_coef: 'auto_0.001'
+  target_entropy: -15
   use_sde: False
-  policy_kwargs: "dict(log_std_init=-2.3, net_arch=[256, 256])"
+  policy_kwargs: "dict(log_std_init=-4, net_arch=[256, 256])"

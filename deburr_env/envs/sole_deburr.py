@@ -185,7 +185,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | residual_filter_s | float | 0.25 | time constant of the filter between action and applied residual [s]; 0: none |
 | uncertainty | str or CellErrorConfig | ``"none"`` | cell errors per episode: ``"none"``, ``"typical"``, ``"severe"`` |
 | force_config | CuttingForceConfig or None | None | cutting force (``G_c``, ``κ``) and F/T sensor noise |
-| base_policy | str or None | None | ``"force-control"``: the action is added to that controller's (below); None: the action is the residual |
+| base_policy | str or None | None | ``"force-control"``: the action adds to that controller's (below) |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and

@@ -9,3 +9,39 @@ The data flow::
     metrics.add_s                        -> ADD-S against the truth
     orientation.learn_orientation       -> T' per frame, rotation-averaged over the videos
 """
+
+from deburr_env._lazy import lazy_exports
+
+__all__ = [
+    "Demonstration",
+    "DemonstrationConfig",
+    "ExpertMotionConfig",
+    "LearnedOrientation",
+    "PoseDatasetConfig",
+    "PoseEstimator",
+    "add",
+    "add_s",
+    "chordal_mean",
+    "generate_pose_dataset",
+    "geodesic_median",
+    "learn_orientation",
+    "load_learned_orientation",
+    "record_demonstration",
+]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Demonstration": "demonstration",
+    "DemonstrationConfig": "demonstration",
+    "ExpertMotionConfig": "expert_motion",
+    "LearnedOrientation": "orientation",
+    "PoseDatasetConfig": "pose_dataset",
+    "PoseEstimator": "pose_estimate",
+    "add": "metrics",
+    "add_s": "metrics",
+    "chordal_mean": "rotation_average",
+    "generate_pose_dataset": "pose_dataset",
+    "geodesic_median": "rotation_average",
+    "learn_orientation": "orientation",
+    "load_learned_orientation": "orientation",
+    "record_demonstration": "demonstration",
+})

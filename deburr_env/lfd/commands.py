@@ -1,7 +1,8 @@
 """The work of ``deburr-lfd``: make the pose dataset, train the networks, evaluate them, learn T' from videos.
 
     deburr-lfd data  [--out data/lfd_pose] [--train 6000] [--val 500] [--test 500] [--workers 2]
-    deburr-lfd train locator|pose [--data data/lfd_pose] [--out runs/lfd | --install] [--epochs N]
+    deburr-lfd train locator|pose|refine_blade|refine_handle [--data data/lfd_pose]
+                     [--out runs/lfd | --install] [--epochs N]
     deburr-lfd eval  [--data data/lfd_pose] [--weights DIR] [--videos 3]
     deburr-lfd learn [--videos 3] [--weights DIR] [--out runs/lfd/lfd_orientation.json | --install]
 
@@ -23,6 +24,12 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["EVAL_VIDEO_SEEDS", "LEARN_VIDEO_SEEDS", "THESIS_ADD_S"]
+
+
+def _estimator(weights: Path | None):
+    from deburr_env.lfd.pose_estimate import PoseEstimator  # torch: imported when a command runs
+
+    return PoseEstimator(weights)
 
 #: First seed of the learning videos and of the evaluation videos (disjoint from the pose dataset's).
 LEARN_VIDEO_SEEDS, EVAL_VIDEO_SEEDS = 43_000_000, 44_000_000
@@ -54,18 +61,19 @@ def train_command(args: argparse.Namespace) -> None:
     print(f"wrote {path}")
 
 
-def _pose_rows(estimator, images, T_true, hand=None) -> list[dict]:
+def _pose_row(T, T_est, hand: bool = True) -> dict:
     from deburr_env.lfd.metrics import add, add_s, rotation_error_deg, translation_error_m
 
+    return {"add_s_m": add_s(T, T_est), "add_m": add(T, T_est),
+            "rotation_deg": rotation_error_deg(T[:3, :3], T_est[:3, :3]),
+            "translation_mm": 1e3 * translation_error_m(T, T_est), "hand": hand}
+
+
+def _pose_rows(estimator, images, T_true, hand=None) -> list[dict]:
     rows = []
     for i in range(0, len(images), 32):
         for j, est in enumerate(estimator.estimate(images[i:i + 32])):
-            T = T_true[i + j]
-            rows.append({"add_s_m": add_s(T, est.T_cam_tool), "add_m": add(T, est.T_cam_tool),
-                         "rotation_deg": rotation_error_deg(T[:3, :3], est.T_cam_tool[:3, :3]),
-                         "translation_mm": 1e3 * translation_error_m(T, est.T_cam_tool),
-                         "reprojection_px": est.reprojection_px,
-                         "hand": bool(hand[i + j]) if hand is not None else True})
+            rows.append(_pose_row(T_true[i + j], est.T_cam_tool, bool(hand[i + j]) if hand is not None else True))
     return rows
 
 
@@ -93,10 +101,9 @@ def _record_videos(first_seed: int, n: int, render: bool = True):
 def eval_command(args: argparse.Namespace) -> None:
     from deburr_env.lfd.metrics import ADD_S_THRESHOLD_M
     from deburr_env.lfd.pose_dataset import load_pose_dataset
-    from deburr_env.lfd.pose_estimate import PoseEstimator
     from deburr_env.sim.camera import CameraIntrinsics
 
-    estimator = PoseEstimator(args.weights)
+    estimator = _estimator(args.weights)
     test = load_pose_dataset(Path(args.data) / "test.npz")
     if "image" not in test:
         from deburr_env.exceptions import ConfigError
@@ -112,11 +119,14 @@ def eval_command(args: argparse.Namespace) -> None:
     if args.videos:
         videos = _record_videos(EVAL_VIDEO_SEEDS, args.videos)
         T_cam_world = [np.linalg.inv(v.T_world_cam) for v in videos]
-        video_rows = []
+        video_rows, tip_rows = [], []
         for v, Tcw in zip(videos, T_cam_world):
             video_rows += _pose_rows(estimator, v.images, Tcw @ v.T_world_tool)
+            T_tip, _ = _tip_poses(estimator, v, estimator.estimate(v.images))
+            tip_rows += [_pose_row(T, Te) for T, Te in zip(Tcw @ v.T_world_tool, T_tip)]
         visible = np.concatenate([v.visible_fraction for v in videos])
         results["demonstration_frames"] = _summary(video_rows, {"visible_fraction_mean": float(visible.mean())})
+        results["demonstration_frames_tip_on_root"] = _summary(tip_rows)
     K = CameraIntrinsics()
     print(f"ADD-S threshold: {1e3 * ADD_S_THRESHOLD_M:.1f} mm (10 % of the tool's diameter); camera "
           f"{K.width}x{K.height}")
@@ -131,37 +141,46 @@ def eval_command(args: argparse.Namespace) -> None:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
 
 
+def _tip_poses(estimator, video, poses):
+    from deburr_env.lfd.orientation import pose_with_tip_on_root
+
+    fits = [pose_with_tip_on_root(video.draw, video.T_world_cam, estimator.K, p.keypoints_px, p.T_cam_tool)
+            for p in poses]
+    return np.stack([f[0] for f in fits]), np.array([f[1] for f in fits])
+
+
 def learn_command(args: argparse.Namespace) -> None:
     import sys
 
     from deburr_env.lfd.metrics import rotation_error_deg
-    from deburr_env.lfd.orientation import (
-        LEARNED_ORIENTATION, learn_orientation, save_learned_orientation,
-    )
-    from deburr_env.lfd.pose_estimate import PoseEstimator
+    from deburr_env.lfd.orientation import LEARNED_ORIENTATION, learn_orientation, save_learned_orientation
+    from deburr_env.lfd.rotation_average import geodesic_median
     from deburr_env.planning.orientation import R_FINAL
 
-    estimator = PoseEstimator(args.weights)
+    estimator = _estimator(args.weights)
     t0 = time.perf_counter()
     videos = _record_videos(LEARN_VIDEO_SEEDS, args.videos)
     record_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    inputs = []
+    tip_inputs, free_inputs = [], []
     for v in videos:
         poses = estimator.estimate(v.images)
-        inputs.append((v.draw, v.T_world_cam, np.stack([p.T_cam_tool for p in poses]),
-                       np.array([p.reprojection_px for p in poses])))
-    learned = learn_orientation(inputs, args.max_reprojection_px)
+        T_tip, rms_tip = _tip_poses(estimator, v, poses)
+        tip_inputs.append((v.draw, v.T_world_cam, T_tip, rms_tip))
+        free_inputs.append((v.draw, v.T_world_cam, np.stack([p.T_cam_tool for p in poses]),
+                            np.array([p.reprojection_px for p in poses])))
+    learned = learn_orientation(tip_inputs, args.max_reprojection_px)
     learn_s = time.perf_counter() - t0
+    free = learn_orientation(free_inputs, args.max_reprojection_px)
     R_expert = videos[0].T_prime_expert[:3, :3]
-    truth_mean = np.stack([v.T_prime[:, :3, :3] for v in videos]).reshape(-1, 3, 3)
-    from deburr_env.lfd.rotation_average import geodesic_median
-
+    demonstrated = geodesic_median(np.concatenate([v.T_prime[:, :3, :3] for v in videos]))
     figures = {
         "error_to_expert_deg": rotation_error_deg(R_expert, learned.R),
         "error_to_expert_chordal_deg": rotation_error_deg(R_expert, learned.R_chordal),
         "per_video_error_to_expert_deg": [rotation_error_deg(R_expert, R) for R in learned.per_video],
-        "demonstrated_mean_to_expert_deg": rotation_error_deg(R_expert, geodesic_median(truth_mean)),
+        "error_to_demonstrated_deg": rotation_error_deg(demonstrated, learned.R),
+        "demonstrated_to_expert_deg": rotation_error_deg(R_expert, demonstrated),
+        "free_pose_error_to_expert_deg": rotation_error_deg(R_expert, free.R),
         "error_to_R_final_deg": rotation_error_deg(R_FINAL, learned.R),
         "frames_used": list(learned.frames_used), "frames_total": list(learned.frames_total),
         "record_s": round(record_s, 1), "estimate_and_average_s": round(learn_s, 1),
@@ -169,8 +188,8 @@ def learn_command(args: argparse.Namespace) -> None:
     manifest = {"command": "deburr-lfd " + " ".join(sys.argv[1:]),
                 "videos": {"seeds": [LEARN_VIDEO_SEEDS, LEARN_VIDEO_SEEDS + args.videos - 1],
                            "frames": list(learned.frames_total)},
-                "estimator": {"pose": estimator.manifest.get("sha256"),
-                              "locator": estimator.locator_manifest.get("sha256")},
+                "estimator": {k: m.get("sha256") for k, m in estimator.manifests.items()},
+                "per_frame": "tool pose with the tip on the burr root (orientation.pose_with_tip_on_root)",
                 "average": "L1 geodesic median (Weiszfeld on SO(3))", "figures": figures}
     out = LEARNED_ORIENTATION if args.install else Path(args.out)
     save_learned_orientation(out, learned, manifest)

@@ -13,7 +13,9 @@ expert's hand in most samples:
 
 Stored per sample, with exact labels: the image at 160 x 120 (the locator's input), a crop
 of ``CROP_WINDOW`` px of the full image around the tool, jittered as the locator errs, at
-``CROP_SIZE`` px (the pose network's input), the crop's origin, the true ``T_cam_tool`` and the
+``CROP_SIZE`` px (the pose network's input), ``FINE_WINDOW`` px full-resolution windows
+around the blade and around the handle, jittered as the pose network errs (the refinement
+networks' inputs), the windows' origins, the true ``T_cam_tool`` and the
 keypoints' projections; the test split also keeps the full 640 x 480 frames. Splits draw
 disjoint seeds (:data:`SPLIT_SEEDS`).
 """
@@ -25,7 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.geometry.burrs import points_on_outline
 from deburr_env.geometry.frames import burr_frames_sole
 from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.lfd.demonstration import DEMO_CAMERA, demo_scene
@@ -41,8 +42,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["CROP_SIZE", "CROP_WINDOW", "LOCATOR_SIZE", "SPLIT_SEEDS", "PoseDatasetConfig", "crop_at",
-           "generate_pose_dataset", "load_pose_dataset", "tool_centre"]
+__all__ = ["CROP_SIZE", "CROP_WINDOW", "FINE_WINDOW", "LOCATOR_SIZE", "REFINE_WINDOWS", "SPLIT_SEEDS",
+           "PoseDatasetConfig", "crop_at",
+           "generate_pose_dataset", "load_pose_dataset", "tool_centre", "window_centre"]
 
 #: First seed of each split; a split of n samples uses cells ``first + i // poses_per_cell``.
 SPLIT_SEEDS = {"train": 40_000_000, "val": 41_000_000, "test": 42_000_000}
@@ -50,6 +52,11 @@ SPLIT_SEEDS = {"train": 40_000_000, "val": 41_000_000, "test": 42_000_000}
 LOCATOR_SIZE = (160, 120)
 #: Side of the full-resolution window cut around the tool [px], and of the crop it is resized to.
 CROP_WINDOW, CROP_SIZE = 256, 128
+#: Side of the full-resolution windows that the refinement networks read [px] (not resized).
+FINE_WINDOW = 128
+#: The refinement windows: name -> the keypoints it places again (centred on their mean): the blade
+#: (tip, heel, corners, the handle's bottom) and the handle (its bottom and middle).
+REFINE_WINDOWS = {"blade": (0, 1, 2, 3, 4), "handle": (4, 5)}
 #: Tool-frame point whose projection is the tool's "centre" (between the tip and the handle's middle).
 _CENTRE_TOOL = 0.5 * (KEYPOINTS_TOOL[0] + KEYPOINTS_TOOL[5])
 
@@ -67,6 +74,7 @@ class PoseDatasetConfig:
         azimuth_spread_deg: Spread of the forearm's direction about the expert's side [deg].
         clamp_probability: Share of cells with the clamps mounted.
         jitter_px: Rms of the crop centre's error (the locator's) [px, full resolution].
+        fine_jitter_px: Rms of the refinement window's centre error (the pose network's) [px].
     """
 
     poses_per_cell: int = 8
@@ -77,12 +85,14 @@ class PoseDatasetConfig:
     azimuth_spread_deg: float = 60.0
     clamp_probability: float = 0.8
     jitter_px: float = 10.0
+    fine_jitter_px: float = 4.0
 
     def __post_init__(self) -> None:
         check_integer("poses_per_cell", self.poses_per_cell, 1, 1000)
         check_ranges(self, {"offset_mm": (0.0, 50.0), "lift_mm": (0.0, 200.0), "tilt_deg": (0.0, 180.0),
                             "hand_probability": (0.0, 1.0), "azimuth_spread_deg": (0.0, 180.0),
-                            "clamp_probability": (0.0, 1.0), "jitter_px": (0.0, 100.0)})
+                            "clamp_probability": (0.0, 1.0), "jitter_px": (0.0, 100.0),
+                            "fine_jitter_px": (0.0, 50.0)})
 
 
 def tool_centre(K: NDArray[np.float64], T_cam_tool: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -91,20 +101,26 @@ def tool_centre(K: NDArray[np.float64], T_cam_tool: NDArray[np.float64]) -> NDAr
     return (K @ p)[:2] / p[2]
 
 
-def crop_at(image: NDArray[np.uint8], centre_px: NDArray[np.float64]) -> tuple[NDArray[np.uint8], NDArray[np.float64]]:
-    """The ``CROP_WINDOW`` window of ``image`` around ``centre_px`` at ``CROP_SIZE``, and the window's origin [px].
+def crop_at(image: NDArray[np.uint8], centre_px: NDArray[np.float64], window_px: int = CROP_WINDOW,
+            size_px: int = CROP_SIZE) -> tuple[NDArray[np.uint8], NDArray[np.float64]]:
+    """The ``window_px`` window of ``image`` around ``centre_px`` at ``size_px``, and the window's origin [px].
 
-    Outside the image the window is black. Crop pixel ``q`` is image pixel ``origin + q * CROP_WINDOW / CROP_SIZE``.
+    Outside the image the window is black. Pixel centres map as
+    ``q_crop = (q_image - origin + 0.5) * size_px / window_px - 0.5``.
     """
     h, w = image.shape[:2]
-    x0, y0 = (np.round(np.asarray(centre_px, dtype=float)) - CROP_WINDOW // 2).astype(int)
-    window = np.zeros((CROP_WINDOW, CROP_WINDOW, 3), np.uint8)
-    xa, ya, xb, yb = max(x0, 0), max(y0, 0), min(x0 + CROP_WINDOW, w), min(y0 + CROP_WINDOW, h)
+    x0, y0 = (np.round(np.asarray(centre_px, dtype=float)) - window_px // 2).astype(int)
+    window = np.zeros((window_px, window_px, 3), np.uint8)
+    xa, ya, xb, yb = max(x0, 0), max(y0, 0), min(x0 + window_px, w), min(y0 + window_px, h)
     if xa < xb and ya < yb:
         window[ya - y0:yb - y0, xa - x0:xb - x0] = image[ya:yb, xa:xb]
-    crop = cv2.resize(window, (CROP_SIZE, CROP_SIZE), interpolation=cv2.INTER_AREA)
-    # INTER_AREA maps pixel centres: q_crop = (q_img - origin + 0.5) * s - 0.5
+    crop = window if size_px == window_px else cv2.resize(window, (size_px, size_px), interpolation=cv2.INTER_AREA)
     return crop, np.array([x0, y0], dtype=np.float64)
+
+
+def window_centre(keypoints_px: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+    """Where refinement window ``name`` is centred: the mean of its :data:`REFINE_WINDOWS` keypoints [px]."""
+    return np.asarray(keypoints_px)[list(REFINE_WINDOWS[name])].mean(axis=0)
 
 
 def _random_rotation(rng: np.random.Generator, max_deg: float) -> NDArray[np.float64]:
@@ -120,6 +136,7 @@ def _cell_samples(args: tuple[int, PoseDatasetConfig]) -> dict[str, NDArray]:
     if scene is None:
         scene = _SCENE["scene"] = demo_scene()
     rng = np.random.default_rng([seed, 0x905E])
+    rng_fine = np.random.default_rng([seed, 0xF1E])  # its own stream: adding a window changes no other draw
     wp = make_workpiece(seed)
     draw = draw_cell(wp, rng, T_world_cam=scene.T_world_cam_home, clamp_probability=cfg.clamp_probability)
     show_cell(scene, draw)
@@ -128,7 +145,9 @@ def _cell_samples(args: tuple[int, PoseDatasetConfig]) -> dict[str, NDArray]:
     K = intr.K
     T_world_cam = T_world_cam_from_data(m, d, DEMO_CAMERA)
     T_cam_world = np.linalg.inv(T_world_cam)
-    out: dict[str, list] = {k: [] for k in ("locator", "crop", "origin", "T_cam_tool", "keypoints", "hand", "seed")}
+    keys = ["locator", "crop", "origin", "T_cam_tool", "keypoints", "hand", "seed"]
+    keys += [f"fine_{n}{suffix}" for n in REFINE_WINDOWS for suffix in ("", "_origin")]
+    out: dict[str, list] = {k: [] for k in keys}
     if keep_full:
         out["image"] = []
     image = np.empty((intr.height, intr.width, 3), np.uint8)
@@ -137,7 +156,8 @@ def _cell_samples(args: tuple[int, PoseDatasetConfig]) -> dict[str, NDArray]:
         T_b = draw.T_world_sole @ burr_frames_sole(wp.nominal_mm, np.array([s]), wp.parting_z_mm)[0]
         T_tcp = T_b.copy()
         T_tcp[:3, :3] = T_b[:3, :3] @ R_FINAL @ _random_rotation(rng, cfg.tilt_deg)
-        T_tcp[:3, 3] += T_b[:3, 1] * 1e-3 * rng.normal(0.0, cfg.offset_mm) + T_b[:3, 2] * 1e-3 * rng.uniform(0, cfg.lift_mm)
+        offset_mm = rng.normal(0.0, cfg.offset_mm)  # then the lift: the generator's order
+        T_tcp[:3, 3] += T_b[:3, 1] * 1e-3 * offset_mm + T_b[:3, 2] * 1e-3 * rng.uniform(0, cfg.lift_mm)
         T_tool = T_tcp @ np.linalg.inv(T_TOOL_TCP)
         T_cam_tool = T_cam_world @ T_tool
         kp_cam = KEYPOINTS_TOOL @ T_cam_tool[:3, :3].T + T_cam_tool[:3, 3]
@@ -152,6 +172,11 @@ def _cell_samples(args: tuple[int, PoseDatasetConfig]) -> dict[str, NDArray]:
         mujoco.mj_forward(m, d)
         scene.render(DEMO_CAMERA, out=image)
         crop, origin = crop_at(image, centre + rng.normal(0.0, cfg.jitter_px, 2))
+        for name in REFINE_WINDOWS:
+            jitter = rng_fine.normal(0.0, cfg.fine_jitter_px, 2)
+            fine, fine_origin = crop_at(image, window_centre(kp, name) + jitter, FINE_WINDOW, FINE_WINDOW)
+            out[f"fine_{name}"].append(fine)
+            out[f"fine_{name}_origin"].append(fine_origin)
         out["locator"].append(cv2.resize(image, LOCATOR_SIZE, interpolation=cv2.INTER_AREA))
         out["crop"].append(crop)
         out["origin"].append(origin)

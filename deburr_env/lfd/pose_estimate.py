@@ -1,11 +1,18 @@
-"""From a ``demo_cam`` image to ``T_cam_tool``: locate, crop, keypoints, PnP, disambiguate, refine.
+"""From a ``demo_cam`` image to ``T_cam_tool``: locate, crop, keypoints, refine, PnP, disambiguate.
 
 1. The locator finds the tool's centre on the image at 160 x 120.
 2. The pose network reads the 256 px window around it (at 128 px): seven keypoints and a coarse
    rotation.
-3. The keypoints are coplanar (:mod:`~deburr_env.lfd.hand_tool`), so planar PnP (IPPE, Collins
-   and Bartoli 2014) returns two poses; the one whose rotation is closer to the network's is
-   kept, then refined by Levenberg-Marquardt on the reprojection error (OpenCV).
+3. Two refinement networks read full-resolution 128 px windows, around the handle (its
+   bottom and middle) and then around the blade (tip, heel, corners, the handle's bottom), and
+   place those keypoints again. The pose is very sensitive to them: the keypoints lie nearly on
+   a line (the handle's axis, and a 12 mm blade beside it), so depth and tilt trade off. With
+   the true keypoints blurred by 1.5 px, only 82 % of the val split's poses pass ADD-S, against
+   99.7 % at 0.5 px.
+4. The keypoints are coplanar (:mod:`~deburr_env.lfd.hand_tool`), so planar PnP (IPPE, Collins
+   and Bartoli 2014) returns two poses. Both are refined by Levenberg-Marquardt on the
+   reprojection error, and the one that reprojects better is kept, unless the other comes
+   within ``ambiguity`` times its error and is closer to the network's rotation.
 """
 
 from __future__ import annotations
@@ -15,9 +22,16 @@ from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
-from deburr_env.lfd.pose_dataset import CROP_SIZE, CROP_WINDOW, LOCATOR_SIZE, crop_at
-from deburr_env.lfd.pose_net import HeatmapNet
-from deburr_env.lfd.pose_training import LOCATOR_WEIGHTS, POSE_WEIGHTS
+from deburr_env.lfd.pose_dataset import (
+    CROP_SIZE,
+    CROP_WINDOW,
+    FINE_WINDOW,
+    LOCATOR_SIZE,
+    REFINE_WINDOWS,
+    crop_at,
+    window_centre,
+)
+from deburr_env.lfd.pose_training import NETWORKS, make_network
 from deburr_env.perception.weights import load_weights, weights_from
 
 import cv2
@@ -50,22 +64,26 @@ def _angle_deg(Ra: NDArray[np.float64], Rb: NDArray[np.float64]) -> float:
 
 
 class PoseEstimator:
-    """The shipped locator and pose network (or those in ``weights_dir``), on the CPU.
+    """The shipped locator, pose and refinement networks (or those in ``weights_dir``), on the CPU.
 
+    ``refine=False`` skips the refinement networks (the pose network's keypoints go to PnP).
     Raises :class:`~deburr_env.exceptions.WeightsError` for missing or corrupt weight files.
     """
 
-    def __init__(self, weights_dir: str | Path | None = None, K: NDArray[np.float64] | None = None) -> None:
+    def __init__(self, weights_dir: str | Path | None = None, K: NDArray[np.float64] | None = None,
+                 refine: bool = True, ambiguity: float = 1.5) -> None:
         from deburr_env.sim.camera import CameraIntrinsics
 
         folder = Path(weights_dir) if weights_dir is not None else None
-        self.locator = HeatmapNet(1, rotation=False, width=24)
-        self.locator_manifest = load_weights(self.locator, weights_from(folder, LOCATOR_WEIGHTS))
-        self.net = HeatmapNet(len(KEYPOINTS_TOOL), rotation=True, width=32)
-        self.manifest = load_weights(self.net, weights_from(folder, POSE_WEIGHTS))
-        self.locator.eval()
-        self.net.eval()
+        #: Name -> network and name -> its manifest (``locator``, ``pose``, ``refine``).
+        self.nets, self.manifests = {}, {}
+        for kind in NETWORKS if refine else ("locator", "pose"):  # a missing refinement file is an error too
+            net = make_network(kind)
+            self.manifests[kind] = load_weights(net, weights_from(folder, NETWORKS[kind]))
+            self.nets[kind] = net.eval()
         self.K = CameraIntrinsics().K if K is None else np.asarray(K, dtype=np.float64)
+        #: Ratio of reprojection errors within which the network's rotation picks the planar pose.
+        self.ambiguity = float(ambiguity)
 
     @torch.no_grad()
     def estimate(self, images: NDArray[np.uint8]) -> list[ToolPose]:
@@ -76,37 +94,58 @@ class PoseEstimator:
         if images.ndim != 4 or images.shape[1:] != (480, 640, 3) or images.dtype != np.uint8:
             raise ConfigError(f"images must be (N, 480, 640, 3) uint8 demo_cam frames, got {images.shape} "
                               f"{images.dtype}")
-        small = np.stack([cv2.resize(im, LOCATOR_SIZE, interpolation=cv2.INTER_AREA) for im in images])
-        c_small, _, _ = self.locator(torch.from_numpy(small).permute(0, 3, 1, 2).float() / 255.0)
+        return [self._pnp(k, R) for k, R in zip(*self.keypoints(images))]
+
+    @torch.no_grad()
+    def keypoints(self, images: NDArray[np.uint8]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The keypoints ``(N, 7, 2)`` [px, full image] and the network's rotations ``(N, 3, 3)``."""
+        def tensor(batch):
+            return torch.from_numpy(np.stack(batch)).permute(0, 3, 1, 2).float() / 255.0
+
+        small = [cv2.resize(im, LOCATOR_SIZE, interpolation=cv2.INTER_AREA) for im in images]
+        c_small, _, _ = self.nets["locator"](tensor(small))
         sx, sy = 640.0 / LOCATOR_SIZE[0], 480.0 / LOCATOR_SIZE[1]
         centres = np.c_[(c_small[:, 0, 0].numpy() + 0.5) * sx - 0.5, (c_small[:, 0, 1].numpy() + 0.5) * sy - 0.5]
         crops, origins = zip(*(crop_at(im, c) for im, c in zip(images, centres)))
-        kp, _, R_net = self.net(torch.from_numpy(np.stack(crops)).permute(0, 3, 1, 2).float() / 255.0)
+        kp, _, R_net = self.nets["pose"](tensor(crops))
         scale = CROP_WINDOW / CROP_SIZE
         kp_full = (kp.numpy().astype(np.float64) + 0.5) * scale - 0.5 + np.asarray(origins)[:, None, :]
-        return [self._pnp(k, R.numpy().astype(np.float64)) for k, R in zip(kp_full, R_net)]
+        for name in ("handle", "blade"):  # the blade last: its window places the handle's bottom best
+            net = self.nets.get(f"refine_{name}")
+            if net is None:
+                continue
+            fine, fine_origins = zip(*(crop_at(im, window_centre(k, name), FINE_WINDOW, FINE_WINDOW)
+                                       for im, k in zip(images, kp_full)))
+            kp_fine, _, _ = net(tensor(fine))
+            placed = kp_fine.numpy().astype(np.float64) + np.asarray(fine_origins)[:, None]
+            kp_full[:, list(REFINE_WINDOWS[name])] = placed
+        return kp_full, R_net.numpy().astype(np.float64)
 
     def _pnp(self, keypoints: NDArray[np.float64], R_net: NDArray[np.float64]) -> ToolPose:
         obj = KEYPOINTS_TOOL.astype(np.float64)
         n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, keypoints, self.K, None, flags=cv2.SOLVEPNP_IPPE)
-        best = None
+        candidates = []
         for rvec, tvec in zip(rvecs[:n], tvecs[:n]):
-            R, _ = cv2.Rodrigues(rvec)
+            rvec, tvec = cv2.solvePnPRefineLM(obj, keypoints, self.K, None, rvec, tvec)
             if tvec[2, 0] <= 0:
                 continue  # behind the camera
-            score = _angle_deg(R, R_net)
-            if best is None or score < best[0]:
-                best = (score, rvec, tvec)
-        if best is None:  # no planar solution in front: the network's rotation, translation by PnP
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, self.K, None)
+            rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - keypoints) ** 2, axis=1))))
+            R, _ = cv2.Rodrigues(rvec)
+            candidates.append((rms, _angle_deg(R, R_net), R, tvec.ravel()))
+        if not candidates:  # nothing in front of the camera: the network's rotation, translation by PnP
             rvec, _ = cv2.Rodrigues(R_net)
             _, rvec, tvec = cv2.solvePnP(obj, keypoints, self.K, None, rvec, np.array([[0.0], [0.0], [0.4]]),
                                          useExtrinsicGuess=True, flags=cv2.SOLVEPNP_ITERATIVE)
-        else:
-            rvec, tvec = best[1], best[2]
-        rvec, tvec = cv2.solvePnPRefineLM(obj, keypoints, self.K, None, rvec, tvec)
-        R, _ = cv2.Rodrigues(rvec)
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, self.K, None)
+            R, _ = cv2.Rodrigues(rvec)
+            rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - keypoints) ** 2, axis=1))))
+            candidates.append((rms, _angle_deg(R, R_net), R, tvec.ravel()))
+        candidates.sort(key=lambda c: c[0])
+        best = candidates[0]
+        if len(candidates) > 1 and candidates[1][0] <= self.ambiguity * max(best[0], 1e-9) \
+                and candidates[1][1] < best[1]:
+            best = candidates[1]  # both explain the keypoints: the network's rotation decides
         T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R, tvec.ravel()
-        proj, _ = cv2.projectPoints(obj, rvec, tvec, self.K, None)
-        rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - keypoints) ** 2, axis=1))))
-        return ToolPose(T, keypoints, rms, _angle_deg(R, R_net))
+        T[:3, :3], T[:3, 3] = best[2], best[3]
+        return ToolPose(T, keypoints, best[0], best[1])

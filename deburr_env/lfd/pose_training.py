@@ -1,7 +1,10 @@
-"""Training the locator and the pose network on the rendered pose dataset (CPU, safetensors + manifest).
+"""Training the locator, the pose network and the refinement networks on the pose dataset (CPU, safetensors).
 
-Losses: L1 on the keypoints (soft-argmax positions, in units of the input's size), and for the
-pose network the squared Frobenius distance of the predicted to the true rotation (weight
+Losses: L1 on the keypoints (soft-argmax positions, in units of the input's size); the
+cross-entropy of each heat-map's softmax against a Gaussian at the true keypoint (1.5 map
+cells), which gives the soft-argmax a sharp, well-placed peak to read (without it the pose
+network's keypoints stalled at 7 px in the crop, near the mean pose); and for the pose
+network the squared Frobenius distance of the predicted to the true rotation (weight
 ``rotation_weight``). Augmentation per sample: brightness and contrast (the cell's exposure
 range and beyond), colour balance, sensor noise. Adam with a cosine schedule; the epoch with the
 lowest validation keypoint error is kept.
@@ -16,7 +19,15 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
-from deburr_env.lfd.pose_dataset import CROP_SIZE, CROP_WINDOW, LOCATOR_SIZE, load_pose_dataset, tool_centre
+from deburr_env.lfd.pose_dataset import (
+    CROP_SIZE,
+    CROP_WINDOW,
+    FINE_WINDOW,
+    LOCATOR_SIZE,
+    REFINE_WINDOWS,
+    load_pose_dataset,
+    tool_centre,
+)
 from deburr_env.lfd.pose_net import HeatmapNet
 from deburr_env.perception.weights import save_weights
 from deburr_env.validation import check_integer, check_ranges
@@ -25,10 +36,23 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
-__all__ = ["LOCATOR_WEIGHTS", "POSE_WEIGHTS", "TrainConfig", "crop_targets", "locator_targets", "train_network"]
+__all__ = ["NETWORKS", "TrainConfig", "crop_targets", "fine_targets", "locator_targets", "make_network",
+           "train_network"]
 
-#: Shipped file names (``assets/weights``).
-LOCATOR_WEIGHTS, POSE_WEIGHTS = "tool_locator.safetensors", "tool_pose.safetensors"
+#: The networks of the chain, in order: name -> shipped weights file (``assets/weights``).
+NETWORKS = {"locator": "tool_locator.safetensors", "pose": "tool_pose.safetensors",
+            "refine_blade": "tool_refine_blade.safetensors", "refine_handle": "tool_refine_handle.safetensors"}
+
+
+def make_network(kind: str) -> HeatmapNet:
+    """A fresh network of the chain (a key of :data:`NETWORKS`)."""
+    if kind == "locator":
+        return HeatmapNet(1, rotation=False, width=24)
+    if kind == "pose":
+        return HeatmapNet(len(KEYPOINTS_TOOL), rotation=True, width=32)
+    if kind.startswith("refine_") and kind[7:] in REFINE_WINDOWS:
+        return HeatmapNet(len(REFINE_WINDOWS[kind[7:]]), rotation=False, width=32)
+    raise ValueError(f"network must be one of {sorted(NETWORKS)}, got {kind!r}")
 
 
 @dataclass(frozen=True)
@@ -47,7 +71,7 @@ class TrainConfig:
     epochs: int = 15
     batch_size: int = 32
     learning_rate: float = 2e-3
-    rotation_weight: float = 0.1
+    rotation_weight: float = 0.02
     threads: int = 2
     seed: int = 0
 
@@ -70,6 +94,25 @@ def crop_targets(data: dict[str, NDArray]) -> NDArray[np.float64]:
     """The keypoints in crop pixels ``(N, K, 2)``."""
     s = CROP_SIZE / CROP_WINDOW
     return (data["keypoints"] - data["origin"][:, None, :] + 0.5) * s - 0.5
+
+
+def fine_targets(data: dict[str, NDArray], name: str) -> NDArray[np.float64]:
+    """The keypoints of refinement window ``name`` in its pixels ``(N, k, 2)`` (full resolution)."""
+    return data["keypoints"][:, list(REFINE_WINDOWS[name])] - data[f"fine_{name}_origin"][:, None, :]
+
+
+def _heatmap_loss(logits: torch.Tensor, targets: torch.Tensor, sigma: float = 1.5) -> torch.Tensor:
+    """Cross-entropy of the heat-maps' softmax against Gaussians at ``targets`` (input px), per keypoint."""
+    b, k, h, w = logits.shape
+    stride = HeatmapNet.STRIDE
+    centre = (targets + 0.5) / stride - 0.5  # in map cells
+    xs = torch.arange(w, dtype=logits.dtype).view(1, 1, 1, w)
+    ys = torch.arange(h, dtype=logits.dtype).view(1, 1, h, 1)
+    g = torch.exp(-((xs - centre[..., 0, None, None]) ** 2 + (ys - centre[..., 1, None, None]) ** 2)
+                  / (2.0 * sigma ** 2))
+    g = g / g.sum((2, 3), keepdim=True).clamp_min(1e-12)  # a keypoint off the map has no target
+    log_p = torch.log_softmax(logits.reshape(b, k, h * w), dim=-1).reshape(b, k, h, w)
+    return -(g * log_p).sum((2, 3)).mean()
 
 
 def _augment(x: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
@@ -105,24 +148,27 @@ def _evaluate(net: HeatmapNet, images: NDArray[np.uint8], targets: NDArray, rota
 
 def train_network(kind: str, data_dir: str | Path, out_dir: str | Path, config: TrainConfig = TrainConfig(),
                   command: str = "", progress: bool = True) -> Path:
-    """Train the ``"locator"`` or the ``"pose"`` network on ``data_dir/{train,val}.npz``; write it to ``out_dir``.
+    """Train network ``kind`` (a key of :data:`NETWORKS`) on ``data_dir/{train,val}.npz`` into ``out_dir``.
 
-    Returns the weights file (``tool_locator.safetensors`` or ``tool_pose.safetensors``, manifest beside).
+    Returns the weights file (:data:`NETWORKS`, manifest beside).
     """
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     data_dir = Path(data_dir)
     train, val = load_pose_dataset(data_dir / "train.npz"), load_pose_dataset(data_dir / "val.npz")
-    pose = kind == "pose"
-    if pose:
-        net = HeatmapNet(len(KEYPOINTS_TOOL), rotation=True, width=32)
+    net = make_network(kind)
+    r_tr = r_va = None
+    if kind == "pose":
         x_tr, y_tr, x_va, y_va = train["crop"], crop_targets(train), val["crop"], crop_targets(val)
         r_tr, r_va = train["T_cam_tool"][:, :3, :3], val["T_cam_tool"][:, :3, :3]
         size = CROP_SIZE
+    elif kind.startswith("refine_"):
+        name = kind[7:]
+        x_tr, y_tr = train[f"fine_{name}"], fine_targets(train, name)
+        x_va, y_va = val[f"fine_{name}"], fine_targets(val, name)
+        size = FINE_WINDOW
     else:
-        net = HeatmapNet(1, rotation=False, width=24)
         x_tr, y_tr, x_va, y_va = train["locator"], locator_targets(train), val["locator"], locator_targets(val)
-        r_tr = r_va = None
         size = LOCATOR_SIZE[0]
     opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate)
     steps_per_epoch = -(-len(x_tr) // config.batch_size)
@@ -137,8 +183,8 @@ def train_network(kind: str, data_dir: str | Path, out_dir: str | Path, config: 
         for i in range(steps_per_epoch):
             idx = order[i * config.batch_size:(i + 1) * config.batch_size]
             x = _augment(_to_tensor(x_tr[idx.numpy()]), gen)
-            kp, _, R = net(x)
-            loss = (kp - y_tr_t[idx]).abs().mean() / size
+            kp, logits, R = net(x)
+            loss = (kp - y_tr_t[idx]).abs().mean() / size + 0.1 * _heatmap_loss(logits, y_tr_t[idx])
             if R is not None:
                 loss = loss + config.rotation_weight * ((R - r_tr_t[idx]) ** 2).sum((1, 2)).mean()
             opt.zero_grad()
@@ -155,11 +201,14 @@ def train_network(kind: str, data_dir: str | Path, out_dir: str | Path, config: 
             best_state = {k: v.clone() for k, v in net.state_dict().items()}
     net.load_state_dict(best_state)
     net.eval()
-    name = POSE_WEIGHTS if pose else LOCATOR_WEIGHTS
+    file_name = NETWORKS[kind]
     best_row = min(history, key=lambda r: r["keypoint_error_px"])
+    inputs = {"locator": "whole image at 160 x 120", "pose": "crop of 256 px around the located tool, at 128 px",
+              "refine_blade": "full-resolution 128 px window around the blade",
+              "refine_handle": "full-resolution 128 px window around the handle's bottom and middle"}
     manifest = {
-        "model": f"HeatmapNet({net.n_keypoints}, rotation={pose}, width={net.width})",
-        "input": "crop of 256 px around the located tool, at 128 px" if pose else "whole image at 160 x 120",
+        "model": f"HeatmapNet({net.n_keypoints}, rotation={net.has_rotation}, width={net.width})",
+        "input": inputs[kind],
         "command": command, "train_config": asdict(config),
         "data": {"generator": "deburr-lfd data", "dir": str(data_dir), "train_samples": int(len(x_tr)),
                  "val_samples": int(len(x_va)),
@@ -168,4 +217,4 @@ def train_network(kind: str, data_dir: str | Path, out_dir: str | Path, config: 
         "wall_time_s": round(time.perf_counter() - t0, 1),
         "machine": f"{platform.machine()} CPU, torch threads {config.threads}",
     }
-    return save_weights(Path(out_dir) / name, net, manifest)
+    return save_weights(Path(out_dir) / file_name, net, manifest)

@@ -1,12 +1,13 @@
 """``deburr-lfd``: the tool orientation learned from demonstration videos (thesis ch. 5, §6.2.2).
 
     deburr-lfd data  [--out data/lfd_pose] [--train 6000] [--val 500] [--test 500] [--workers 2]
-    deburr-lfd train locator|pose [--data data/lfd_pose] [--out runs/lfd | --install] [--epochs N]
+    deburr-lfd train locator|pose|refine_blade|refine_handle [--data data/lfd_pose]
+                     [--out runs/lfd | --install] [--epochs N]
     deburr-lfd eval  [--data data/lfd_pose] [--weights DIR] [--videos 3] [--json FILE]
     deburr-lfd learn [--videos 3] [--weights DIR] [--out runs/lfd/lfd_orientation.json | --install]
 
 ``data`` renders the synthetic pose dataset (disjoint seeds per split); ``train`` trains the
-locator or the pose network (CPU) into ``runs/lfd`` or, with ``--install``, the shipped
+locator, the pose network or a refinement network (CPU) into ``runs/lfd`` or, with ``--install``, the shipped
 weights; ``eval`` prints ADD-S and the pose errors on the test split and on demonstration
 frames beside the thesis' figure; ``learn`` records the demonstration videos, estimates the
 tool in every frame and averages T' (``--install`` writes the shipped file the ``lfd`` planner
@@ -39,11 +40,13 @@ def main(argv: list[str] | None = None) -> None:
         data.add_argument(f"--{split}", type=int, default=n, help=f"samples of the {split} split (0: skip it)")
     data.add_argument("--workers", type=int, default=2, help="render processes")
     train = sub.add_parser("train", help="train the locator or the pose network", **fmt)
-    train.add_argument("network", choices=("locator", "pose"), help="which network")
+    train.add_argument("network", choices=("locator", "pose", "refine_blade", "refine_handle"),
+                       help="which network (the chain runs them in this order)")
     train.add_argument("--data", type=Path, default=Path("data/lfd_pose"), help="dataset folder")
     train.add_argument("--out", type=Path, default=None, help="output folder (none: runs/lfd)")
     train.add_argument("--install", action="store_true", help="write into the shipped weights folder")
-    train.add_argument("--epochs", type=int, default=0, help="epochs (0: 10 for the locator, 15 for the pose net)")
+    train.add_argument("--epochs", type=int, default=0,
+                       help="epochs (0: 15 for the pose network, 10 for the others)")
     train.add_argument("--threads", type=int, default=2, help="torch threads")
     train.add_argument("--seed", type=int, default=0, help="training seed")
     ev = sub.add_parser("eval", help="ADD-S and pose errors, the thesis' figure beside", **fmt)

@@ -5,7 +5,11 @@ from deburr_env.lfd.demonstration import DemonstrationConfig, record_demonstrati
 from deburr_env.lfd.expert_motion import ExpertMotionConfig
 from deburr_env.lfd.metrics import rotation_error_deg
 from deburr_env.lfd.orientation import (
-    LearnedOrientation, learn_orientation, load_learned_orientation, nearest_burr_frame, save_learned_orientation,
+    LearnedOrientation,
+    learn_orientation,
+    load_learned_orientation,
+    nearest_burr_frame,
+    save_learned_orientation,
 )
 
 import numpy as np
@@ -49,3 +53,23 @@ def test_the_learned_file_is_checked(tmp_path):
         load_learned_orientation(path)
     with pytest.raises(WeightsError, match="not found"):
         load_learned_orientation(tmp_path / "missing.json")
+
+
+def test_the_tip_on_the_root_recovers_a_pose_from_its_keypoints(demo):
+    from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
+    from deburr_env.lfd.orientation import pose_with_tip_on_root
+    from deburr_env.sim.camera import CameraIntrinsics
+    from scipy.spatial.transform import Rotation
+
+    d = record_demonstration(11, STILL, demo, render=False)
+    K = CameraIntrinsics().K
+    T_true = d.T_cam_tool[3]
+    p = KEYPOINTS_TOOL @ T_true[:3, :3].T + T_true[:3, 3]
+    kp = (p @ K.T)[:, :2] / p[:, 2:]
+    start = T_true.copy()
+    start[:3, :3] = Rotation.from_rotvec(np.radians([8.0, -6.0, 5.0])).as_matrix() @ T_true[:3, :3]
+    start[:3, 3] += [0.01, -0.005, 0.02]  # 2 cm off: the nearest root point is found again
+    T, rms = pose_with_tip_on_root(d.draw, d.T_world_cam, K, kp, start)
+    assert rms < 0.05
+    assert rotation_error_deg(T[:3, :3], T_true[:3, :3]) < 0.1
+    assert np.linalg.norm(T[:3, 3] - T_true[:3, 3]) < 3e-4

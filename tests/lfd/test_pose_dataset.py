@@ -1,6 +1,12 @@
 from deburr_env.exceptions import ConfigError
 from deburr_env.lfd.pose_dataset import (
-    CROP_SIZE, CROP_WINDOW, SPLIT_SEEDS, PoseDatasetConfig, _cell_samples, crop_at, generate_pose_dataset,
+    CROP_SIZE,
+    CROP_WINDOW,
+    SPLIT_SEEDS,
+    PoseDatasetConfig,
+    _cell_samples,
+    crop_at,
+    generate_pose_dataset,
     load_pose_dataset,
 )
 from deburr_env.lfd.pose_training import crop_targets
