@@ -59,6 +59,7 @@ def test_the_tip_on_the_root_recovers_a_pose_from_its_keypoints(demo):
     from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
     from deburr_env.lfd.orientation import pose_with_tip_on_root
     from deburr_env.sim.camera import CameraIntrinsics
+
     from scipy.spatial.transform import Rotation
 
     d = record_demonstration(11, STILL, demo, render=False)

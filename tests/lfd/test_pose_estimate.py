@@ -1,0 +1,55 @@
+import shutil
+
+from deburr_env.exceptions import ConfigError, WeightsError
+from deburr_env.lfd.metrics import ADD_S_THRESHOLD_M, add_s
+from deburr_env.lfd.pose_dataset import SPLIT_SEEDS, PoseDatasetConfig, _cell_samples
+from deburr_env.lfd.pose_estimate import PoseEstimator
+from deburr_env.lfd.pose_training import NETWORKS
+from deburr_env.paths import WEIGHTS_DIR
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def estimator():
+    return PoseEstimator()
+
+
+def test_the_shipped_networks_find_the_tool_in_freshly_rendered_frames(estimator):
+    # Cells no split uses: far above the test split's seeds. The README gives the chain's ADD-S
+    # (about half the frames); this checks that the shipped networks place the tool, which
+    # broken or mismatched weights do not (their keypoints land tens of pixels off).
+    samples = [_cell_samples((SPLIT_SEEDS["test"] + 900_000 + i, PoseDatasetConfig(poses_per_cell=4), True))
+               for i in range(3)]
+    images = np.concatenate([s["image"] for s in samples])
+    truth = np.concatenate([s["T_cam_tool"] for s in samples])
+    keypoints = np.concatenate([s["keypoints"] for s in samples])
+    poses = estimator.estimate(images)
+    tip_px = [np.linalg.norm(p.keypoints_px[0] - k[0]) for p, k in zip(poses, keypoints)]
+    assert np.median(tip_px) < 2.0 and np.mean(np.array(tip_px) < 5.0) >= 0.75, tip_px
+    errors = [add_s(T, p.T_cam_tool) for T, p in zip(truth, poses)]
+    assert np.median(errors) < 2 * ADD_S_THRESHOLD_M and np.mean(np.array(errors) <= ADD_S_THRESHOLD_M) >= 0.25
+    assert all(np.isfinite(p.T_cam_tool).all() for p in poses)
+
+
+def test_wrong_images_are_refused(estimator):
+    with pytest.raises(ConfigError, match="480, 640, 3"):
+        estimator.estimate(np.zeros((240, 320, 3), np.uint8))
+    with pytest.raises(ConfigError, match="uint8"):
+        estimator.estimate(np.zeros((480, 640, 3), np.float32))
+
+
+def test_missing_or_corrupt_weights_are_named(tmp_path):
+    for name in NETWORKS.values():
+        for suffix in (".safetensors", ".json"):
+            shutil.copy(WEIGHTS_DIR / name.replace(".safetensors", suffix), tmp_path)
+    pose = tmp_path / NETWORKS["pose"]
+    data = bytearray(pose.read_bytes())
+    data[-10] ^= 0xFF
+    pose.write_bytes(bytes(data))
+    with pytest.raises(WeightsError, match="sha256"):
+        PoseEstimator(tmp_path)
+    (tmp_path / NETWORKS["locator"].replace(".safetensors", ".json")).unlink()
+    with pytest.raises(WeightsError, match="manifest"):
+        PoseEstimator(tmp_path)
