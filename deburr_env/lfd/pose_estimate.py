@@ -10,9 +10,12 @@
    the true keypoints blurred by 1.5 px, only 82 % of the val split's poses pass ADD-S, against
    99.7 % at 0.5 px.
 4. The keypoints are coplanar (:mod:`~deburr_env.lfd.hand_tool`), so planar PnP (IPPE, Collins
-   and Bartoli 2014) returns two poses. Both are refined by Levenberg-Marquardt on the
-   reprojection error, and the one that reprojects better is kept, unless the other comes
-   within ``ambiguity`` times its error and is closer to the network's rotation.
+   and Bartoli 2014) returns two poses. Both are refined by Levenberg-Marquardt on a point and
+   line reprojection error: full 2-D for the blade's five keypoints, and only across the
+   handle's axis for its middle and top, whose place along a plain cylinder no window can see
+   (their along-axis error, 3-6 px, set the depth wrong; val split: 44.6 % -> 57.2 % ADD-S).
+   The one that reprojects better is kept, unless the other comes within ``ambiguity`` times
+   its error and is closer to the network's rotation.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ import cv2
 import numpy as np
 import torch
 from numpy.typing import NDArray
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
 
 __all__ = ["PoseEstimator", "ToolPose"]
 
@@ -124,23 +129,15 @@ class PoseEstimator:
     def _pnp(self, keypoints: NDArray[np.float64], R_net: NDArray[np.float64]) -> ToolPose:
         obj = KEYPOINTS_TOOL.astype(np.float64)
         n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, keypoints, self.K, None, flags=cv2.SOLVEPNP_IPPE)
+        starts = [(r.ravel(), t.ravel()) for r, t in zip(rvecs[:n], tvecs[:n]) if t[2, 0] > 0]
+        if not starts:  # nothing in front of the camera: the network's rotation, the tool 0.4 m away
+            starts = [(cv2.Rodrigues(R_net)[0].ravel(), np.array([0.0, 0.0, 0.4]))]
         candidates = []
-        for rvec, tvec in zip(rvecs[:n], tvecs[:n]):
-            rvec, tvec = cv2.solvePnPRefineLM(obj, keypoints, self.K, None, rvec, tvec)
-            if tvec[2, 0] <= 0:
-                continue  # behind the camera
-            proj, _ = cv2.projectPoints(obj, rvec, tvec, self.K, None)
-            rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - keypoints) ** 2, axis=1))))
-            R, _ = cv2.Rodrigues(rvec)
-            candidates.append((rms, _angle_deg(R, R_net), R, tvec.ravel()))
-        if not candidates:  # nothing in front of the camera: the network's rotation, translation by PnP
-            rvec, _ = cv2.Rodrigues(R_net)
-            _, rvec, tvec = cv2.solvePnP(obj, keypoints, self.K, None, rvec, np.array([[0.0], [0.0], [0.4]]),
-                                         useExtrinsicGuess=True, flags=cv2.SOLVEPNP_ITERATIVE)
-            proj, _ = cv2.projectPoints(obj, rvec, tvec, self.K, None)
-            R, _ = cv2.Rodrigues(rvec)
-            rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - keypoints) ** 2, axis=1))))
-            candidates.append((rms, _angle_deg(R, R_net), R, tvec.ravel()))
+        for rvec, tvec in starts:
+            fit = least_squares(_point_line_residuals, np.r_[rvec, tvec], args=(self.K, keypoints), method="lm")
+            R = Rotation.from_rotvec(fit.x[:3]).as_matrix()
+            rms = float(np.sqrt(2.0 * np.mean(fit.fun ** 2)))  # per keypoint (two residuals each) [px]
+            candidates.append((rms, _angle_deg(R, R_net), R, fit.x[3:]))
         candidates.sort(key=lambda c: c[0])
         best = candidates[0]
         if len(candidates) > 1 and candidates[1][0] <= self.ambiguity * max(best[0], 1e-9) \
@@ -149,3 +146,21 @@ class PoseEstimator:
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = best[2], best[3]
         return ToolPose(T, keypoints, best[0], best[1])
+
+
+def _point_line_residuals(x: NDArray[np.float64], K: NDArray[np.float64], keypoints: NDArray[np.float64]
+                          ) -> NDArray[np.float64]:
+    """Reprojection residuals [px] of pose ``x = (rotation vector, t)``: full 2-D for the blade's keypoints,
+    across the handle's axis only for the handle's middle and top (:data:`_AXIS_ONLY`)."""
+    R = Rotation.from_rotvec(x[:3]).as_matrix()
+    p = KEYPOINTS_TOOL @ R.T + x[3:]
+    e = (p @ K.T)[:, :2] / p[:, 2:] - keypoints
+    axis = keypoints[_AXIS_ONLY[0]] - keypoints[4]
+    normal = np.array([-axis[1], axis[0]]) / max(float(np.linalg.norm(axis)), 1e-9)
+    full = [i for i in range(len(keypoints)) if i not in _AXIS_ONLY]
+    return np.r_[e[full].ravel(), e[list(_AXIS_ONLY)] @ normal]
+
+
+#: Keypoints whose place along the handle's axis a window cannot see (a plain cylinder): only their
+#: distance across the axis counts in the fit.
+_AXIS_ONLY = (5, 6)
