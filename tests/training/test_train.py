@@ -124,3 +124,16 @@ def test_a_cloned_run_keeps_the_normaliser_it_was_fitted_to(tmp_path):
         vec = pickle.load(f)  # noqa: S301  (this test's own checkpoint)
     assert vec.obs_rms.count == 40  # the demonstrations' statistics, not updated by the 128 RL steps
     assert load_agent(folder).manifest["training"]["pretrain"]["episodes"] == 1
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_the_residual_on_force_control_trains_and_its_agent_keeps_the_base(algo, tmp_path):
+    from deburr_env.benchmark import make_planner
+
+    hp = load_hyperparams(AGENTS_DIR / "hyperparams" / f"{algo}.yml", "SoleDeburrCellForce-v0", algo)
+    hp = replace(hp, algo_kwargs={**hp.algo_kwargs, **SMOKE.get(algo, {})}, env_kwargs={"max_steps": 40})
+    folder = train(hp, tmp_path, TrainSettings(seed=1, timesteps=100, eval_every=0, eval_episodes=1,
+                                               checkpoint_every=100))
+    agent = load_agent(folder)
+    assert agent.manifest["env_kwargs"]["base_policy"] == "force-control"
+    assert make_planner(f"residual:{folder}").env_kwargs["base_policy"] == "force-control"  # the benchmark's env
