@@ -40,7 +40,7 @@
       </body>
     </body>
     <!-- Fist around the handle's upper part and the forearm behind it, posed per frame from the
-         tool's pose and the demonstration's grip (deburr_env/lfd/hand.py). Frame: origin on the
+         tool's pose and the demonstration's grip (deburr_env/lfd/hand_tool.py). Frame: origin on the
          handle axis, z along it, x toward the forearm. -->
     <body name="hand" mocap="true" childclass="hand_tool" pos="0 0 -1">
       <geom name="hand_fist" type="ellipsoid" size="0.030 0.024 0.036" pos="0.012 0 0" material="skin"/>

@@ -6,6 +6,7 @@ The data flow::
     pose_dataset.generate_pose_dataset  -> rendered tool images with exact 6-D labels
     pose_training.train_network         -> locator, pose and refinement networks (pose_net; safetensors)
     pose_estimate.PoseEstimator         -> T_cam_tool per frame (keypoints, point-and-line PnP)
+    depth_fit.refine_with_depth         -> with the aligned depth image: the pose refined along the line of sight
     metrics.add_s                       -> ADD-S against the truth
     orientation.learn_orientation       -> T' per frame (tip on the root), geodesic median over the videos
 """

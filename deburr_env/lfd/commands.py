@@ -1,13 +1,15 @@
 """The work of ``deburr-lfd``: make the pose dataset, train the networks, evaluate them, learn T' from videos.
 
     deburr-lfd data  [--out data/lfd_pose] [--train 6000] [--val 500] [--test 500] [--workers 2]
+                     [--depth-scale-bias 0]
     deburr-lfd train locator|pose|refine_blade|refine_handle [--data data/lfd_pose]
                      [--out runs/lfd | --install] [--epochs N]
     deburr-lfd eval  [--data data/lfd_pose] [--weights DIR] [--videos 3]
     deburr-lfd learn [--videos 3] [--weights DIR] [--out runs/lfd/lfd_orientation.json | --install]
 
 ``eval`` prints ADD-S (10 % of the tool's diameter) with the rotation and translation errors on
-the held-out test split (with and without the hand) and on the frames of evaluation videos
+the held-out test split (with and without the hand; from colour alone, and with the aligned depth
+image, ``_rgbd``) and on the frames of evaluation videos
 (seeds :data:`EVAL_VIDEO_SEEDS` on: the hand hides part of the tool), the thesis' figure
 beside ours. ``learn`` records the learning videos (seeds :data:`LEARN_VIDEO_SEEDS` on; the
 thesis' protocol: three videos of 116 frames), estimates every frame's tool pose, averages T'
@@ -38,13 +40,15 @@ THESIS_ADD_S = 0.6485
 
 
 def data_command(args: argparse.Namespace) -> None:
-    from deburr_env.lfd.pose_dataset import generate_pose_dataset
+    from deburr_env.lfd.pose_dataset import PoseDatasetConfig, generate_pose_dataset
+    from deburr_env.sim.depth_camera import DepthCameraConfig
 
+    config = PoseDatasetConfig(depth=DepthCameraConfig(scale_bias=args.depth_scale_bias))
     for split in ("val", "test", "train"):
         n = getattr(args, split)
         if n:
             t0 = time.perf_counter()
-            path = generate_pose_dataset(split, n, args.out, workers=args.workers)
+            path = generate_pose_dataset(split, n, args.out, config, workers=args.workers)
             print(f"{split}: {n} samples -> {path} ({time.perf_counter() - t0:.0f} s)", flush=True)
 
 
@@ -69,10 +73,11 @@ def _pose_row(T, T_est, hand: bool = True) -> dict:
             "translation_mm": 1e3 * translation_error_m(T, T_est), "hand": hand}
 
 
-def _pose_rows(estimator, images, T_true, hand=None) -> list[dict]:
+def _pose_rows(estimator, images, T_true, hand=None, depths=None) -> list[dict]:
     rows = []
     for i in range(0, len(images), 32):
-        for j, est in enumerate(estimator.estimate(images[i:i + 32])):
+        batch_depths = None if depths is None else depths[i:i + 32]
+        for j, est in enumerate(estimator.estimate(images[i:i + 32], batch_depths)):
             rows.append(_pose_row(T_true[i + j], est.T_cam_tool, bool(hand[i + j]) if hand is not None else True))
     return rows
 
@@ -110,22 +115,31 @@ def eval_command(args: argparse.Namespace) -> None:
 
         raise ConfigError(f"{args.data}/test.npz has no full frames: make it again with 'deburr-lfd data'")
     images = test["image"]
-    t0 = time.perf_counter()
-    rows = _pose_rows(estimator, images, test["T_cam_tool"], test["hand"])
-    per_frame_ms = 1e3 * (time.perf_counter() - t0) / len(rows)
-    results = {"test": _summary(rows, {"ms_per_frame": per_frame_ms}),
-               "test_with_hand": _summary([r for r in rows if r["hand"]]),
-               "test_without_hand": _summary([r for r in rows if not r["hand"]])}
+    depths = test.get("depth")
+    results, ms = {}, {}
+    for mode in ("rgb", "rgbd") if depths is not None else ("rgb",):
+        suffix = "" if mode == "rgb" else "_rgbd"
+        t0 = time.perf_counter()
+        rows = _pose_rows(estimator, images, test["T_cam_tool"], test["hand"], depths if mode == "rgbd" else None)
+        ms[mode] = 1e3 * (time.perf_counter() - t0) / len(rows)
+        results[f"test{suffix}"] = _summary(rows, {"ms_per_frame": ms[mode]})
+        results[f"test{suffix}_with_hand"] = _summary([r for r in rows if r["hand"]])
+        results[f"test{suffix}_without_hand"] = _summary([r for r in rows if not r["hand"]])
+    if depths is None:
+        print(f"{args.data}/test.npz has no depth images (made before they were added): RGB-D rows skipped; "
+              "make it again with 'deburr-lfd data' for them")
     if args.videos:
         videos = _record_videos(EVAL_VIDEO_SEEDS, args.videos)
         T_cam_world = [np.linalg.inv(v.T_world_cam) for v in videos]
-        video_rows, tip_rows = [], []
+        video_rows, rgbd_rows, tip_rows = [], [], []
         for v, Tcw in zip(videos, T_cam_world):
             video_rows += _pose_rows(estimator, v.images, Tcw @ v.T_world_tool)
+            rgbd_rows += _pose_rows(estimator, v.images, Tcw @ v.T_world_tool, depths=v.depths)
             T_tip, _ = _tip_poses(estimator, v, estimator.estimate(v.images))
             tip_rows += [_pose_row(T, Te) for T, Te in zip(Tcw @ v.T_world_tool, T_tip)]
         visible = np.concatenate([v.visible_fraction for v in videos])
         results["demonstration_frames"] = _summary(video_rows, {"visible_fraction_mean": float(visible.mean())})
+        results["demonstration_frames_rgbd"] = _summary(rgbd_rows)
         results["demonstration_frames_tip_on_root"] = _summary(tip_rows)
     K = CameraIntrinsics()
     print(f"ADD-S threshold: {1e3 * ADD_S_THRESHOLD_M:.1f} mm (10 % of the tool's diameter); camera "
@@ -136,7 +150,8 @@ def eval_command(args: argparse.Namespace) -> None:
     for name, s in results.items():
         print(f"| {name} | {s['n']} | {100 * s['add_s_accuracy']:.2f} % | {100 * s['add_accuracy']:.2f} % | "
               f"{s['add_s_median_mm']:.2f} | {s['rotation_median_deg']:.2f} | {s['translation_median_mm']:.2f} |")
-    print(f"inference: {per_frame_ms:.1f} ms a frame (locator, pose network, PnP; 2-core CPU)")
+    print(f"inference: {ms['rgb']:.1f} ms a frame (locator, pose and refinement networks, PnP; 2-core CPU)"
+          + (f", {ms['rgbd']:.1f} ms with the depth fit" if "rgbd" in ms else ""))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
 
@@ -162,7 +177,7 @@ def learn_command(args: argparse.Namespace) -> None:
     videos = _record_videos(LEARN_VIDEO_SEEDS, args.videos)
     record_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    tip_inputs, free_inputs = [], []
+    tip_inputs, free_inputs, rgbd_inputs = [], [], []
     for v in videos:
         poses = estimator.estimate(v.images)
         T_tip, rms_tip = _tip_poses(estimator, v, poses)
@@ -172,6 +187,11 @@ def learn_command(args: argparse.Namespace) -> None:
     learned = learn_orientation(tip_inputs, args.max_reprojection_px)
     learn_s = time.perf_counter() - t0
     free = learn_orientation(free_inputs, args.max_reprojection_px)
+    for v in videos:  # free 6-D poses from colour and the aligned depth
+        poses = estimator.estimate(v.images, v.depths)
+        rgbd_inputs.append((v.draw, v.T_world_cam, np.stack([p.T_cam_tool for p in poses]),
+                            np.array([p.reprojection_px for p in poses])))
+    rgbd = learn_orientation(rgbd_inputs, args.max_reprojection_px)
     R_expert = videos[0].T_prime_expert[:3, :3]
     demonstrated = geodesic_median(np.concatenate([v.T_prime[:, :3, :3] for v in videos]))
     figures = {
@@ -181,6 +201,8 @@ def learn_command(args: argparse.Namespace) -> None:
         "error_to_demonstrated_deg": rotation_error_deg(demonstrated, learned.R),
         "demonstrated_to_expert_deg": rotation_error_deg(R_expert, demonstrated),
         "free_pose_error_to_expert_deg": rotation_error_deg(R_expert, free.R),
+        "rgbd_pose_error_to_expert_deg": rotation_error_deg(R_expert, rgbd.R),
+        "rgbd_per_video_error_to_expert_deg": [rotation_error_deg(R_expert, R) for R in rgbd.per_video],
         "error_to_R_final_deg": rotation_error_deg(R_FINAL, learned.R),
         "frames_used": list(learned.frames_used), "frames_total": list(learned.frames_total),
         "record_s": round(record_s, 1), "estimate_and_average_s": round(learn_s, 1),

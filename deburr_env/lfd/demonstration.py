@@ -19,6 +19,7 @@ from deburr_env.lfd.expert_motion import ExpertMotionConfig, expert_variation, s
 from deburr_env.lfd.hand_tool import T_TOOL_TCP, pose_hand_tool
 from deburr_env.planning.orientation import R_FINAL
 from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data
+from deburr_env.sim.depth_camera import measured_depth_mm
 from deburr_env.sim.episode import CellDraw, draw_cell, show_cell
 from deburr_env.sim.scene import Scene, SceneConfig
 from deburr_env.validation import check_integer, check_ranges
@@ -72,6 +73,8 @@ class Demonstration:
     Attributes:
         seed: The video's seed (sole, placement, lighting, motion).
         images: ``(F, H, W, 3)`` uint8 frames of ``demo_cam``.
+        depths: ``(F, H, W)`` uint16 its aligned depth images [mm], 0 = no depth (the D435i's,
+            :mod:`~deburr_env.sim.depth_camera`).
         T_world_cam: OpenCV pose of the demonstration camera [m].
         K: 3x3 camera matrix [px].
         T_world_tool: ``(F, 4, 4)`` true tool poses [m].
@@ -83,6 +86,7 @@ class Demonstration:
 
     seed: int
     images: NDArray[np.uint8]
+    depths: NDArray[np.uint16]
     T_world_cam: NDArray[np.float64]
     K: NDArray[np.float64]
     T_world_tool: NDArray[np.float64]
@@ -177,6 +181,7 @@ def record_demonstration(seed: int, config: DemonstrationConfig | None = None, s
     m, d = scene.model, scene.data
     T_world_cam = T_world_cam_from_data(m, d, DEMO_CAMERA)
     images = np.empty((n if render else 0, intr.height, intr.width, 3), np.uint8)
+    depths = np.empty((n if render else 0, intr.height, intr.width), np.uint16)
     visible = np.full(n, np.nan)
     for k in range(n if render else 0):
         pose_hand_tool(m, d, T_tool[k], None)
@@ -186,8 +191,10 @@ def record_demonstration(seed: int, config: DemonstrationConfig | None = None, s
         mujoco.mj_forward(m, d)
         visible[k] = tool_pixels(scene) / alone if alone else 0.0
         scene.render(DEMO_CAMERA, out=images[k])
+        depth_rng = np.random.default_rng([seed, 0xDE97, k])  # its own stream: the video's draws are unchanged
+        depths[k] = measured_depth_mm(scene.render_depth(DEMO_CAMERA), depth_rng)
     pose_hand_tool(m, d, None)
     mujoco.mj_forward(m, d)
     T_prime = np.eye(4)
     T_prime[:3, :3] = R_expert
-    return Demonstration(seed, images, T_world_cam, intr.K, T_tool, T_burr, T_prime, visible, draw)
+    return Demonstration(seed, images, depths, T_world_cam, intr.K, T_tool, T_burr, T_prime, visible, draw)

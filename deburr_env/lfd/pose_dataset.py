@@ -16,14 +16,15 @@ of ``CROP_WINDOW`` px of the full image around the tool, jittered as the locator
 ``CROP_SIZE`` px (the pose network's input), ``FINE_WINDOW`` px full-resolution windows
 around the blade and around the handle, jittered as the pose network errs (the refinement
 networks' inputs), the windows' origins, the true ``T_cam_tool`` and the
-keypoints' projections; the test split also keeps the full 640 x 480 frames. Splits draw
+keypoints' projections; the test split also keeps the full 640 x 480 frames and their depth images (the
+D435i's, :mod:`~deburr_env.sim.depth_camera`, uint16 mm). Splits draw
 disjoint seeds (:data:`SPLIT_SEEDS`).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
@@ -33,6 +34,7 @@ from deburr_env.lfd.demonstration import DEMO_CAMERA, demo_scene
 from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL, T_TOOL_TCP, pose_hand_tool
 from deburr_env.planning.orientation import R_FINAL
 from deburr_env.sim.camera import CameraIntrinsics, T_world_cam_from_data
+from deburr_env.sim.depth_camera import DepthCameraConfig, measured_depth_mm
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.validation import check_integer, check_ranges
 
@@ -75,6 +77,7 @@ class PoseDatasetConfig:
         clamp_probability: Share of cells with the clamps mounted.
         jitter_px: Rms of the crop centre's error (the locator's) [px, full resolution].
         fine_jitter_px: Rms of the refinement window's centre error (the pose network's) [px].
+        depth: The depth camera's errors, for the test split's depth images.
     """
 
     poses_per_cell: int = 8
@@ -86,6 +89,7 @@ class PoseDatasetConfig:
     clamp_probability: float = 0.8
     jitter_px: float = 10.0
     fine_jitter_px: float = 4.0
+    depth: DepthCameraConfig = field(default_factory=DepthCameraConfig)
 
     def __post_init__(self) -> None:
         check_integer("poses_per_cell", self.poses_per_cell, 1, 1000)
@@ -149,7 +153,7 @@ def _cell_samples(args: tuple[int, PoseDatasetConfig]) -> dict[str, NDArray]:
     keys += [f"fine_{n}{suffix}" for n in REFINE_WINDOWS for suffix in ("", "_origin")]
     out: dict[str, list] = {k: [] for k in keys}
     if keep_full:
-        out["image"] = []
+        out["image"], out["depth"] = [], []
     image = np.empty((intr.height, intr.width, 3), np.uint8)
     while len(out["seed"]) < cfg.poses_per_cell:
         s = rng.uniform(0.0, wp.perimeter_mm)
@@ -186,6 +190,8 @@ def _cell_samples(args: tuple[int, PoseDatasetConfig]) -> dict[str, NDArray]:
         out["seed"].append(seed)
         if keep_full:
             out["image"].append(image.copy())
+            depth_rng = np.random.default_rng([seed, 0xDE97, len(out["seed"])])  # its own stream, per sample
+            out["depth"].append(measured_depth_mm(scene.render_depth(DEMO_CAMERA), depth_rng, cfg.depth))
     pose_hand_tool(m, d, None)
     return {k: np.asarray(v) for k, v in out.items()}
 

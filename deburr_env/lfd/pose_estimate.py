@@ -16,6 +16,8 @@
    (their along-axis error, 3-6 px, set the depth wrong; val split: 44.6 % -> 57.2 % ADD-S).
    The one that reprojects better is kept, unless the other comes within ``ambiguity`` times
    its error and is closer to the network's rotation.
+5. With the aligned depth image (the D435i is an RGB-D camera), both poses are refined along the
+   line of sight (:mod:`~deburr_env.lfd.depth_fit`), and the one the depth explains better is kept.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.lfd.depth_fit import refine_with_depth
 from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
 from deburr_env.lfd.pose_dataset import (
     CROP_SIZE,
@@ -91,15 +94,27 @@ class PoseEstimator:
         self.ambiguity = float(ambiguity)
 
     @torch.no_grad()
-    def estimate(self, images: NDArray[np.uint8]) -> list[ToolPose]:
-        """Estimate the tool pose in each of ``(N, 480, 640, 3)`` uint8 images (or one ``(480, 640, 3)``)."""
+    def estimate(self, images: NDArray[np.uint8], depths: NDArray[np.uint16] | None = None) -> list[ToolPose]:
+        """Estimate the tool pose in each of ``(N, 480, 640, 3)`` uint8 images (or one ``(480, 640, 3)``).
+
+        ``depths``: the aligned depth images, ``(N, 480, 640)`` uint16 [mm] (0: no depth), as the D435i
+        gives them; with them, each pose is refined in depth (:mod:`~deburr_env.lfd.depth_fit`).
+        """
         images = np.asarray(images)
         if images.ndim == 3:
             images = images[None]
         if images.ndim != 4 or images.shape[1:] != (480, 640, 3) or images.dtype != np.uint8:
             raise ConfigError(f"images must be (N, 480, 640, 3) uint8 demo_cam frames, got {images.shape} "
                               f"{images.dtype}")
-        return [self._pnp(k, R) for k, R in zip(*self.keypoints(images))]
+        if depths is not None:
+            depths = np.asarray(depths)
+            if depths.ndim == 2:
+                depths = depths[None]
+            if depths.shape != images.shape[:3] or depths.dtype != np.uint16:
+                raise ConfigError(f"depths must be {images.shape[:3]} uint16 [mm] aligned to the images, got "
+                                  f"{depths.shape} {depths.dtype}")
+        kps, R_nets = self.keypoints(images)
+        return [self._pnp(k, R, None if depths is None else depths[i]) for i, (k, R) in enumerate(zip(kps, R_nets))]
 
     @torch.no_grad()
     def keypoints(self, images: NDArray[np.uint8]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -126,7 +141,8 @@ class PoseEstimator:
             kp_full[:, list(REFINE_WINDOWS[name])] = placed
         return kp_full, R_net.numpy().astype(np.float64)
 
-    def _pnp(self, keypoints: NDArray[np.float64], R_net: NDArray[np.float64]) -> ToolPose:
+    def _pnp(self, keypoints: NDArray[np.float64], R_net: NDArray[np.float64],
+             depth_mm: NDArray[np.uint16] | None = None) -> ToolPose:
         obj = KEYPOINTS_TOOL.astype(np.float64)
         n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, keypoints, self.K, None, flags=cv2.SOLVEPNP_IPPE)
         starts = [(r.ravel(), t.ravel()) for r, t in zip(rvecs[:n], tvecs[:n]) if t[2, 0] > 0]
@@ -134,15 +150,23 @@ class PoseEstimator:
             starts = [(cv2.Rodrigues(R_net)[0].ravel(), np.array([0.0, 0.0, 0.4]))]
         candidates = []
         for rvec, tvec in starts:
-            fit = least_squares(_point_line_residuals, np.r_[rvec, tvec], args=(self.K, keypoints), method="lm")
-            R = Rotation.from_rotvec(fit.x[:3]).as_matrix()
-            rms = float(np.sqrt(2.0 * np.mean(fit.fun ** 2)))  # per keypoint (two residuals each) [px]
-            candidates.append((rms, _angle_deg(R, R_net), R, fit.x[3:]))
-        candidates.sort(key=lambda c: c[0])
-        best = candidates[0]
-        if len(candidates) > 1 and candidates[1][0] <= self.ambiguity * max(best[0], 1e-9) \
-                and candidates[1][1] < best[1]:
-            best = candidates[1]  # both explain the keypoints: the network's rotation decides
+            x = least_squares(_point_line_residuals, np.r_[rvec, tvec], args=(self.K, keypoints), method="lm").x
+            cost = 0.0
+            if depth_mm is not None:
+                x, _, cost = refine_with_depth(x, lambda y: _point_line_residuals(y, self.K, keypoints), self.K,
+                                               depth_mm, keypoints)
+            R = Rotation.from_rotvec(x[:3]).as_matrix()
+            res = _point_line_residuals(x, self.K, keypoints)
+            rms = float(np.sqrt(2.0 * np.mean(res ** 2)))  # per keypoint (two residuals each) [px]
+            candidates.append((rms, _angle_deg(R, R_net), R, x[3:], cost))
+        if depth_mm is not None and all(np.isfinite(c[4]) for c in candidates):
+            best = min(candidates, key=lambda c: c[4])  # the depth tells the two planar poses apart
+        else:
+            candidates.sort(key=lambda c: c[0])
+            best = candidates[0]
+            if len(candidates) > 1 and candidates[1][0] <= self.ambiguity * max(best[0], 1e-9) \
+                    and candidates[1][1] < best[1]:
+                best = candidates[1]  # both explain the keypoints: the network's rotation decides
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = best[2], best[3]
         return ToolPose(T, keypoints, best[0], best[1])

@@ -235,6 +235,20 @@ class Scene:
         self._upload()
         mujoco.mj_forward(m, self.data)
 
+    def move_workpiece(self, placement: Placement, clamp_centres: NDArray[np.float64]) -> None:
+        """Move the current sole to ``placement`` and its clamps to ``clamp_centres`` ``(4, 2)`` [mm, sole frame].
+
+        In place, meshes untouched (the cut chunks stay hidden): a re-clamping, not a new sole.
+        """
+        m = self.model
+        self.clamp_centres_mm = np.asarray(clamp_centres, dtype=np.float64).reshape(4, 2)
+        for body, c in zip(self._clamp_bodies, self.clamp_centres_mm * 1e-3):
+            m.body_pos[body] = (c[0], c[1], self.workpiece.thickness_mm * 1e-3)
+        m.body_pos[self._body] = (placement.x, placement.y, self.plate_z)
+        m.body_quat[self._body] = placement.quat
+        self.placement = placement
+        mujoco.mj_forward(m, self.data)
+
     @property
     def T_world_sole(self) -> NDArray[np.float64]:
         """Current 4x4 pose of the sole frame (the workpiece body) in the world [m]."""
@@ -328,6 +342,16 @@ class Scene:
         r = self.renderer
         r.update_scene(self.data, camera)
         return r.render(out=out)
+
+    def render_depth(self, camera: str = "wrist_cam", out: NDArray[np.float32] | None = None) -> NDArray[np.float32]:
+        """Render ``camera``'s true depth, ``(H, W)`` float32: each pixel's distance along the optical axis [m]."""
+        r = self.renderer
+        r.update_scene(self.data, camera)
+        r.enable_depth_rendering()
+        try:
+            return r.render(out=out)
+        finally:
+            r.disable_depth_rendering()
 
     def render_at(self, camera: str, width: int, height: int, out: NDArray[np.uint8] | None = None
                   ) -> NDArray[np.uint8]:

@@ -1,17 +1,19 @@
 """``deburr-lfd``: the tool orientation learned from demonstration videos (thesis ch. 5, §6.2.2).
 
     deburr-lfd data  [--out data/lfd_pose] [--train 6000] [--val 500] [--test 500] [--workers 2]
+                     [--depth-scale-bias 0]
     deburr-lfd train locator|pose|refine_blade|refine_handle [--data data/lfd_pose]
                      [--out runs/lfd | --install] [--epochs N]
     deburr-lfd eval  [--data data/lfd_pose] [--weights DIR] [--videos 3] [--json FILE]
     deburr-lfd learn [--videos 3] [--weights DIR] [--out runs/lfd/lfd_orientation.json | --install]
 
 ``data`` renders the synthetic pose dataset (disjoint seeds per split); ``train`` trains the
-locator, the pose network or a refinement network (CPU) into ``runs/lfd`` or, with ``--install``, the shipped
-weights; ``eval`` prints ADD-S and the pose errors on the test split and on demonstration
-frames beside the thesis' figure; ``learn`` records the demonstration videos, estimates the
-tool in every frame and averages T' (``--install`` writes the shipped file the ``lfd`` planner
-uses). The modules: ``deburr_env/lfd``.
+locator, the pose network or a refinement network (CPU) into ``runs/lfd`` or, with
+``--install``, the shipped weights; ``eval`` prints ADD-S and the pose errors on the test split
+(colour, and colour with the aligned depth) and on demonstration frames beside the thesis'
+figure; ``learn`` records the demonstration videos, estimates the tool in every frame and
+averages T' (``--install`` writes the shipped file the ``lfd`` planner uses). The modules:
+``deburr_env/lfd``.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ def main(argv: list[str] | None = None) -> None:
     for split, n in (("train", 6000), ("val", 500), ("test", 500)):
         data.add_argument(f"--{split}", type=int, default=n, help=f"samples of the {split} split (0: skip it)")
     data.add_argument("--workers", type=int, default=2, help="render processes")
+    data.add_argument("--depth-scale-bias", type=float, default=0.0,
+                      help="relative scale error of the test split's depth images (uncalibrated D435: ~0.02)")
     train = sub.add_parser("train", help="train the locator or the pose network", **fmt)
     train.add_argument("network", choices=("locator", "pose", "refine_blade", "refine_handle"),
                        help="which network (the chain runs them in this order)")

@@ -51,6 +51,12 @@ def test_the_keypoints_land_on_the_rendered_tool(demo):
         window = mask[int(round(v)) - 2:int(round(v)) + 3, int(round(u)) - 2:int(round(u)) + 3]
         assert window.any(), f"keypoint at ({u:.1f}, {v:.1f}) px is not on the tool"
     assert tool_pixels(demo) == 0  # parked out of view
+    # The aligned depth image sees the handle's front surface at its bottom keypoint (the fist is on its top).
+    assert d.depths.shape == (2, 480, 640) and d.depths.dtype == np.uint16
+    u, v = np.floor(uv[4]).astype(int)
+    z_axis_mm = 1e3 * (np.linalg.inv(d.T_world_cam) @ np.r_[kp_world[4], 1.0])[2]
+    window = d.depths[0, v - 1:v + 2, u - 1:u + 2].astype(float)
+    assert np.median(window[window > 0]) == pytest.approx(z_axis_mm - 6.0, abs=2.5)
 
 
 def test_a_bad_expert_orientation_is_refused():

@@ -33,6 +33,25 @@ def test_the_shipped_networks_find_the_tool_in_freshly_rendered_frames(estimator
     assert all(np.isfinite(p.T_cam_tool).all() for p in poses)
 
 
+def test_with_the_depth_image_the_shipped_chain_places_the_tool_within_add_s(estimator):
+    # Fresh cells (no split uses them) with the D435i's depth: colour alone passes about 70 % of
+    # such poses (README); the depth fit fixes where along the line of sight the tool is.
+    samples = [_cell_samples((SPLIT_SEEDS["test"] + 910_000 + i, PoseDatasetConfig(poses_per_cell=4), True))
+               for i in range(3)]
+    images, depths = np.concatenate([s["image"] for s in samples]), np.concatenate([s["depth"] for s in samples])
+    truth = np.concatenate([s["T_cam_tool"] for s in samples])
+    errors = np.array([add_s(T, p.T_cam_tool) for T, p in zip(truth, estimator.estimate(images, depths))])
+    assert np.mean(errors <= ADD_S_THRESHOLD_M) >= 0.9 and np.median(errors) < 0.5 * ADD_S_THRESHOLD_M, errors
+
+
+def test_depths_that_do_not_match_the_images_are_refused(estimator):
+    images = np.zeros((2, 480, 640, 3), np.uint8)
+    with pytest.raises(ConfigError, match="uint16"):
+        estimator.estimate(images, np.zeros((2, 480, 640), np.float32))
+    with pytest.raises(ConfigError, match="aligned"):
+        estimator.estimate(images, np.zeros((1, 480, 640), np.uint16))
+
+
 def test_wrong_images_are_refused(estimator):
     with pytest.raises(ConfigError, match="480, 640, 3"):
         estimator.estimate(np.zeros((240, 320, 3), np.uint8))
