@@ -39,9 +39,10 @@ __version__ = "0.2.0"
 
 #: The arguments that make ``SoleDeburrEnv`` the residual task ``SoleDeburrCell-v0``: typical cell errors,
 #: rotation and normal/height offsets, tilts bounded to 2 deg (wider tilts run the tool's handle into the
-#: clamps under exploration) and turns about z to 15 deg (what cancelling the errors needs on curves).
+#: clamps under exploration) and turns about z to 15 deg (what cancelling the errors needs on curves). One
+#: pass (no second clamping): its agents were trained and scored so, and a v0 task does not change under them.
 CELL_TASK_KWARGS = {"uncertainty": "typical", "action_mode": "orientation+offset+height", "max_offset_mm": 8.0,
-                    "max_residual_deg": (2.0, 2.0, 15.0)}
+                    "max_residual_deg": (2.0, 2.0, 15.0), "reclamp": False}
 
 def _register() -> None:
     import gymnasium as gym

@@ -32,33 +32,35 @@ __all__ = ["SCORE_KEYS", "leaderboard", "main", "run_benchmark", "run_episode", 
 
 SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "net_removed_mm2",
               "removed_clamp_free_fraction", "path_error_mm", "path_error_max_mm", "tracking_error_mm",
-              "tracking_error_max_mm", "poa")
+              "tracking_error_max_mm", "poa", "passes", "removed_pass2_mm2", "gouge_pass2_mm2")
 
-_ENVS: dict[tuple[str, str], tuple] = {}  # per process: (planner spec, uncertainty) -> (env, policy)
+_ENVS: dict[tuple[str, str, bool], tuple] = {}  # per process: (planner spec, uncertainty, reclamp) -> (env, policy)
 
 
-def _env_for(spec: str, uncertainty: str = "none"):
-    if (spec, uncertainty) not in _ENVS:
+def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True):
+    if (spec, uncertainty, reclamp) not in _ENVS:
         from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
         from deburr_env.exceptions import ConfigError
 
         bench = make_planner(spec)
-        env = SoleDeburrEnv(planner=bench.planner, **{**bench.env_kwargs, "uncertainty": uncertainty})
+        env = SoleDeburrEnv(planner=bench.planner, **{**bench.env_kwargs, "uncertainty": uncertainty,
+                                                      "reclamp": reclamp})
         if bench.policy is not None and getattr(bench.policy, "action_space", env.action_space).shape != \
                 env.action_space.shape:
             raise ConfigError(f"planner {spec!r}: its agent acts in {bench.policy.action_space.shape}, the env in "
                               f"{env.action_space.shape}")
-        _ENVS[spec, uncertainty] = (env, bench.policy)
-    return _ENVS[spec, uncertainty]
+        _ENVS[spec, uncertainty, reclamp] = (env, bench.policy)
+    return _ENVS[spec, uncertainty, reclamp]
 
 
-def run_episode(spec: str, ep: Episode, uncertainty: str = "none") -> dict:
+def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool = True) -> dict:
     """Run one episode of ``ep`` with planner ``spec`` in a cell with errors ``uncertainty``; its row of scores.
 
-    A policy with an ``on_reset(env)`` method (the privileged ``oracle-correction``) is told of each reset.
+    ``reclamp``: the second clamping and pass (the env's default); False keeps one pass. A policy with an
+    ``on_reset(env)`` method (the privileged ``oracle-correction``) is told of each reset and each new pass.
     """
-    env, policy = _env_for(spec, uncertainty)
+    env, policy = _env_for(spec, uncertainty, reclamp)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=ep.seed, options=ep.options)
     if callable(getattr(policy, "on_reset", None)):
@@ -73,10 +75,13 @@ def run_episode(spec: str, ep: Episode, uncertainty: str = "none") -> dict:
         steps += 1
         if term or trunc:
             break
+        if info.get("new_pass") and callable(getattr(policy, "on_reset", None)):
+            policy.on_reset(env)  # a new path on a sole clamped again
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
            "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"],
-           "path_check": check.reason, "uncertainty": uncertainty}
+           "path_check": check.reason, "uncertainty": uncertainty, "reclamp": reclamp}
     row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
+    row["seconds_reclamp"] = float(info["reclamp_seconds"])
     row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
     return row
 
@@ -87,17 +92,17 @@ def _worker_init() -> None:
     torch.set_num_threads(1)  # one process per core
 
 
-def _task(args: tuple[str, Episode, tuple[str, ...], str, str]) -> dict:
-    spec, ep, plugins, suite_name, uncertainty = args
+def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool]) -> dict:
+    spec, ep, plugins, suite_name, uncertainty, reclamp = args
     try:
         for module in plugins:
             importlib.import_module(module)
-        row = run_episode(spec, ep, uncertainty)
+        row = run_episode(spec, ep, uncertainty, reclamp)
     except Exception as exc:  # noqa: BLE001  (one broken episode must not discard the others)
         row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
                "steps": 0, "seconds": 0.0, "failure": f"error: {type(exc).__name__}: {exc}",
-               "uncertainty": uncertainty}
-        _ENVS.pop((spec, uncertainty), None)  # the env may be left half reset
+               "uncertainty": uncertainty, "reclamp": reclamp}
+        _ENVS.pop((spec, uncertainty, reclamp), None)  # the env may be left half reset
     row["suite"] = suite_name
     return row
 
@@ -106,7 +111,8 @@ def _task(args: tuple[str, Episode, tuple[str, ...], str, str]) -> dict:
 ROWS_FILE = "rows.jsonl"
 
 
-def _done_rows(path: Path, suite_name: str, uncertainty: str = "none") -> dict[tuple[str, int], dict]:
+def _done_rows(path: Path, suite_name: str, uncertainty: str = "none", reclamp: bool = True
+               ) -> dict[tuple[str, int], dict]:
     """Rows already in ``path`` (a resumed run), by (planner, seed); errors are run again."""
     from deburr_env.exceptions import ConfigError
 
@@ -126,15 +132,20 @@ def _done_rows(path: Path, suite_name: str, uncertainty: str = "none") -> dict[t
         if row.get("uncertainty", "none") != uncertainty:
             raise ConfigError(f"{path} holds rows at uncertainty {row.get('uncertainty', 'none')!r} (line {n}), "
                               f"not {uncertainty!r}: give another --out")
+        if bool(row.get("reclamp", False)) != reclamp:  # rows without the key come from single-pass runs
+            raise ConfigError(f"{path} holds rows {'with' if row.get('reclamp') else 'without'} the second "
+                              f"clamping (line {n}): give another --out")
         if not str(row.get("failure", "")).startswith("error"):
             done[(row["planner"], int(row["seed"]))] = row
     return done
 
 
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
-                  progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none") -> list[dict]:
+                  progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none",
+                  reclamp: bool = True) -> list[dict]:
     """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
     :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
+    ``reclamp`` False keeps one pass (no second clamping).
 
     With ``rows_path``, each finished episode's row is appended there at once, and the
     episodes already there (from an interrupted run) are not run again. An episode that
@@ -148,9 +159,9 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
         if spec.partition(":")[0] not in PLANNERS:
             make_planner(spec)  # raises with the registered names
     cell_error_config(uncertainty)  # a level name, checked before any episode runs
-    done = _done_rows(rows_path, suite_name, uncertainty) if rows_path is not None else {}
-    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty) for spec in planners for ep in suite(suite_name)
-             if (spec, ep.seed) not in done]
+    done = _done_rows(rows_path, suite_name, uncertainty, reclamp) if rows_path is not None else {}
+    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp) for spec in planners
+             for ep in suite(suite_name) if (spec, ep.seed) not in done]
     from tqdm import tqdm
 
     bar = tqdm(total=len(tasks), desc=f"{suite_name}", disable=not progress)
@@ -216,13 +227,14 @@ def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
     lines = [f"Suite `{suite_name}` ({next(iter(summary.values()))['episodes']} episodes a planner); "
              "mean ± 95 % confidence interval.", "",
              "| rank | planner | net removed [mm²] | removed burr [%] | clamp-free burr removed [%] | gouge [mm²] "
-             "| path error [mm] | POA [%] | failures | paths failing the check |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| second pass: removed / gouge [mm²] | path error [mm] | POA [%] | failures | paths failing the check |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     ranked = sorted(summary.items(), key=lambda kv: -kv[1]["net_removed_mm2"]["mean"])
     for i, (spec, s) in enumerate(ranked, 1):
         lines.append(f"| {i} | `{spec}` | {cell(s, 'net_removed_mm2', 1, 0)} | "
                      f"{cell(s, 'removed_burr_fraction', 100)} | "
                      f"{cell(s, 'removed_clamp_free_fraction', 100)} | {cell(s, 'gouge_mm2', 1, 2)} | "
+                     f"{cell(s, 'removed_pass2_mm2', 1, 1)} / {cell(s, 'gouge_pass2_mm2', 1, 2)} | "
                      f"{cell(s, 'path_error_mm', 1, 3)} | {cell(s, 'poa', 100, 2)} | {s['failures']} | "
                      f"{s['path_check_fails']} |")
     return "\n".join(lines) + "\n"
@@ -252,7 +264,7 @@ def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) 
     bad = sorted(rows, key=lambda r: r["removed_burr_fraction"])[:worst]
     fig, axes = plt.subplots(1, len(bad), figsize=(5 * len(bad), 4), squeeze=False)
     for ax, r in zip(axes[0], bad):
-        env, _ = _env_for(r["planner"])
+        env, _ = _env_for(r["planner"], r.get("uncertainty", "none"), bool(r.get("reclamp", False)))
         ep = Episode(r["seed"], r["family"], r["side"], r["lighting"])
         env.reset(seed=ep.seed, options=ep.options)
         stages_axes(env, ax)
@@ -272,6 +284,8 @@ def build_parser():
     parser.add_argument("--suite", default="smoke", choices=sorted(SUITES), help="fixed seed suite")
     parser.add_argument("--uncertainty", default="none", choices=sorted(UNCERTAINTY_LEVELS),
                         help="errors of the cell, drawn per episode (none: the thesis reproduction)")
+    parser.add_argument("--single-pass", action="store_true",
+                        help="no second clamping: one pass, the burr under the clamps stays (the scores before it)")
     parser.add_argument("--out", type=Path, default=Path("runs/bench"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
     parser.add_argument("--plugin", nargs="+", action="extend", default=None, metavar="MODULE",
@@ -313,14 +327,15 @@ def _bench(args) -> None:
     if args.fresh:
         (args.out / ROWS_FILE).unlink(missing_ok=True)
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
-                         uncertainty=args.uncertainty)
+                         uncertainty=args.uncertainty, reclamp=not args.single_pass)
     summary = summarise(rows)
     paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
     _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,
+                                                         "reclamp": not args.single_pass,
                                                          "rows": rows, "summary": summary, "paired": paired},
                                                         indent=1))
-    board = leaderboard(summary, args.suite if args.uncertainty == "none" else
-                        f"{args.suite}, uncertainty {args.uncertainty}")
+    label = args.suite if args.uncertainty == "none" else f"{args.suite}, uncertainty {args.uncertainty}"
+    board = leaderboard(summary, label + (", one pass" if args.single_pass else ""))
     if paired:
         board += "\n" + paired_table(paired)
     _write_atomic(args.out / "results.md", board)

@@ -259,8 +259,9 @@ from deburr_env.sim.cutting_force import CuttingForceConfig, cutting_force_sole
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.force_torque import ForceTorqueSensor
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
-from deburr_env.sim.scene import Scene
-from deburr_env.sim.scoring import episode_scores
+from deburr_env.sim.reclamp import ReclampConfig, burr_under_clamps_mm2, remaining_burrs, shifted_placement
+from deburr_env.sim.scene import Scene, clamp_centres_mm
+from deburr_env.sim.scoring import clamp_free_burrs, episode_scores, path_errors_mm
 from deburr_env.sim.truth import image_truth
 from deburr_env.validation import check_integer, check_number
 
@@ -399,6 +400,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         uncertainty: str | CellErrorConfig = "none",
         force_config: CuttingForceConfig | None = None,
         base_policy: str | None = None,
+        reclamp: bool | ReclampConfig = True,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -440,6 +442,12 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if base_policy is not None and _ACTION_SIZES[action_mode] < 4:
             raise ConfigError(f"base_policy {base_policy!r} acts on the normal offset: use action_mode "
                               f"'orientation+offset' or 'orientation+offset+height', not {action_mode!r}")
+        if isinstance(reclamp, bool):
+            reclamp = ReclampConfig() if reclamp else None
+        elif not isinstance(reclamp, ReclampConfig):
+            raise ConfigError(f"reclamp must be True, False or a ReclampConfig, got {reclamp!r}")
+        #: The second clamping's settings; None: one pass, the sole stays clamped where it was.
+        self.reclamp = reclamp
         self.perception_mode = perception
         #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
         self.uncertainty = cell_error_config(uncertainty)
@@ -535,7 +543,15 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         start = self.cutting.scores()
         self._scored_mm2 = start.scored_burr_mm2
         self._removed_mm2, self._gouge_mm2 = start.removed_mm2, start.gouge_mm2
-        self._k = 0
+        self._k = self._steps = 0
+        self._rng = rng
+        # Pass bookkeeping: the sole's pose, keep-out and plan of each pass, what each removed.
+        self._pass = 0
+        self._n_passes = 2 if self.reclamp is not None and self.scene.clamps_visible and not \
+            clamp_free_burrs(wp, self._T_world_sole, self._true_keep_out).all() else 1
+        self._passes: list[dict] = []
+        self._pass_poses = [(self._T_world_sole, self._true_keep_out, path)]
+        self._views = [(self._perception, wp, self._T_world_sole, self.scene.clamp_centres_mm.copy())]
         self._action = np.zeros(self.action_space.shape, np.float64)
         self._residual = np.zeros(self.action_space.shape, np.float64)
         self._target = T_tcp
@@ -547,6 +563,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.path = path
         self.reset_seconds = perf_counter() - t0
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
+                "passes_planned": self._n_passes,
                 "path_check": self.path_check.reason, "path_replans": self.path_replans,
                 "path_retimes": self.path_retimes}
         state = self._observation()
@@ -582,31 +599,43 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
                                                  layout.clamp_major_radius + layout.clamp_minor_radius)
             T_tcp = self.driver.tcp_pose()
-            belief = self._belief(wp)
-            self._believed_z_cut = belief["z_cut"]
-            for margin in _KEEP_OUT_STEPS_M:
-                context = PlanningContext(sc, wp, T, self._true_keep_out, T_base_tcp_start=T_tcp,
-                                          config=self.planner_config, rng=rng, keep_out_margin_m=margin, **belief)
-                result = self.planner.plan(context)
-                plans += 1
-                if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
-                    raise ConfigError(f"planner {type(self.planner).__name__}.plan() must return a PlanResult "
-                                      f"holding a ToolPath, got {type(result).__name__}")
-                if abs(result.path.dt - self.dt) > 1e-12:
-                    raise ConfigError(f"the planner's path is sampled every {result.path.dt} s, the env steps "
-                                      f"every {self.dt} s")
-                self.path_replans = plans - 1
-                if not self.check_paths:
-                    self.path_check = _UNCHECKED
-                    return result, T_tcp
-                result = self._retimed(result)
-                if self.path_check.ok:
-                    return result, T_tcp
-                if self.path_check.reason != "collision":
-                    break  # wider keep-out zones do not bring a target into reach
+            result, done, plans = self._plan_checked(wp, rng, T_tcp, plans)
+            if done:
+                return result, T_tcp
         # No retry helped (a planner that keeps out of nothing, say): the last path runs, and the physics
         # reports what the check foresaw; info["path_check"] names it.
         return result, T_tcp
+
+    def _plan_checked(self, wp: Workpiece, rng: np.random.Generator, T_tcp: NDArray[np.float64], plans: int
+                      ) -> tuple[PlanResult, bool, int]:
+        """Plan at the sole's current pose, widening the keep-out zones while the tool touches a clamp.
+
+        Returns the last plan, whether it passed the check (or needs none), and the plans made so far.
+        """
+        sc = self.scene
+        belief = self._belief(wp)
+        self._believed_z_cut = belief["z_cut"]
+        for margin in _KEEP_OUT_STEPS_M:
+            context = PlanningContext(sc, wp, self._T_world_sole, self._true_keep_out, T_base_tcp_start=T_tcp,
+                                      config=self.planner_config, rng=rng, keep_out_margin_m=margin, **belief)
+            result = self.planner.plan(context)
+            plans += 1
+            if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
+                raise ConfigError(f"planner {type(self.planner).__name__}.plan() must return a PlanResult "
+                                  f"holding a ToolPath, got {type(result).__name__}")
+            if abs(result.path.dt - self.dt) > 1e-12:
+                raise ConfigError(f"the planner's path is sampled every {result.path.dt} s, the env steps "
+                                  f"every {self.dt} s")
+            self.path_replans = plans - 1
+            if not self.check_paths:
+                self.path_check = _UNCHECKED
+                return result, True, plans
+            result = self._retimed(result)
+            if self.path_check.ok:
+                return result, True, plans
+            if self.path_check.reason != "collision":
+                break  # wider keep-out zones do not bring a target into reach
+        return result, False, plans
 
     def _retimed(self, result: PlanResult) -> PlanResult:
         """Check the planned path; where its joints would move or speed up too fast, slow it down there, check again."""
@@ -622,6 +651,57 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self.path_check = check = self.path_checker.check(path)
             self.path_retimes += 1
         return result if path is result.path else replace(result, path=path)
+
+    def _pass_record(self) -> dict:
+        """What the pass running now removed and gouged so far [mm²], and its steps."""
+        done = self._passes
+        return {"removed_mm2": self._removed_mm2 - sum(p["removed_mm2"] for p in done),
+                "gouge_mm2": self._gouge_mm2 - sum(p["gouge_mm2"] for p in done),
+                "steps": self._steps - sum(p["steps"] for p in done)}
+
+    def _second_clamping(self) -> bool:
+        """Release the sole, clamp it where no burr is left, look again, plan the rest (:mod:`~deburr_env.sim.reclamp`).
+
+        Returns False (the episode ends) when less than ``reclamp.min_left_mm2`` is left under the clamps.
+        """
+        t0 = perf_counter()
+        wp, sc, cfg = self.workpiece, self.scene, self.reclamp
+        record = self._pass_record()
+        self._passes.append(record)
+        record["burr_left_under_clamps_mm2"] = burr_under_clamps_mm2(wp, self.cutting, self._T_world_sole,
+                                                                     self._true_keep_out)
+        if record["burr_left_under_clamps_mm2"] < cfg.min_left_mm2:
+            return False
+        left = replace(wp, burrs=remaining_burrs(wp, self.cutting))
+        centres = clamp_centres_mm(left, sc.config.layout.clamp_outset * 1e3)
+        placement = shifted_placement(self.placement, np.random.default_rng([self.episode_seed, 0x2EC1]), cfg)
+        sc.move_workpiece(placement, centres)
+        sc.hide_burr_chunks(self.cutting.chunk_removed())
+        sc.reset_robot()  # the arm's retreat home is not simulated: nothing cuts on the way
+        self.driver.reset()
+        self.cutting.lift()
+        self.placement = placement
+        self._T_world_sole = T = sc.T_world_sole
+        layout = sc.config.layout
+        xy = (np.c_[centres * 1e-3, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2]
+        self._true_keep_out = clamp_keep_out(xy, layout.clamp_major_radius + layout.clamp_minor_radius)
+        T_tcp = self.driver.tcp_pose()
+        result, _, _ = self._plan_checked(left, self._rng, T_tcp, 0)
+        self._pass += 1
+        self.path = path = result.path
+        self._perception, self._truth = result.perception, None
+        self._views.append((result.perception, left, T, centres.copy()))
+        self._pass_poses.append((T, self._true_keep_out, path))
+        self._T_burr_tcp = np.linalg.inv(path.T_base_burr) @ path.T_base_tcp
+        self._curvature = path_curvature(path)
+        self._k = 0
+        self._target = T_tcp
+        record["burr_under_new_clamps_mm2"] = burr_under_clamps_mm2(wp, self.cutting, T, self._true_keep_out)
+        record["shift_mm"] = float(1e3 * np.linalg.norm(T[:2, 3] - self._pass_poses[0][0][:2, 3]))
+        record["reclamp_seconds"] = perf_counter() - t0
+        if self.base_policy is not None:
+            self.base_policy.on_reset(self)  # a new path
+        return True
 
     def _belief(self, wp: Workpiece) -> dict:
         """What the cell believes at this placement (:class:`PlanningContext` fields): heights, calibration, CAD.
@@ -641,14 +721,28 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
 
     @property
     def truth(self) -> StageMasks:
-        """The home view's masks from the simulator (computed on first access in each episode)."""
+        """The current pass' home view's masks from the simulator (computed on first access in each pass)."""
         if self._truth is None:
-            sc = self.scene
-            centres = sc.clamp_centres_mm if sc.clamps_visible else None
-            t = image_truth(self.workpiece, self._T_world_sole, sc.T_world_cam_home, sc.config.intrinsics,
-                            clamp_centres_mm=centres, layout=sc.config.layout)
-            self._truth = StageMasks(t.visible_sole, t.clamps, t.sole, t.nominal, t.burrs, 1.0)
+            self._truth = self.truth_of_pass(self._pass)
         return self._truth
+
+    @property
+    def pass_index(self) -> int:
+        """The pass running now: 0, then 1 after a second clamping."""
+        return self._pass
+
+    def perception_of_pass(self, i: int) -> StageMasks:
+        """What the planner's perception produced at pass ``i``'s home view (the truth for oracles)."""
+        view = self._views[i][0]
+        return self.truth_of_pass(i) if view is None else view
+
+    def truth_of_pass(self, i: int) -> StageMasks:
+        """The simulator's masks of pass ``i``'s home view: at pass 1, the burr left and the clamps' new places."""
+        _, wp, T_world_sole, centres = self._views[i]
+        sc = self.scene
+        t = image_truth(wp, T_world_sole, sc.T_world_cam_home, sc.config.intrinsics,
+                        clamp_centres_mm=centres if sc.clamps_visible else None, layout=sc.config.layout)
+        return StageMasks(t.visible_sole, t.clamps, t.sole, t.nominal, t.burrs, 1.0)
 
     @property
     def perception(self) -> StageMasks:
@@ -745,13 +839,17 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._action = a
         self._target = target
         self._k += 1
+        self._steps += 1
         info.update(terms)
         info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
                      "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos)),
                      "cutting_force_n": force_n})
         failure = self.driver.failure
         terminated = self._k >= len(self.path) and not failure
-        truncated = bool(failure) or (not terminated and self.max_steps is not None and self._k >= self.max_steps)
+        if terminated and self._pass + 1 < self._n_passes:
+            terminated = not self._second_clamping()
+            info["new_pass"] = not terminated
+        truncated = bool(failure) or (not terminated and self.max_steps is not None and self._steps >= self.max_steps)
         if terminated or truncated:
             info.update(self.episode_scores())
         state = self._observation(e_pos, e_rot, delta)
@@ -776,18 +874,40 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         path = self.path
         k = min(self._k, len(path) - 1)
         removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
-        progress = self._k / len(path) if len(path) else 1.0
+        progress = (self._pass + (self._k / len(path) if len(path) else 1.0)) / self._n_passes
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
                                      delta.gouge_mm2, self._wrench)
 
     def episode_scores(self) -> dict:
-        """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`), the POA and the failure."""
-        scores = episode_scores(self.cutting.scores(), self.workpiece, self._T_world_sole, self._true_keep_out,
-                                self.path.cut_points_m, self._err_mm, self._err_deg)
-        scores.update({"poa": self.perception.poa, "failure": self.driver.failure,
-                       "episode_seed": self.episode_seed})
+        """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`) over every pass, each pass'
+        removal and gouge, the POA and the failure.
+
+        ``removed_clamp_free_fraction`` keeps the first clamping's keep-out zones (a diagnostic of planning
+        without the fixture's loss).
+        """
+        errors = np.concatenate([path_errors_mm(path.cut_points_m, self.workpiece, T)
+                                 for T, _, path in self._pass_poses])
+        T0, keep_out0, _ = self._pass_poses[0]
+        scores = episode_scores(self.cutting.scores(), self.workpiece, T0, keep_out0, np.zeros((0, 3)),
+                                self._err_mm, self._err_deg, path_errors=errors)
+        passes = self._passes + ([self._pass_record()] if len(self._passes) == self._pass else [])
+        first, second = passes[0], passes[1] if len(passes) > 1 else {}
+        left = first.get("burr_left_under_clamps_mm2")
+        if left is None:
+            left = burr_under_clamps_mm2(self.workpiece, self.cutting, T0, keep_out0)
+        scores.update({"poa": self.perception_of_pass(0).poa, "failure": self.driver.failure,
+                       "episode_seed": self.episode_seed, "passes": self._pass + 1,
+                       "removed_pass1_mm2": first["removed_mm2"], "gouge_pass1_mm2": first["gouge_mm2"],
+                       "removed_pass2_mm2": second.get("removed_mm2", 0.0),
+                       "gouge_pass2_mm2": second.get("gouge_mm2", 0.0),
+                       "steps_pass1": first["steps"], "steps_pass2": second.get("steps", 0),
+                       "burr_left_under_clamps_mm2": left,
+                       "burr_under_new_clamps_mm2": first.get("burr_under_new_clamps_mm2", 0.0),
+                       "reclamp_shift_mm": first.get("shift_mm", 0.0),
+                       "reclamp_seconds": first.get("reclamp_seconds", 0.0),
+                       "poa_pass2": self.perception_of_pass(1).poa if self._pass >= 1 else float("nan")})
         return scores
 
     def render(self):

@@ -288,6 +288,10 @@ class CuttingModel:
             per_burr_mm2=self._per_burr_total.copy(),
         )
 
+    def burr_left_mm2(self) -> NDArray[np.float64]:
+        """``(n_columns,)`` scored burr still on the sole in each column [mm²] (columns at ``s_mm``)."""
+        return self._burr_out.copy()
+
     def chunk_removed(self, threshold: float = 0.25) -> NDArray[np.bool_]:
         """``(n_burrs, BURR_CHUNKS)``: chunks whose burr material left is at most ``threshold`` of it."""
         ok = self._chunk_of >= 0

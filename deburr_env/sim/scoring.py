@@ -83,7 +83,8 @@ def _mean_max(x: list[float] | NDArray[np.float64]) -> tuple[float, float]:
 
 def episode_scores(cut: CuttingScores, workpiece: Workpiece, T_world_sole: NDArray[np.float64],
                    keep_out: tuple[tuple[float, float, float], ...], cut_points_m: NDArray[np.float64],
-                   tracking_mm: list[float], tracking_deg: list[float]) -> dict[str, float]:
+                   tracking_mm: list[float], tracking_deg: list[float],
+                   path_errors: NDArray[np.float64] | None = None) -> dict[str, float]:
     """The scores of the module table, as a dict keyed by :data:`SCORE_KEYS`.
 
     Args:
@@ -94,10 +95,15 @@ def episode_scores(cut: CuttingScores, workpiece: Workpiece, T_world_sole: NDArr
         cut_points_m: ``(C, 3)`` planned cut points [m, world].
         tracking_mm: TCP position error of each cut step [mm].
         tracking_deg: TCP orientation error of each cut step [deg].
+        path_errors: The path errors [mm] when they come from several poses of the sole (a second
+            clamping: :func:`path_errors_mm` of each pass, concatenated); None computes them from
+            ``cut_points_m`` and ``T_world_sole``.
     """
     free = clamp_free_burrs(workpiece, T_world_sole, keep_out)
     free_mm2 = float(cut.per_burr_mm2[free].sum())
-    pe_mean, pe_max = _mean_max(path_errors_mm(cut_points_m, workpiece, T_world_sole))
+    if path_errors is None:
+        path_errors = path_errors_mm(cut_points_m, workpiece, T_world_sole)
+    pe_mean, pe_max = _mean_max(path_errors)
     tr_mean, tr_max = _mean_max(tracking_mm)
     return {
         "removed_burr_fraction": cut.removed_fraction, "removed_burr_mm2": cut.removed_mm2,
