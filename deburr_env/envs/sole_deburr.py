@@ -259,8 +259,14 @@ from deburr_env.sim.cutting_force import CuttingForceConfig, cutting_force_sole
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.force_torque import ForceTorqueSensor
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
-from deburr_env.sim.reclamp import ReclampConfig, burr_under_clamps_mm2, remaining_burrs, shifted_placement
-from deburr_env.sim.scene import Scene, clamp_centres_mm
+from deburr_env.sim.reclamp import (
+    ReclampConfig,
+    burr_under_clamps_mm2,
+    reclamp_centres_mm,
+    remaining_burrs,
+    shifted_placement,
+)
+from deburr_env.sim.scene import Scene
 from deburr_env.sim.scoring import clamp_free_burrs, episode_scores, path_errors_mm
 from deburr_env.sim.truth import image_truth
 from deburr_env.validation import check_integer, check_number
@@ -673,7 +679,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if record["burr_left_under_clamps_mm2"] < cfg.min_left_mm2:
             return False
         left = replace(wp, burrs=remaining_burrs(wp, self.cutting))
-        centres = clamp_centres_mm(left, sc.config.layout.clamp_outset * 1e3)
+        centres = reclamp_centres_mm(wp, self.cutting, sc.config.layout)
         placement = shifted_placement(self.placement, np.random.default_rng([self.episode_seed, 0x2EC1]), cfg)
         sc.move_workpiece(placement, centres)
         sc.hide_burr_chunks(self.cutting.chunk_removed())

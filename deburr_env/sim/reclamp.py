@@ -5,11 +5,12 @@ cut within a ring's keep-out zone. A cell then releases the fixture and clamps a
 
 1. :func:`remaining_burrs` turns what the cutting model left into burrs: each run of outline
    columns with burr still on them, with the burr's own width profile there.
-2. :func:`clamp_centres_mm` (the first clamping's rule, as an operator places clamps) places the
-   four clamps again, now on the remaining burrs: each slides along the outline from its extreme
-   point to where the least burr left lies within ``CLAMP_FREE_MM`` on either side.
-   :func:`burr_under_clamps_mm2` says how much remaining burr their keep-out zones still cover
-   (0 on almost every sole: the clamps search 170 mm each way).
+2. :func:`reclamp_centres_mm` places the four clamps again by the first clamping's rule (as an
+   operator places them: :func:`~deburr_env.sim.scene.place_clamps`), now scored by the burr left
+   inside each candidate's keep-out circle: each clamp slides along the outline from its extreme
+   point to where it covers the least. When they still cover burr left, the clamps may slide
+   farther from their extremes (:data:`RECLAMP_SEARCH_MM`), as an operator would to free the last
+   burr; :func:`burr_under_clamps_mm2` measures what they cover.
 3. Releasing and clamping again moves the sole: :func:`shifted_placement` draws the shift, a
    Gaussian in x, y (``shift_mm`` rms each) and yaw (``yaw_deg`` rms). The defaults, 1 mm and
    0.5°, are a guess at a plain plate without locating pins (no source); a fixture with pins
@@ -24,15 +25,25 @@ import math
 from dataclasses import dataclass
 
 from deburr_env.geometry.burrs import Burr, burr_from_profile
+from deburr_env.geometry.polygon import outward_normals
 from deburr_env.geometry.workpiece import Workpiece
+from deburr_env.planning.targets import clamp_keep_out
+from deburr_env.sim.cell import CellLayout
 from deburr_env.sim.cutting import CuttingModel
 from deburr_env.sim.placement import Placement
+from deburr_env.sim.scene import place_clamps
 from deburr_env.validation import check_ranges
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
-__all__ = ["ReclampConfig", "burr_under_clamps_mm2", "remaining_burrs", "shifted_placement"]
+__all__ = ["RECLAMP_SEARCH_MM", "ReclampConfig", "burr_under_clamps_mm2", "reclamp_centres_mm", "remaining_burrs",
+           "shifted_placement"]
+
+#: How far each clamp may slide from its extreme point, tried in turn until no burr left is covered [mm]
+#: (the first is the first clamping's range).
+RECLAMP_SEARCH_MM = (170.0, 250.0, 340.0)
 
 
 @dataclass(frozen=True)
@@ -91,6 +102,34 @@ def burr_under_clamps_mm2(workpiece: Workpiece, cutting: CuttingModel, T_world_s
     for x, y, r in keep_out:
         under |= np.hypot(xy[:, 0] - x, xy[:, 1] - y) <= r
     return float(cutting.burr_left_mm2()[under].sum())
+
+
+def reclamp_centres_mm(workpiece: Workpiece, cutting: CuttingModel, layout: CellLayout) -> NDArray[np.float64]:
+    """Clamp centres ``(4, 2)`` [mm, sole frame] for the second clamping: over the burr the cutting model left.
+
+    Each outline vertex is scored by the burr left inside the keep-out circle a clamp there would have
+    (the planner's: the ring's outer radius and the tool's clearance), and the clamps are placed by the
+    first clamping's rule (:func:`~deburr_env.sim.scene.place_clamps`) on that score, sliding up to each
+    of :data:`RECLAMP_SEARCH_MM` in turn until they cover none.
+    """
+    pts = workpiece.nominal_mm
+    centres = pts + layout.clamp_outset * 1e3 * outward_normals(pts)
+    r_mm = 1e3 * clamp_keep_out(np.zeros((1, 2)), layout.clamp_major_radius + layout.clamp_minor_radius)[0][2]
+    left = cutting.burr_left_mm2()
+    has = left > 0
+    if not has.any():
+        return centres[place_clamps(pts, np.zeros(len(pts)), RECLAMP_SEARCH_MM[0])]
+    near = cKDTree(cutting.P[has]).query_ball_point(centres, r_mm)
+    cost = np.array([left[has][i].sum() for i in near])
+    best, best_cost = None, np.inf
+    for search in RECLAMP_SEARCH_MM:
+        idx = place_clamps(pts, cost, search)
+        covered = float(cost[idx].sum())
+        if covered < best_cost:
+            best, best_cost = idx, covered
+        if covered == 0.0:
+            break
+    return centres[best]
 
 
 def shifted_placement(placement: Placement, rng: np.random.Generator, config: ReclampConfig) -> Placement:

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm"]
+__all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm", "place_clamps"]
 
 # Process state, not configuration: MuJoCo's EGL renderer cannot be used in a process forked from one
 # that had created a renderer (the child hangs for ever in EGL, even after the parent closed its
@@ -99,7 +99,22 @@ def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float
     half = int(CLAMP_FREE_MM)
     window = np.convolve(np.r_[covered[-half:], covered, covered[:half]], np.ones(2 * half + 1), "valid")
     burr_near = window[np.minimum((s / perimeter * len(grid)).astype(int), len(grid) - 1)]  # [mm²] per vertex
+    idx = place_clamps(pts, burr_near, CLAMP_SEARCH_MM)
+    return pts[idx] + outset_mm * outward_normals(pts)[idx]
 
+
+def place_clamps(outline_mm: NDArray[np.float64], cost: NDArray[np.float64], search_mm: float) -> list[int]:
+    """Outline vertices of the four clamps: each from its extreme point (largest y, smallest y, largest x,
+    smallest x) to the vertex of least ``cost`` (per vertex) within ``search_mm`` along the outline and
+    :data:`CLAMP_SPACING_MM` from the clamps already placed, the nearest to its extreme among equals.
+
+    Greedy in every order of the four clamps; the order of least total cost wins.
+    """
+    from deburr_env.geometry.burrs import arclength_mm
+
+    pts = outline_mm
+    s_all = arclength_mm(pts)
+    s, perimeter = s_all[:-1], float(s_all[-1])
     rows: dict[int, NDArray[np.float64]] = {}
 
     def gap(i: int) -> NDArray[np.float64]:
@@ -115,15 +130,13 @@ def clamp_centres_mm(workpiece: Workpiece, outset_mm: float) -> NDArray[np.float
         chosen: dict[int, int] = {}
         for e in order:
             i = extremes[e]
-            ok = gap(i) <= CLAMP_SEARCH_MM
+            ok = gap(i) <= search_mm
             for j in chosen.values():
                 ok &= gap(j) >= CLAMP_SPACING_MM
-            chosen[e] = int(np.argmin(np.where(ok, burr_near * 1e3 + gap(i), np.inf))) if ok.any() else i
-        return [chosen[e] for e in range(4)], float(sum(burr_near[j] for j in chosen.values()))
+            chosen[e] = int(np.argmin(np.where(ok, cost * 1e3 + gap(i), np.inf))) if ok.any() else i
+        return [chosen[e] for e in range(4)], float(sum(cost[j] for j in chosen.values()))
 
-    # Greedy placement in every order of the four clamps; the order hiding the least burr wins.
-    idx = min((place(order) for order in itertools.permutations(range(4))), key=lambda r: r[1])[0]
-    return pts[idx] + outset_mm * outward_normals(pts)[idx]
+    return min((place(order) for order in itertools.permutations(range(4))), key=lambda r: r[1])[0]
 
 
 class Scene:

@@ -1,6 +1,7 @@
 """Measure SoleDeburr-v0 with zero residual: removal, gouge, path and tracking errors, reset time, throughput.
 
     deburr-bench-env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000] [--image-steps 2000]
+                     [--single-pass]
 
 Each mode runs ``--seeds`` episodes (reset seeds 0..n-1) to the end with a
 zero action. Throughput is measured in ``oracle`` mode without rendering in
@@ -22,11 +23,11 @@ import gymnasium as gym
 import numpy as np
 
 
-def run_episodes(mode: str, seeds: int) -> list[dict]:
-    """Run ``seeds`` zero-residual episodes; one row of end-of-episode scores each."""
+def run_episodes(mode: str, seeds: int, reclamp: bool = True) -> list[dict]:
+    """Run ``seeds`` zero-residual episodes; one row of end-of-episode scores each (``reclamp`` False: one pass)."""
     from tqdm import tqdm
 
-    env = gym.make("SoleDeburr-v0", perception=mode)
+    env = gym.make("SoleDeburr-v0", perception=mode, reclamp=reclamp)
     rows = []
     for seed in tqdm(range(seeds), desc=mode):
         _, info = env.reset(seed=seed)
@@ -93,13 +94,13 @@ def _bench(args: argparse.Namespace) -> None:
         raise ConfigError(f"--seeds must be >= 1 and --throughput-steps >= 0, got {args.seeds}, "
                           f"{args.throughput_steps}")
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
-    results = {mode: run_episodes(mode, args.seeds) for mode in args.modes}
+    results = {mode: run_episodes(mode, args.seeds, not args.single_pass) for mode in args.modes}
     print(summary_table(results))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(results, indent=1))
     if args.throughput_steps:
-        ours = throughput("SoleDeburr-v0", args.throughput_steps, perception="oracle")
+        ours = throughput("SoleDeburr-v0", args.throughput_steps, perception="oracle", reclamp=not args.single_pass)
         pusher = throughput("Pusher-v5", args.throughput_steps)
         print(f"\nthroughput (oracle, no render, 1 process): SoleDeburr-v0 {ours:.0f} steps/s, "
               f"Pusher-v5 {pusher:.0f} steps/s, ratio {ours / pusher:.3f}")
@@ -118,6 +119,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--image-steps", type=int, default=2_000,
                         help="steps of the image-observation throughput run (0: skip)")
     parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
+    parser.add_argument("--single-pass", action="store_true", help="no second clamping (one pass an episode)")
     run(parser, _bench, argv)
 
 

@@ -64,7 +64,7 @@ def _episode(task: tuple[str, float, int, int, dict]) -> dict:
 
     kind, amp, axis, seed, options = task
     if "env" not in _ENV:
-        _ENV["env"] = SoleDeburrEnv()
+        _ENV["env"] = SoleDeburrEnv(reclamp=False)  # the study is of one lap: a second pass would re-cut its misses
     env = _ENV["env"]
     env.reset(seed=seed, options=options)
     rng = np.random.default_rng([seed, 0x9015E])

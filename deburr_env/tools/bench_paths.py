@@ -58,7 +58,7 @@ def _episode(args: tuple[str, int, bool]) -> dict:
     mode, seed, user = args
     outline = user_outline(seed) if user else None
     if mode not in _ENVS:
-        _ENVS[mode] = SoleDeburrEnv(perception=mode)
+        _ENVS[mode] = SoleDeburrEnv(perception=mode, reclamp=False)  # one lap per path checked, as measured
     env = _ENVS[mode]
     env.outline = outline  # read at each reset
     try:

@@ -88,7 +88,7 @@ def tables(results: dict[str, list[dict]]) -> str:
     lines = ["| mode | episodes | second passes | removed, all burr [%] | removed in pass 1 [%] "
              "| clamp-free removed [%] | gouge pass 1 / 2 [mm²] | steps pass 1 / 2 | reset [s] "
              "| second look and plan [s] "
-             "| burr left under the first clamps [mm²] | under the new ones [mm²] | shift [mm] | failures |",
+             "| burr left under the first clamps [mm²] | under the new ones [mm²] (episodes) | shift [mm] | failures |",
              "|" + "---|" * 14]
     for mode, rows in results.items():
         two = [r for r in rows if r["passes"] > 1]
@@ -100,7 +100,8 @@ def tables(results: dict[str, list[dict]]) -> str:
             f"{_mean(rows, 'removed_clamp_free_fraction', 100)} | {_mean(rows, 'gouge_pass1_mm2')} / "
             f"{_mean(rows, 'gouge_pass2_mm2')} | {_mean(rows, 'steps_pass1')} / {_mean(two, 'steps_pass2')} | "
             f"{_mean(rows, 'reset_seconds')} | {_mean(two, 'reclamp_seconds')} | "
-            f"{_mean(two, 'burr_left_under_clamps_mm2')} | {_mean(two, 'burr_under_new_clamps_mm2')} | "
+            f"{_mean(two, 'burr_left_under_clamps_mm2')} | {_mean(two, 'burr_under_new_clamps_mm2')} "
+            f"({sum(r['burr_under_new_clamps_mm2'] > 0 for r in two)}) | "
             f"{_mean(two, 'reclamp_shift_mm')} | {sum(bool(r['failure']) for r in rows)} |")
     scored = {m: rows for m, rows in results.items() if m != "oracle"}
     if scored:

@@ -138,3 +138,30 @@ def test_bad_reclamp_settings_are_refused():
         SoleDeburrEnv(reclamp="yes")
     with pytest.raises(ConfigError, match="shift_mm"):
         ReclampConfig(shift_mm=-1.0)
+
+
+def test_reclamp_centres_cover_the_least_burr_left_and_keep_their_spacing():
+    from deburr_env.geometry.burrs import arclength_mm
+    from deburr_env.planning.targets import clamp_keep_out
+    from deburr_env.sim.cell import CellLayout
+    from deburr_env.sim.reclamp import burr_under_clamps_mm2, reclamp_centres_mm
+    from deburr_env.sim.scene import CLAMP_SPACING_MM, clamp_centres_mm
+
+    layout = CellLayout()
+    T = np.eye(4)
+    for seed in range(6):
+        wp = make_workpiece(seed)
+        cutting = CuttingModel(wp)  # nothing cut: every burr is left
+
+        def covered(centres):
+            return burr_under_clamps_mm2(wp, cutting, T, clamp_keep_out(
+                centres * 1e-3, layout.clamp_major_radius + layout.clamp_minor_radius))
+
+        new = reclamp_centres_mm(wp, cutting, layout)
+        assert covered(new) <= covered(clamp_centres_mm(wp, layout.clamp_outset * 1e3)) + 1e-9
+        s = arclength_mm(wp.nominal_mm)[:-1]
+        idx = [int(np.argmin(np.linalg.norm(wp.nominal_mm - c, axis=1))) for c in new]
+        for i in range(4):
+            for j in range(i + 1, 4):
+                d = abs(s[idx[i]] - s[idx[j]])
+                assert min(d, wp.perimeter_mm - d) >= CLAMP_SPACING_MM - 1.0
