@@ -10,7 +10,9 @@ nominal outline and the burrs. The planner turns the burr roots into a
 clockwise TCP path (thesis ch. 6.2.2) with the demonstrated tool orientation
 R_final. Each step moves the path target one control period on, applies the
 agent's residual in the burr frame, solves mink differential IK and runs the
-500 Hz physics; a material-removal model scores what the blade cut.
+500 Hz physics; a material-removal model scores what the blade cut. When the
+lap is done and burr is left under the ring clamps, the fixture clamps the sole
+again elsewhere and a second pass looks, plans and cuts the rest (below).
 
 ## Action Space
 
@@ -70,7 +72,7 @@ wrong shape raise ``ActionError`` and leave the state unchanged.
 | 22 | applied residual rotation, tangent (filtered action) | burr | - |
 | 23 | applied residual rotation, normal (filtered action) | burr | - |
 | 24 | applied residual rotation, z (filtered action) | burr | - |
-| 25 | progress along the path | - | fraction |
+| 25 | progress along the path, both passes (0.5 at the second clamping when there is one) | - | fraction |
 | 26 | cutting now (1) or not (0) | - | - |
 | 27 | removed burr so far | - | fraction |
 | 28 | gouge so far | - | cm² |
@@ -136,6 +138,22 @@ placed again, from the same generator (5 placements at most; then the last path 
 fails in the physics). ``info["path_check"]``, ``info["path_replans"]`` and
 ``info["path_retimes"]`` say what happened; ``env.unwrapped.path_check`` holds the verdict.
 
+## Second clamping
+
+With ``reclamp`` on (the default), the episode plans two passes when a burr touches a ring
+clamp's keep-out zone at reset (``info["passes_planned"]``). When the first lap is done and
+more than ``ReclampConfig.min_left_mm2`` of burr is left under the clamps, the fixture releases
+the sole and clamps it again where the burr left is not (the first clamping's rule, on the
+burr left: :mod:`~deburr_env.sim.reclamp`); releasing shifts the sole by a Gaussian 1 mm per
+axis and 0.5° in yaw (rms). The arm is put back at home (the retreat is not simulated; nothing
+cuts), the planner gets a new context (the sole's new pose, the new clamps, and for oracles
+only the burr left) and, with ``perception="pipeline"``, renders a new home image of the
+partly deburred sole (cut burr is gone) and runs every stage again. The step on which this
+happens carries ``info["new_pass"] = True``; its observation is the second path's first. The
+cutting model keeps what was cut: it lives in the sole's frame. ``reclamp=False`` keeps one
+pass, bit for bit the first pass of a two-pass episode. ``env.unwrapped.perception_of_pass(i)``
+and ``truth_of_pass(i)`` give each home view's masks.
+
 ## Episode End
 
 - Termination: the path is done (every planned burr cut and the tool lifted).
@@ -154,8 +172,13 @@ in-plane distance of the planned cut points to the true outline; the roots
 lie on it), ``path_error_max_mm``, ``tracking_error_mm`` (mean over cut
 steps), ``tracking_error_max_mm``, ``tracking_error_deg``, ``poa``, and
 ``clamp_free_burr_mm2`` / ``removed_clamp_free_fraction``: the same score over
-the burrs no clamp's keep-out zone touches (the tool cannot cut under a ring),
-and ``failure`` (``""`` for a clean run). Observations are always finite.
+the burrs no clamp's keep-out zone of the first clamping touches (the tool cannot cut under
+a ring), and ``failure`` (``""`` for a clean run). The removal and gouge are the episode's,
+over both passes; each pass has its own: ``passes`` (1 or 2), ``removed_pass1_mm2``,
+``removed_pass2_mm2``, ``gouge_pass1_mm2``, ``gouge_pass2_mm2``, ``steps_pass1``,
+``steps_pass2``, ``burr_left_under_clamps_mm2`` (after the first lap, under the first
+clamps), ``burr_under_new_clamps_mm2``, ``reclamp_shift_mm``, ``reclamp_seconds`` (the second
+look and plan) and ``poa_pass2``. Observations are always finite.
 
 ## Arguments
 
@@ -186,6 +209,7 @@ and ``failure`` (``""`` for a clean run). Observations are always finite.
 | uncertainty | str or CellErrorConfig | ``"none"`` | cell errors per episode: ``"none"``, ``"typical"``, ``"severe"`` |
 | force_config | CuttingForceConfig or None | None | cutting force (``G_c``, ``κ``) and F/T sensor noise |
 | base_policy | str or None | None | ``"force-control"``: the action adds to that controller's (below) |
+| reclamp | bool or ReclampConfig | True | clamp again, second pass over the burr the clamps covered; False: one pass |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -205,8 +229,8 @@ the path misses the roots by about a millimetre or more; the scores use the exac
 Neither the planner nor the observation sees the drawn errors (``env.unwrapped.cell_errors``
 holds them for privileged baselines such as ``oracle-correction``). ``SoleDeburrCell-v0``
 is this env with ``uncertainty="typical"``, ``action_mode="orientation+offset+height"``,
-``max_offset_mm=8`` and ``max_residual_deg=(2, 2, 15)`` (``deburr_env.CELL_TASK_KWARGS``): the
-residual learning task.
+``max_offset_mm=8``, ``max_residual_deg=(2, 2, 15)`` and ``reclamp=False``
+(``deburr_env.CELL_TASK_KWARGS``): the residual learning task, one pass as its agents were trained.
 
 ## A residual on a controller
 
@@ -696,6 +720,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._pass += 1
         self.path = path = result.path
         self._perception, self._truth = result.perception, None
+        self.home_image = result.home_image
         self._views.append((result.perception, left, T, centres.copy()))
         self._pass_poses.append((T, self._true_keep_out, path))
         self._T_burr_tcp = np.linalg.inv(path.T_base_burr) @ path.T_base_tcp

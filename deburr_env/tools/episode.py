@@ -48,6 +48,11 @@ def _episode(args: argparse.Namespace) -> None:
     zero = np.zeros(env.action_space.shape, np.float32)
     while True:
         _, _, term, trunc, info = env.step(zero)
+        if info.get("new_pass"):  # clamped again: the second pass has its own path
+            u.path.to_csv(args.out / "path_pass2.csv")
+            u.path.to_json(args.out / "path_pass2.json")
+            u.path.to_drl(args.out / "path_pass2.drl")
+            stages_figure(env, args.out / "stages_pass2.png")
         if args.gif_every and n % args.gif_every == 0:
             frames.append(env.render()[::2, ::2].copy())
         n += 1
@@ -59,7 +64,8 @@ def _episode(args: argparse.Namespace) -> None:
         imgs = [Image.fromarray(f) for f in frames]
         imgs[0].save(args.out / "episode.gif", save_all=True, append_images=imgs[1:], duration=80, loop=0)
     keys = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "path_error_mm",
-            "path_error_max_mm", "tracking_error_mm", "tracking_error_max_mm", "tracking_error_deg", "poa", "failure")
+            "path_error_max_mm", "tracking_error_mm", "tracking_error_max_mm", "tracking_error_deg", "poa", "failure",
+            "passes", "removed_pass1_mm2", "removed_pass2_mm2", "gouge_pass2_mm2")
     scores = {k: info[k] for k in keys}
     print(json.dumps({"seed": args.seed, "perception": args.perception, "steps": n, **scores}, indent=1))
     (args.out / "scores.json").write_text(json.dumps(scores, indent=1))

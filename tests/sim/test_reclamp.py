@@ -64,6 +64,11 @@ def test_the_shift_is_drawn_as_documented():
 def test_both_passes_are_scored_and_add_up(episodes):
     env, info, steps, rows = episodes["two"]
     assert info["passes"] == 2 and info["failure"] == ""
+    documented = ("passes", "removed_pass1_mm2", "removed_pass2_mm2", "gouge_pass1_mm2", "gouge_pass2_mm2",
+                  "steps_pass1", "steps_pass2", "burr_left_under_clamps_mm2", "burr_under_new_clamps_mm2",
+                  "reclamp_shift_mm", "reclamp_seconds", "poa_pass2")
+    for key in documented:
+        assert key in info and f"``{key}``" in SoleDeburrEnv.__doc__, key
     assert info["removed_pass1_mm2"] + info["removed_pass2_mm2"] == pytest.approx(info["removed_burr_mm2"])
     assert info["gouge_pass1_mm2"] + info["gouge_pass2_mm2"] == pytest.approx(info["gouge_mm2"])
     assert info["steps_pass1"] + info["steps_pass2"] == steps and rows["new_pass_at"] == info["steps_pass1"]
