@@ -25,12 +25,15 @@ from deburr_env.geometry.workpiece import Workpiece
 from deburr_env.sim.camera import CameraIntrinsics
 from deburr_env.sim.cell import BACKGROUNDS, CellLayout
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
+from deburr_env.sim.look import Look, LookConfig, apply_look, draw_look
 from deburr_env.sim.placement import Placement, sample_placement
 from deburr_env.sim.scene import Scene, clamp_centres_mm
 from deburr_env.sim.truth import ImageTruth, image_truth
 from deburr_env.validation import check_number
 
 import numpy as np
+import shapely
+import shapely.affinity
 from numpy.typing import NDArray
 
 __all__ = ["EXPOSURE_RANGE", "CellDraw", "cell_truth", "draw_cell", "show_cell"]
@@ -52,6 +55,7 @@ class CellDraw:
         clamp_centres_mm: ``(4, 2)`` ring-clamp centres in the sole frame [mm] (where they
             would sit; used only when ``clamps``).
         layout: The cell's fixed geometry.
+        look: The workshop look (:mod:`~deburr_env.sim.look`), or None for the plain look.
     """
 
     workpiece: Workpiece
@@ -61,6 +65,7 @@ class CellDraw:
     clamps: bool
     clamp_centres_mm: NDArray[np.float64]
     layout: CellLayout
+    look: Look | None = None
 
     @property
     def T_world_sole(self) -> NDArray[np.float64]:
@@ -70,7 +75,8 @@ class CellDraw:
 
 def draw_cell(workpiece: Workpiece, rng: np.random.Generator, *, T_world_cam: NDArray[np.float64],
               layout: CellLayout | None = None, intrinsics: CameraIntrinsics | None = None,
-              lighting: Lighting | None = None, clamp_probability: float = 1.0) -> CellDraw:
+              lighting: Lighting | None = None, clamp_probability: float = 1.0,
+              look: LookConfig | None = None) -> CellDraw:
     """Draw the cell of one episode around ``workpiece`` (see the module docstring for the order).
 
     Args:
@@ -81,6 +87,8 @@ def draw_cell(workpiece: Workpiece, rng: np.random.Generator, *, T_world_cam: ND
         intrinsics: Camera intrinsics (default :class:`CameraIntrinsics`).
         lighting: A fixed lighting; None draws a level uniformly and an exposure in :data:`EXPOSURE_RANGE`.
         clamp_probability: Chance that the fixture's clamps are mounted, in [0, 1].
+        look: Draw a workshop look with these factors (last, so the other draws do not change); None:
+            the plain look.
 
     Raises:
         ConfigError: ``clamp_probability`` outside [0, 1].
@@ -96,7 +104,15 @@ def draw_cell(workpiece: Workpiece, rng: np.random.Generator, *, T_world_cam: ND
     background = str(rng.choice(BACKGROUNDS))
     clamps = bool(rng.uniform() < clamp_probability) if 0.0 < clamp_probability < 1.0 else clamp_probability == 1.0
     centres = clamp_centres_mm(workpiece, layout.clamp_outset * 1e3)
-    return CellDraw(workpiece, placement, lighting, background, clamps, centres, layout)
+    drawn = None
+    if look is not None:
+        T = placement.T_world_sole(layout.plate_top_z)
+        sole = shapely.affinity.affine_transform(workpiece.sole_with_burrs, [T[0, 0] * 1e-3, T[0, 1] * 1e-3,
+                                                                             T[1, 0] * 1e-3, T[1, 1] * 1e-3,
+                                                                             T[0, 3], T[1, 3]])
+        clamps_xy = (centres * 1e-3 @ T[:2, :2].T + T[:2, 3]) if clamps else np.zeros((0, 2))
+        drawn = draw_look(rng, look, sole, clamps_xy, T_world_cam, layout.plate_top_z, intrinsics)
+    return CellDraw(workpiece, placement, lighting, background, clamps, centres, layout, drawn)
 
 
 def show_cell(scene: Scene, draw: CellDraw) -> None:
@@ -107,6 +123,7 @@ def show_cell(scene: Scene, draw: CellDraw) -> None:
     scene.set_background(draw.background)
     scene.set_clamps_visible(draw.clamps)
     scene.set_workpiece(draw.workpiece, draw.placement, clamp_centres=draw.clamp_centres_mm)
+    apply_look(scene, draw.look)
 
 
 def cell_truth(draw: CellDraw, T_world_cam: NDArray[np.float64],

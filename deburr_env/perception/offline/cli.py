@@ -52,6 +52,9 @@ def make_seg_data(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("data/seg"), help="dataset folder")
     for split, n in (("train", 1200), ("val", 200), ("test", 200)):
         parser.add_argument(f"--{split}", type=int, default=n, help=f"images of the {split} split (0: skip it)")
+    parser.add_argument("--look", choices=["plain", "workshop"], default="plain",
+                        help="plain: the thesis reproduction's renders; workshop: sole colours and finishes, "
+                             "shadows, clutter, sensor effects (deburr_env.sim.look.LookConfig's defaults)")
     run(parser, _body("make_dataset", "make_dataset_command"), argv)
 
 

@@ -18,6 +18,7 @@ from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.workpiece import make_workpiece
 from deburr_env.perception.reconstruct import circle_occlusions
 from deburr_env.sim.episode import cell_truth, draw_cell, show_cell
+from deburr_env.sim.look import LookConfig, sensor_effects
 from deburr_env.sim.scene import Scene
 
 import cv2
@@ -64,19 +65,23 @@ class Sample:
     seed: int
 
 
-def render_sample(scene: Scene, seed: int, noise_std: float = 2.0) -> Sample:
+def render_sample(scene: Scene, seed: int, noise_std: float = 2.0, look: LookConfig | None = None) -> Sample:
     """Render the sample of ``seed`` in ``scene`` (its looks are changed in place).
 
     The cell is drawn as the env draws it (:func:`~deburr_env.sim.episode.draw_cell`), with the
-    clamps mounted in :data:`CLAMP_PROBABILITY` of the samples.
+    clamps mounted in :data:`CLAMP_PROBABILITY` of the samples. ``look``: a workshop look's
+    factors (:mod:`~deburr_env.sim.look`; its sensor model replaces ``noise_std``); None: the plain look.
     """
     rng = np.random.default_rng([seed, 0xDA7A])
     draw = draw_cell(make_workpiece(seed), rng, T_world_cam=scene.T_world_cam_home, layout=scene.config.layout,
-                     intrinsics=scene.config.intrinsics, clamp_probability=CLAMP_PROBABILITY)
+                     intrinsics=scene.config.intrinsics, clamp_probability=CLAMP_PROBABILITY, look=look)
     show_cell(scene, draw)
-    rgb = scene.render().astype(np.float32)
-    rgb += rng.normal(0.0, noise_std, rgb.shape).astype(np.float32)
-    rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
+    if draw.look is not None:
+        rgb = sensor_effects(scene.render(), draw.look, rng)
+    else:
+        rgb = scene.render().astype(np.float32)
+        rgb += rng.normal(0.0, noise_std, rgb.shape).astype(np.float32)
+        rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
     truth = cell_truth(draw, scene.T_world_cam_home, scene.config.intrinsics)
     return Sample(rgb, truth.visible_sole, truth.sole, truth.clamps, draw.workpiece.side, draw.lighting.level,
                   draw.background, draw.clamps, int(seed))
@@ -129,10 +134,12 @@ def _coco_annotation(sample: Sample, image_id: int) -> dict:
             "segmentation": rle, "area": float(mask_utils.area(rle)), "bbox": [x, y, w, h], "iscrowd": 0}
 
 
-def write_split(root: Path, split: str, n: int, scene: Scene | None = None, progress: bool = True) -> Path:
+def write_split(root: Path, split: str, n: int, scene: Scene | None = None, progress: bool = True,
+                look: LookConfig | None = None) -> Path:
     """Render ``n`` samples of ``split`` into ``root/split``: images, packed masks, COCO json.
 
     Masks are one PNG per sample: bit 0 visible sole, bit 1 un-occluded sole, bit 2 clamps.
+    ``look``: the workshop look's factors (None: the plain look).
     """
     if split not in SPLIT_SEEDS:
         raise ConfigError(f"split {split!r} is not one of {sorted(SPLIT_SEEDS)}")
@@ -147,7 +154,7 @@ def write_split(root: Path, split: str, n: int, scene: Scene | None = None, prog
 
         seeds = tqdm(seeds, desc=f"render {split}")
     for i, seed in enumerate(seeds):
-        s = render_sample(scene, seed)
+        s = render_sample(scene, seed, look=look)
         name = f"{i:05d}"
         cv2.imwrite(str(out / f"{name}.png"), cv2.cvtColor(s.rgb, cv2.COLOR_RGB2BGR))
         packed = s.visible.astype(np.uint8) | (s.full.astype(np.uint8) << 1) | (s.clamps.astype(np.uint8) << 2)
@@ -155,7 +162,7 @@ def write_split(root: Path, split: str, n: int, scene: Scene | None = None, prog
         images.append({"id": i, "file_name": f"{name}.png", "width": 640, "height": 480})
         annotations.append(_coco_annotation(s, i))
         meta.append({"id": i, "seed": s.seed, "lighting": s.lighting, "background": s.background,
-                     "clamps": s.has_clamps, "side": s.side})
+                     "clamps": s.has_clamps, "side": s.side, "look": "plain" if look is None else "workshop"})
     (out / "annotations.json").write_text(json.dumps(
         {"images": images, "annotations": annotations, "categories": CATEGORIES, "meta": meta}))
     if own:

@@ -1,6 +1,10 @@
 """Render the segmentation dataset (train / val / test splits with COCO annotations).
 
-    deburr-make-seg-data --out data/seg --train 1200 --val 200 --test 200
+    deburr-make-seg-data --out data/seg --train 1200 --val 200 --test 200 [--look plain|workshop]
+
+``--look workshop`` renders each seed with a drawn workshop look (:mod:`deburr_env.sim.look`:
+sole colours and finishes, shadows, light colour and exposure, clutter, sensor effects); the
+cells (sole, placement, lighting level, clamps) are those of the plain look.
 """
 
 from __future__ import annotations
@@ -18,11 +22,14 @@ def make_dataset_command(args: argparse.Namespace) -> None:
     for split in ("train", "val", "test"):
         if getattr(args, split) < 0:
             raise ConfigError(f"--{split} must be >= 0, got {getattr(args, split)}")
+    from deburr_env.sim.look import LookConfig
+
+    look = LookConfig() if getattr(args, "look", "plain") == "workshop" else None
     scene = Scene()
     t0 = time.perf_counter()
     for split in ("train", "val", "test"):
         n = getattr(args, split)
         if n:
-            print(f"wrote {write_split(args.out, split, n, scene)}")
+            print(f"wrote {write_split(args.out, split, n, scene, look=look)}")
     scene.close()
     print(f"done in {time.perf_counter() - t0:.0f} s")
