@@ -168,9 +168,9 @@ def _add_clutter(spec: mujoco.MjSpec, layout: CellLayout) -> None:
                        pos=[0.065, dy, 0.01], euler=[0, 1.5708, 0], material="glove", **hidden)
     tool = world.add_body(name="clutter_tool", pos=[0.0, 0.0, z])
     tool.add_geom(name="clutter_tool_handle", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.012, 0.045],
-                  pos=[0, 0, 0.012], euler=[0, 1.5708, 0], material="tool_handle", **hidden)
+                  pos=[-0.05, 0, 0.012], euler=[0, 1.5708, 0], material="tool_handle", **hidden)
     tool.add_geom(name="clutter_tool_shaft", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.003, 0.06],
-                  pos=[0.11, 0, 0.012], euler=[0, 1.5708, 0], material="tool_steel", **hidden)
+                  pos=[0.06, 0, 0.012], euler=[0, 1.5708, 0], material="tool_steel", **hidden)
     marker = world.add_body(name="clutter_marker", pos=[0.0, 0.0, z])
     marker.add_geom(name="clutter_marker_plate", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.03, 0.03, 0.0003],
                     pos=[0, 0, 0.0003], material="marker", **hidden)

@@ -45,7 +45,9 @@ SOLE_COLOURS = {"black": (0.07, 0.07, 0.075), "white": (0.86, 0.86, 0.84), "beig
                 "brown": (0.36, 0.23, 0.13), "grey": (0.45, 0.45, 0.46)}
 _CLUTTER = ("glove", "tool", "marker")
 #: Radius of the footprint each clutter item keeps clear of the sole and the clamps [m].
-_CLUTTER_RADIUS = {"glove": 0.075, "tool": 0.09, "marker": 0.045, "speck": 0.003}
+_CLUTTER_RADIUS = {"glove": 0.10, "tool": 0.125, "marker": 0.045, "speck": 0.003}
+#: Room kept beyond that footprint [m]: a tall item (the glove stands 32 mm) leans outward in the oblique view.
+_CLEARANCE_M = 0.025
 _HIDDEN, _VISIBLE = 5, 1
 
 
@@ -133,9 +135,11 @@ class Look:
 def _keep_clear(sole_world_xy: shapely.Geometry, clamps_world_xy: NDArray[np.float64], xy: NDArray[np.float64],
                 radius: float) -> bool:
     p = shapely.Point(float(xy[0]), float(xy[1]))
-    if sole_world_xy.distance(p) < radius + 0.01:
+    if sole_world_xy.distance(p) < radius + _CLEARANCE_M:
         return False
-    return bool(len(clamps_world_xy) == 0 or np.min(np.linalg.norm(clamps_world_xy - xy, axis=1)) > radius + 0.025)
+    # A clamp ring reaches 18 mm from its centre.
+    return bool(len(clamps_world_xy) == 0 or
+                np.min(np.linalg.norm(clamps_world_xy - xy, axis=1)) > radius + _CLEARANCE_M + 0.018)
 
 
 def draw_look(rng: np.random.Generator, config: LookConfig, sole_world_xy: shapely.Geometry,

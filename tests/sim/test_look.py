@@ -1,0 +1,64 @@
+from dataclasses import replace
+
+from deburr_env.exceptions import ConfigError
+from deburr_env.perception.offline.dataset import render_sample
+from deburr_env.sim.look import Look, LookConfig, sensor_effects
+from deburr_env.sim.scene import Scene
+
+import mujoco
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def scene():
+    s = Scene()
+    yield s
+    s.close()
+
+
+def test_a_workshop_look_leaves_no_trace_on_the_plain_look(scene):
+    before = render_sample(scene, 11).rgb
+    workshop = render_sample(scene, 11, look=LookConfig(shadow_probability=1.0, clutter_probability=1.0))
+    after = render_sample(scene, 11).rgb
+    assert np.array_equal(before, after)
+    assert not np.array_equal(before, workshop.rgb)
+    again = render_sample(scene, 11, look=LookConfig(shadow_probability=1.0, clutter_probability=1.0))
+    assert np.array_equal(workshop.rgb, again.rgb)  # one seed, one picture
+
+
+def test_clutter_never_covers_the_sole_or_the_clamps(scene):
+    m = scene.model
+    clutter = np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("clutter_")])
+    placed = 0
+    for seed in range(2_000_100, 2_000_112):
+        s = render_sample(scene, seed, look=LookConfig(clutter_probability=1.0))
+        r = scene.renderer
+        r.update_scene(scene.data, "wrist_cam")
+        r.enable_segmentation_rendering()
+        seg = r.render()
+        r.disable_segmentation_rendering()
+        mask = np.isin(seg[..., 0], clutter) & (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM)
+        placed += int(mask.any())
+        assert not (mask & (s.full | s.clamps)).any(), seed
+    assert placed >= 10  # clutter was in view in most of them
+
+
+def test_sensor_effects_darken_the_corners_and_add_the_noise():
+    flat = np.full((120, 160, 3), 128, np.uint8)
+    look = Look("black", (0.07, 0.07, 0.07), 0.1, 0.2, False, (0.1, 0.1, 0.1), False, (0.0, 0.0, 1.0),
+                (1.0, 1.0, 1.0), 1.0, {}, blur_px=0.0, motion_px=0.0, vignetting=0.3, noise_std=3.0)
+    out = sensor_effects(flat, look, np.random.default_rng(0)).astype(float)
+    quiet = sensor_effects(flat, replace(look, noise_std=0.0), np.random.default_rng(0)).astype(float)
+    assert quiet[0, 0] == pytest.approx([128 * 0.7] * 3, abs=1.0)  # the corner loses 30 %
+    assert np.all(quiet[60, 80] == 128)  # the centre nothing
+    assert (out - quiet).std() == pytest.approx(3.0, rel=0.1)
+
+
+def test_bad_look_factors_are_refused():
+    with pytest.raises(ConfigError, match="colours"):
+        LookConfig(colours=("purple",))
+    with pytest.raises(ConfigError, match="exposure"):
+        LookConfig(exposure=(2.0, 1.0))
+    with pytest.raises(ConfigError, match="shadow_probability"):
+        LookConfig(shadow_probability=1.5)
