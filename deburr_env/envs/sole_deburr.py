@@ -125,7 +125,9 @@ sensor noise (0.05 N, 0.003 N·m).
 The seed draws the sole (``workpiece_config``, or the user ``outline``), its
 placement (yaw uniform over the circle, offset within 8 cm, in view and in
 reach), the lighting (level and exposure; unless ``lighting`` is given) and
-the plate look. The arm starts at the ``home`` keyframe. ``reset(options=...)``
+the plate look; with ``look="workshop"`` (or a :class:`~deburr_env.sim.look.LookConfig`) also a
+workshop look: sole colour and finish, shadows, light colour and exposure, clutter and the
+camera's defocus, blur, vignetting and noise. The arm starts at the ``home`` keyframe. ``reset(options=...)``
 may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
 A planned path is checked before it runs (``PathChecker``: reach, joint limits, joint
@@ -210,6 +212,7 @@ look and plan) and ``poa_pass2``. Observations are always finite.
 | force_config | CuttingForceConfig or None | None | cutting force (``G_c``, ``κ``) and F/T sensor noise |
 | base_policy | str or None | None | ``"force-control"``: the action adds to that controller's (below) |
 | reclamp | bool or ReclampConfig | True | clamp again, second pass over the burr the clamps covered; False: one pass |
+| look | str, LookConfig or None | None | ``"workshop"``: sole colours, shadows, clutter, sensor effects per episode |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -283,6 +286,7 @@ from deburr_env.sim.cutting_force import CuttingForceConfig, cutting_force_sole
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.force_torque import ForceTorqueSensor
 from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
+from deburr_env.sim.look import LookConfig
 from deburr_env.sim.reclamp import (
     ReclampConfig,
     burr_under_clamps_mm2,
@@ -431,6 +435,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         force_config: CuttingForceConfig | None = None,
         base_policy: str | None = None,
         reclamp: bool | ReclampConfig = True,
+        look: str | LookConfig | None = None,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -478,6 +483,14 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             raise ConfigError(f"reclamp must be True, False or a ReclampConfig, got {reclamp!r}")
         #: The second clamping's settings; None: one pass, the sole stays clamped where it was.
         self.reclamp = reclamp
+        if look == "workshop":
+            look = LookConfig()
+        elif look == "plain":
+            look = None
+        if look is not None and not isinstance(look, LookConfig):
+            raise ConfigError(f"look must be None, 'plain', 'workshop' or a LookConfig, got {look!r}")
+        #: The factors of the workshop look drawn per episode; None: the plain look.
+        self.look = look
         self.perception_mode = perception
         #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
         self.uncertainty = cell_error_config(uncertainty)
@@ -616,7 +629,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         plans = 0
         self.path_retimes = 0
         for _ in range(_MAX_REDRAWS + 1):
-            draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout,
+            draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout, look=self.look,
                              intrinsics=sc.config.intrinsics, lighting=lighting)
             show_cell(sc, draw)
             sc.reset_robot()

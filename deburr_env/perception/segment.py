@@ -173,20 +173,25 @@ def refine_boundary(gray: NDArray[np.uint8], sole: NDArray[np.bool_], clamps: ND
                     reach_px: int = 8) -> NDArray[np.bool_]:
     """Exact sole pixels at full resolution around the network's coarse answer.
 
-    Within ``reach_px`` of the coarse sole or clamps, a pixel is sole when
-    darker than the midpoint between this image's sole level (median of the
-    confidently inner sole) and surroundings level (median outside that
-    region). The network says where the sole is (robust to clutter); the grey
-    levels say exactly where its edge is (robust to lighting, since both
-    levels come from the same image).
+    Within ``reach_px`` of the coarse sole or clamps, a pixel is sole when it
+    lies on the sole's side of the midpoint between this image's sole level
+    (median of the confidently inner sole) and surroundings level (median
+    outside that region): darker for a dark sole, lighter for a light one (and
+    not in the network's clamps: the steel rings are light). The
+    network says where the sole is (robust to clutter); the grey levels say
+    exactly where its edge is (robust to lighting, since both levels come from
+    the same image).
     """
     size = 2 * reach_px + 1
     region = cv2.dilate((sole | clamps).astype(np.uint8), np.ones((size, size), np.uint8)) > 0
     inner = cv2.erode(sole.astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
     if not inner.any() or region.all():
         return sole.copy()
-    threshold = (float(np.median(gray[inner])) + float(np.median(gray[~region]))) / 2.0
-    return region & (gray < threshold)
+    sole_level, around = float(np.median(gray[inner])), float(np.median(gray[~region]))
+    threshold = (sole_level + around) / 2.0
+    if sole_level <= around:
+        return region & (gray < threshold)
+    return region & (gray > threshold) & ~clamps  # the steel rings are light too
 
 
 class LearnedSegmenter:

@@ -138,7 +138,8 @@ class PipelinePlanner:
         match_config: Template fit settings (depth ratio and scale are set per sole).
         burr_config: Burr identification settings.
         T_burr_tcp: TCP pose in the burr frame; None keeps the context's (R_final).
-        noise_std: Sensor noise added to the render (grey levels), as in the training data.
+        noise_std: Sensor noise added to the render (grey levels), as in the training data; a scene with a
+            workshop look applies that look's sensor model instead.
     """
 
     def __init__(self, segmenter=None, reconstructor=None, match_config=None, burr_config=None,
@@ -161,9 +162,14 @@ class PipelinePlanner:
         from deburr_env.perception.template import Template
 
         sc = context.scene
-        rgb = sc.render().astype(np.float32)
-        rgb += context.rng.normal(0.0, self.noise_std, rgb.shape).astype(np.float32)
-        rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
+        if sc.look is not None:  # a workshop look brings its own sensor model
+            from deburr_env.sim.look import sensor_effects
+
+            rgb = sensor_effects(sc.render(), sc.look, context.rng)
+        else:
+            rgb = sc.render().astype(np.float32)
+            rgb += context.rng.normal(0.0, self.noise_std, rgb.shape).astype(np.float32)
+            rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
         cad = context.workpiece.nominal_mm if context.cad_mm is None else context.cad_mm
         template = Template.from_outline(cad)  # the sole's CAD outline
         cam, intr, plate_z = context.camera()

@@ -188,6 +188,7 @@ def draw_look(rng: np.random.Generator, config: LookConfig, sole_world_xy: shape
 def apply_look(scene, look: Look | None) -> None:
     """Put ``look`` into ``scene`` in place (after its lighting is set); None restores the plain look."""
     m = scene.model
+    scene.look = look
     rubber, skin, grain, flash = (m.material(n).id for n in ("rubber", "sole_skin", "sole_grain", "flash"))
     sole_geom = m.geom("sole").id
     light = m.light("work_light").id

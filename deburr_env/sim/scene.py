@@ -173,6 +173,8 @@ class Scene:
         self._dirty_meshes: set[int] = set()
         self.workpiece: Workpiece | None = None
         self.placement: Placement | None = None
+        #: The workshop look in place (:mod:`~deburr_env.sim.look`), None for the plain look.
+        self.look = None
         self.set_lighting(self.config.lighting)
         self.set_background(self.config.background)
         self.set_clamps_visible(self.config.clamps)

@@ -62,3 +62,21 @@ def test_bad_look_factors_are_refused():
         LookConfig(exposure=(2.0, 1.0))
     with pytest.raises(ConfigError, match="shadow_probability"):
         LookConfig(shadow_probability=1.5)
+
+
+def test_the_env_draws_a_workshop_look_per_episode_and_refuses_a_bad_one():
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+
+    env = SoleDeburrEnv(look="workshop", reclamp=False)
+    env.reset(seed=3)
+    first = env.scene.look
+    assert first is not None and env.scene.render().shape == (480, 640, 3)
+    env.reset(seed=3)
+    assert env.scene.look == first  # one seed, one look
+    env.close()
+    plain = SoleDeburrEnv()
+    plain.reset(seed=3)
+    assert plain.scene.look is None
+    plain.close()
+    with pytest.raises(ConfigError, match="look"):
+        SoleDeburrEnv(look="studio")
