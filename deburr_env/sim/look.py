@@ -189,10 +189,13 @@ def apply_look(scene, look: Look | None) -> None:
     """Put ``look`` into ``scene`` in place (after its lighting is set); None restores the plain look."""
     m = scene.model
     scene.look = look
-    rubber, skin, grain, flash = (m.material(n).id for n in ("rubber", "sole_skin", "sole_grain", "flash"))
-    sole_geom = m.geom("sole").id
-    light = m.light("work_light").id
-    clutter_geoms = [g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("clutter_")]
+    ids = scene.look_ids
+    if ids is None:  # looked up once per scene: this runs at every reset
+        ids = scene.look_ids = (
+            *(m.material(n).id for n in ("rubber", "sole_skin", "sole_grain", "flash")), m.geom("sole").id,
+            m.light("work_light").id,
+            np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("clutter_")]))
+    rubber, skin, grain, flash, sole_geom, light, clutter_geoms = ids
     m.geom_group[clutter_geoms] = _HIDDEN
     if look is None:
         m.geom_matid[sole_geom] = rubber

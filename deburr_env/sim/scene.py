@@ -175,6 +175,8 @@ class Scene:
         self.placement: Placement | None = None
         #: The workshop look in place (:mod:`~deburr_env.sim.look`), None for the plain look.
         self.look = None
+        #: Ids of the geoms, materials and light a look changes (:func:`~deburr_env.sim.look.apply_look` fills it).
+        self.look_ids: tuple | None = None
         self.set_lighting(self.config.lighting)
         self.set_background(self.config.background)
         self.set_clamps_visible(self.config.clamps)
