@@ -96,22 +96,23 @@ def _add_materials(spec: mujoco.MjSpec) -> None:
     spec.add_material(name="table", rgba=[0.86, 0.86, 0.84, 1.0], specular=0.05)
     spec.add_material(name="rubber", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
     # The workshop look (sim/look.py): a grained sole and flash, clutter. Unused by the plain look.
-    spec.add_texture(name="grain", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
+    spec.add_texture(name="look_grain", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
                      rgb1=[1.0, 1.0, 1.0], rgb2=[1.0, 1.0, 1.0], mark=mujoco.mjtMark.mjMARK_RANDOM,
                      markrgb=[0.72, 0.72, 0.72], random=0.25, width=256, height=256)
-    grain = spec.add_material(name="sole_grain", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1,
+    grain = spec.add_material(name="look_sole_grain", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1,
                               texrepeat=[40.0, 40.0], texuniform=True)
-    grain.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grain"
-    spec.add_material(name="sole_skin", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
-    spec.add_material(name="flash", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
-    spec.add_texture(name="marker", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-                     rgb1=[0.05, 0.05, 0.05], rgb2=[0.95, 0.95, 0.95], width=6, height=6)
-    marker = spec.add_material(name="marker", texrepeat=[1.0, 1.0])
-    marker.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "marker"
-    spec.add_material(name="glove", rgba=[0.2, 0.35, 0.75, 1.0], specular=0.2, shininess=0.3)
-    spec.add_material(name="tool_handle", rgba=[0.8, 0.15, 0.1, 1.0], specular=0.3, shininess=0.5)
-    spec.add_material(name="tool_steel", rgba=[0.6, 0.6, 0.62, 1.0], specular=0.8, shininess=0.8)
-    spec.add_material(name="speck", rgba=[0.2, 0.2, 0.2, 1.0], specular=0.0)
+    grain.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "look_grain"
+    spec.add_material(name="look_sole_skin", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
+    spec.add_material(name="look_flash", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
+    spec.add_texture(name="look_marker", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.05, 0.05, 0.05], rgb2=[0.95, 0.95, 0.95],
+                     width=6, height=6)
+    marker = spec.add_material(name="look_marker", texrepeat=[1.0, 1.0])
+    marker.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "look_marker"
+    spec.add_material(name="look_glove", rgba=[0.2, 0.35, 0.75, 1.0], specular=0.2, shininess=0.3)
+    spec.add_material(name="look_tool_handle", rgba=[0.8, 0.15, 0.1, 1.0], specular=0.3, shininess=0.5)
+    spec.add_material(name="look_tool_steel", rgba=[0.6, 0.6, 0.62, 1.0], specular=0.8, shininess=0.8)
+    spec.add_material(name="look_speck", rgba=[0.2, 0.2, 0.2, 1.0], specular=0.0)
     # Polished steel under the cell's ring light: bright even where the tube turns
     # away from the lights, as in the thesis' photos (a dark rim would read as sole).
     spec.add_material(name="clamp_steel", rgba=[0.78, 0.79, 0.82, 1.0], specular=0.6, shininess=0.8,
@@ -134,7 +135,7 @@ def _add_cell(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntrinsics) -
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
                     diffuse=[0.2, 0.2, 0.2], specular=[0.05, 0.05, 0.05], ambient=[0.0, 0.0, 0.0])
     # A lamp that casts shadows, off in the plain look (sim/look.py turns it on).
-    world.add_light(name="work_light", pos=[px + 0.3, py - 0.2, 0.9], dir=[-0.3, 0.2, -0.93], castshadow=1,
+    world.add_light(name="look_lamp", pos=[px + 0.3, py - 0.2, 0.9], dir=[-0.3, 0.2, -0.93], castshadow=1,
                     type=mujoco.mjtLightType.mjLIGHT_SPOT, cutoff=60.0, exponent=2.0, active=0,
                     diffuse=[0.5, 0.5, 0.5], specular=[0.3, 0.3, 0.3], ambient=[0.0, 0.0, 0.0])
     _add_clutter(spec, layout)
@@ -162,22 +163,22 @@ def _add_clutter(spec: mujoco.MjSpec, layout: CellLayout) -> None:
     z = layout.plate_top_z
     glove = world.add_body(name="clutter_glove", pos=[0.0, 0.0, z])
     glove.add_geom(name="clutter_glove_palm", type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=[0.045, 0.035, 0.016],
-                   pos=[0, 0, 0.016], material="glove", **hidden)
+                   pos=[0, 0, 0.016], material="look_glove", **hidden)
     for k, dy in enumerate((-0.024, -0.008, 0.008, 0.024)):
         glove.add_geom(name=f"clutter_glove_finger_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.008, 0.022],
-                       pos=[0.065, dy, 0.01], euler=[0, 1.5708, 0], material="glove", **hidden)
+                       pos=[0.065, dy, 0.01], euler=[0, 1.5708, 0], material="look_glove", **hidden)
     tool = world.add_body(name="clutter_tool", pos=[0.0, 0.0, z])
     tool.add_geom(name="clutter_tool_handle", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.012, 0.045],
-                  pos=[-0.05, 0, 0.012], euler=[0, 1.5708, 0], material="tool_handle", **hidden)
+                  pos=[-0.05, 0, 0.012], euler=[0, 1.5708, 0], material="look_tool_handle", **hidden)
     tool.add_geom(name="clutter_tool_shaft", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.003, 0.06],
-                  pos=[0.06, 0, 0.012], euler=[0, 1.5708, 0], material="tool_steel", **hidden)
+                  pos=[0.06, 0, 0.012], euler=[0, 1.5708, 0], material="look_tool_steel", **hidden)
     marker = world.add_body(name="clutter_marker", pos=[0.0, 0.0, z])
     marker.add_geom(name="clutter_marker_plate", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.03, 0.03, 0.0003],
-                    pos=[0, 0, 0.0003], material="marker", **hidden)
+                    pos=[0, 0, 0.0003], material="look_marker", **hidden)
     for k in range(CLUTTER_SPECKS):
         speck = world.add_body(name=f"clutter_speck_{k}", pos=[0.0, 0.0, z])
         speck.add_geom(name=f"clutter_speck_{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.001, 0.0002],
-                       pos=[0, 0, 0.0002], material="speck", **hidden)
+                       pos=[0, 0, 0.0002], material="look_speck", **hidden)
 
 
 def _add_mesh(spec: mujoco.MjSpec, name: str, ring_mm: np.ndarray, z0: float, z1: float) -> None:
@@ -210,7 +211,7 @@ def _add_workpiece_slots(spec: mujoco.MjSpec, layout: CellLayout) -> None:
     for k in range(MAX_BURRS):
         for j in range(BURR_CHUNKS):
             body.add_geom(name=f"burr_{k}_{j}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"burr_{k}_{j}",
-                          material="flash", **visual)
+                          material="look_flash", **visual)
     r = layout.clamp_minor_radius
     for k in range(4):
         clamp = body.add_body(name=f"clamp_{k}")

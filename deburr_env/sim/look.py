@@ -192,8 +192,8 @@ def apply_look(scene, look: Look | None) -> None:
     ids = scene.look_ids
     if ids is None:  # looked up once per scene: this runs at every reset
         ids = scene.look_ids = (
-            *(m.material(n).id for n in ("rubber", "sole_skin", "sole_grain", "flash")), m.geom("sole").id,
-            m.light("work_light").id,
+            *(m.material(n).id for n in ("rubber", "look_sole_skin", "look_sole_grain", "look_flash")),
+            m.geom("sole").id, m.light("look_lamp").id,
             np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("clutter_")]))
     rubber, skin, grain, flash, sole_geom, light, clutter_geoms = ids
     m.geom_group[clutter_geoms] = _HIDDEN
