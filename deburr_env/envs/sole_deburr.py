@@ -180,7 +180,9 @@ over both passes; each pass has its own: ``passes`` (1 or 2), ``removed_pass1_mm
 ``removed_pass2_mm2``, ``gouge_pass1_mm2``, ``gouge_pass2_mm2``, ``steps_pass1``,
 ``steps_pass2``, ``burr_left_under_clamps_mm2`` (after the first lap, under the first
 clamps), ``burr_under_new_clamps_mm2``, ``reclamp_shift_mm``, ``reclamp_seconds`` (the second
-look and plan) and ``poa_pass2``. Observations are always finite.
+look and plan), ``reclamp_error`` (why the second look planned nothing, when the planner
+refused it with one of the package's errors; the episode then ends after one pass) and
+``poa_pass2``. Observations are always finite.
 
 ## Arguments
 
@@ -264,7 +266,7 @@ from deburr_env.control.ik import IKConfig
 from deburr_env.control.path_check import PathCheck, PathChecker
 from deburr_env.control.retime import retime_path
 from deburr_env.envs.observation import StateObservation, path_curvature
-from deburr_env.exceptions import ActionError, ConfigError
+from deburr_env.exceptions import ActionError, ConfigError, DeburrError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
 from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.clockwise import PlannerConfig
@@ -705,7 +707,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
     def _second_clamping(self) -> bool:
         """Release the sole, clamp it where no burr is left, look again, plan the rest (:mod:`~deburr_env.sim.reclamp`).
 
-        Returns False (the episode ends) when less than ``reclamp.min_left_mm2`` is left under the clamps.
+        Returns False (the episode ends) when less than ``reclamp.min_left_mm2`` is left under the clamps, or
+        when the planner refuses the second look with one of the package's errors (``info["reclamp_error"]``).
         """
         t0 = perf_counter()
         wp, sc, cfg = self.workpiece, self.scene, self.reclamp
@@ -729,7 +732,11 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         xy = (np.c_[centres * 1e-3, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2]
         self._true_keep_out = clamp_keep_out(xy, layout.clamp_major_radius + layout.clamp_minor_radius)
         T_tcp = self.driver.tcp_pose()
-        result, _, _ = self._plan_checked(left, self._rng, T_tcp, 0)
+        try:
+            result, _, _ = self._plan_checked(left, self._rng, T_tcp, 0)
+        except DeburrError as exc:  # the second look found nothing to plan on: the episode ends after one pass
+            record["reclamp_error"] = f"{type(exc).__name__}: {exc}"
+            return False
         self._pass += 1
         self.path = path = result.path
         self._perception, self._truth = result.perception, None
@@ -951,6 +958,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                        "burr_under_new_clamps_mm2": first.get("burr_under_new_clamps_mm2", 0.0),
                        "reclamp_shift_mm": first.get("shift_mm", 0.0),
                        "reclamp_seconds": first.get("reclamp_seconds", 0.0),
+                       "reclamp_error": first.get("reclamp_error", ""),
                        "poa_pass2": self.perception_of_pass(1).poa if self._pass >= 1 else float("nan")})
         return scores
 

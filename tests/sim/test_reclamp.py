@@ -170,3 +170,20 @@ def test_reclamp_centres_cover_the_least_burr_left_and_keep_their_spacing():
             for j in range(i + 1, 4):
                 d = abs(s[idx[i]] - s[idx[j]])
                 assert min(d, wp.perimeter_mm - d) >= CLAMP_SPACING_MM - 1.0
+
+
+def test_a_second_look_the_planner_refuses_ends_the_episode_after_one_pass():
+    from deburr_env.exceptions import InputError
+    from deburr_env.planning.planners import OraclePlanner
+
+    class RefusesTheSecondLook(OraclePlanner):
+        def plan(self, context):
+            if context.workpiece is not env.workpiece:  # the second look plans on the burr left
+                raise InputError("no sole in view")
+            return super().plan(context)
+
+    env = SoleDeburrEnv(planner=RefusesTheSecondLook())
+    info, steps, _ = _run(env)
+    assert info["passes"] == 1 and info["reclamp_error"].startswith("InputError") and info["failure"] == ""
+    assert steps == info["steps_pass1"]
+    env.close()
