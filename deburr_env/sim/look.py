@@ -25,7 +25,8 @@ plain look); :func:`sensor_effects` degrades a rendered image as the camera woul
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.sim.camera import CameraIntrinsics
@@ -38,7 +39,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-__all__ = ["SOLE_COLOURS", "Look", "LookConfig", "apply_look", "draw_look", "sensor_effects"]
+__all__ = ["SOLE_COLOURS", "Look", "LookConfig", "apply_look", "draw_look", "look_config_from_yaml", "sensor_effects"]
 
 #: Base colours of the soles a workshop look draws from (linear RGB).
 SOLE_COLOURS = {"black": (0.07, 0.07, 0.075), "white": (0.86, 0.86, 0.84), "beige": (0.78, 0.68, 0.52),
@@ -130,6 +131,28 @@ class Look:
     motion_deg: float = 0.0
     vignetting: float = 0.0
     noise_std: float = 2.0
+
+
+def look_config_from_yaml(path: str | Path) -> LookConfig:
+    """A :class:`LookConfig` from a YAML mapping of its fields (lists for ranges); others keep their defaults.
+
+    Raises:
+        ConfigError: the file is missing or not YAML, names an unknown field, or a value is out of range.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"cannot read the look config {path}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path} must hold a mapping of LookConfig fields, got {type(data).__name__}")
+    known = {f.name for f in fields(LookConfig)}
+    unknown = set(data) - known
+    if unknown:
+        raise ConfigError(f"{path}: unknown LookConfig fields {sorted(unknown)}; valid: {sorted(known)}")
+    return LookConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
 def _keep_clear(sole_world_xy: shapely.Geometry, clamps_world_xy: NDArray[np.float64], xy: NDArray[np.float64],

@@ -80,3 +80,21 @@ def test_the_env_draws_a_workshop_look_per_episode_and_refuses_a_bad_one():
     plain.close()
     with pytest.raises(ConfigError, match="look"):
         SoleDeburrEnv(look="studio")
+
+
+def test_a_yaml_file_changes_the_look_factors_and_bad_ones_are_named(tmp_path):
+    from deburr_env.sim.look import look_config_from_yaml
+
+    good = tmp_path / "look.yaml"
+    good.write_text("exposure: [1.0, 2.0]\ncolours: [white, beige]\nshadow_probability: 1.0\n")
+    cfg = look_config_from_yaml(good)
+    assert cfg.exposure == (1.0, 2.0) and cfg.colours == ("white", "beige") and cfg.shadow_probability == 1.0
+    assert cfg.noise_std == LookConfig().noise_std
+    (tmp_path / "typo.yaml").write_text("exposre: [1.0, 2.0]\n")
+    with pytest.raises(ConfigError, match="exposre"):
+        look_config_from_yaml(tmp_path / "typo.yaml")
+    (tmp_path / "range.yaml").write_text("blur_px: [3.0, 1.0]\n")
+    with pytest.raises(ConfigError, match="blur_px"):
+        look_config_from_yaml(tmp_path / "range.yaml")
+    with pytest.raises(ConfigError, match="cannot read"):
+        look_config_from_yaml(tmp_path / "missing.yaml")

@@ -55,6 +55,8 @@ def make_seg_data(argv: list[str] | None = None) -> None:
     parser.add_argument("--look", choices=["plain", "workshop"], default="plain",
                         help="plain: the thesis reproduction's renders; workshop: sole colours and finishes, "
                              "shadows, clutter, sensor effects (deburr_env.sim.look.LookConfig's defaults)")
+    parser.add_argument("--look-config", type=Path, default=None, metavar="YAML",
+                        help="with --look workshop: LookConfig fields to change (e.g. 'exposure: [1.0, 2.0]')")
     run(parser, _body("make_dataset", "make_dataset_command"), argv)
 
 
