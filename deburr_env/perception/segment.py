@@ -169,6 +169,13 @@ def network_input(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     return np.ascontiguousarray(((small - mean) / std).transpose(2, 0, 1))
 
 
+#: Least step between the sole's and the surroundings' grey levels, in units of their 10-90 % spreads, for the
+#: refinement to trust it. Plain renders step by 5 or more (val and test); workshop renders with shadows,
+#: grain or a washed-out plate often by less, and there the refinement made the edge worse (val IoU
+#: 86.3 % coarse against 79.0 % refined).
+_MIN_LEVEL_CONTRAST = 2.0
+
+
 def refine_boundary(gray: NDArray[np.uint8], sole: NDArray[np.bool_], clamps: NDArray[np.bool_],
                     reach_px: int = 8) -> NDArray[np.bool_]:
     """Exact sole pixels at full resolution around the network's coarse answer.
@@ -180,14 +187,19 @@ def refine_boundary(gray: NDArray[np.uint8], sole: NDArray[np.bool_], clamps: ND
     not in the network's clamps: the steel rings are light). The
     network says where the sole is (robust to clutter); the grey levels say
     exactly where its edge is (robust to lighting, since both levels come from
-    the same image).
+    the same image). Where the two levels do not step clearly apart
+    (:data:`_MIN_LEVEL_CONTRAST`), the network's own edge is kept.
     """
     size = 2 * reach_px + 1
     region = cv2.dilate((sole | clamps).astype(np.uint8), np.ones((size, size), np.uint8)) > 0
     inner = cv2.erode(sole.astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
     if not inner.any() or region.all():
         return sole.copy()
-    sole_level, around = float(np.median(gray[inner])), float(np.median(gray[~region]))
+    inside, outside = gray[inner], gray[~region]
+    sole_level, around = float(np.median(inside)), float(np.median(outside))
+    spread = float(np.subtract(*np.percentile(inside, [90, 10])) + np.subtract(*np.percentile(outside, [90, 10])))
+    if abs(sole_level - around) < _MIN_LEVEL_CONTRAST * (spread + 1.0):
+        return sole.copy()  # no clear grey-level step (a textured or shadowed scene): keep the network's edge
     threshold = (sole_level + around) / 2.0
     if sole_level <= around:
         return region & (gray < threshold)
