@@ -636,13 +636,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             show_cell(sc, draw)
             sc.reset_robot()
             self.placement = draw.placement
-            self._T_world_sole = T = sc.T_world_sole
+            self._T_world_sole = sc.T_world_sole
             self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
             self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
-            layout = sc.config.layout
-            centres = sc.clamp_centres_mm * 1e-3
-            self._true_keep_out = clamp_keep_out((np.c_[centres, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2],
-                                                 layout.clamp_major_radius + layout.clamp_minor_radius)
+            self._true_keep_out = self._clamps_keep_out()
             T_tcp = self.driver.tcp_pose()
             result, done, plans = self._plan_checked(wp, rng, T_tcp, plans)
             if done:
@@ -650,6 +647,13 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         # No retry helped (a planner that keeps out of nothing, say): the last path runs, and the physics
         # reports what the check foresaw; info["path_check"] names it.
         return result, T_tcp
+
+    def _clamps_keep_out(self) -> tuple[tuple[float, float, float], ...]:
+        """The true keep-out circles ``(x, y, r)`` [m, world] of the scene's clamps at the sole's current pose."""
+        sc, T = self.scene, self._T_world_sole
+        layout = sc.config.layout
+        xy = (np.c_[sc.clamp_centres_mm * 1e-3, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2]
+        return clamp_keep_out(xy, layout.clamp_major_radius + layout.clamp_minor_radius)
 
     def _plan_checked(self, wp: Workpiece, rng: np.random.Generator, T_tcp: NDArray[np.float64], plans: int
                       ) -> tuple[PlanResult, bool, int]:
@@ -728,9 +732,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.cutting.lift()
         self.placement = placement
         self._T_world_sole = T = sc.T_world_sole
-        layout = sc.config.layout
-        xy = (np.c_[centres * 1e-3, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2]
-        self._true_keep_out = clamp_keep_out(xy, layout.clamp_major_radius + layout.clamp_minor_radius)
+        self._true_keep_out = self._clamps_keep_out()
         T_tcp = self.driver.tcp_pose()
         try:
             result, _, _ = self._plan_checked(left, self._rng, T_tcp, 0)
