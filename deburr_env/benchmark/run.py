@@ -37,30 +37,31 @@ SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm
 _ENVS: dict[tuple[str, str, bool], tuple] = {}  # per process: (planner spec, uncertainty, reclamp) -> (env, policy)
 
 
-def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True):
-    if (spec, uncertainty, reclamp) not in _ENVS:
+def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True, look: str = "plain"):
+    if (spec, uncertainty, reclamp, look) not in _ENVS:
         from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
         from deburr_env.exceptions import ConfigError
 
         bench = make_planner(spec)
         env = SoleDeburrEnv(planner=bench.planner, **{**bench.env_kwargs, "uncertainty": uncertainty,
-                                                      "reclamp": reclamp})
+                                                      "reclamp": reclamp, "look": None if look == "plain" else look})
         if bench.policy is not None and getattr(bench.policy, "action_space", env.action_space).shape != \
                 env.action_space.shape:
             raise ConfigError(f"planner {spec!r}: its agent acts in {bench.policy.action_space.shape}, the env in "
                               f"{env.action_space.shape}")
-        _ENVS[spec, uncertainty, reclamp] = (env, bench.policy)
-    return _ENVS[spec, uncertainty, reclamp]
+        _ENVS[spec, uncertainty, reclamp, look] = (env, bench.policy)
+    return _ENVS[spec, uncertainty, reclamp, look]
 
 
-def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool = True) -> dict:
+def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool = True, look: str = "plain") -> dict:
     """Run one episode of ``ep`` with planner ``spec`` in a cell with errors ``uncertainty``; its row of scores.
 
-    ``reclamp``: the second clamping and pass (the env's default); False keeps one pass. A policy with an
+    ``reclamp``: the second clamping and pass (the env's default); False keeps one pass. ``look``: ``"plain"``
+    or ``"workshop"`` (:mod:`~deburr_env.sim.look`). A policy with an
     ``on_reset(env)`` method (the privileged ``oracle-correction``) is told of each reset and each new pass.
     """
-    env, policy = _env_for(spec, uncertainty, reclamp)
+    env, policy = _env_for(spec, uncertainty, reclamp, look)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=ep.seed, options=ep.options)
     if callable(getattr(policy, "on_reset", None)):
@@ -79,7 +80,7 @@ def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool
             policy.on_reset(env)  # a new path on a sole clamped again
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
            "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"],
-           "path_check": check.reason, "uncertainty": uncertainty, "reclamp": reclamp}
+           "path_check": check.reason, "uncertainty": uncertainty, "reclamp": reclamp, "look": look}
     row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
     row["seconds_reclamp"] = float(info["reclamp_seconds"])
     row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
@@ -92,17 +93,17 @@ def _worker_init() -> None:
     torch.set_num_threads(1)  # one process per core
 
 
-def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool]) -> dict:
-    spec, ep, plugins, suite_name, uncertainty, reclamp = args
+def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool, str]) -> dict:
+    spec, ep, plugins, suite_name, uncertainty, reclamp, look = args
     try:
         for module in plugins:
             importlib.import_module(module)
-        row = run_episode(spec, ep, uncertainty, reclamp)
+        row = run_episode(spec, ep, uncertainty, reclamp, look)
     except Exception as exc:  # noqa: BLE001  (one broken episode must not discard the others)
         row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
                "steps": 0, "seconds": 0.0, "failure": f"error: {type(exc).__name__}: {exc}",
-               "uncertainty": uncertainty, "reclamp": reclamp}
-        _ENVS.pop((spec, uncertainty, reclamp), None)  # the env may be left half reset
+               "uncertainty": uncertainty, "reclamp": reclamp, "look": look}
+        _ENVS.pop((spec, uncertainty, reclamp, look), None)  # the env may be left half reset
     row["suite"] = suite_name
     return row
 
@@ -111,7 +112,7 @@ def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool]) -> dict:
 ROWS_FILE = "rows.jsonl"
 
 
-def _done_rows(path: Path, suite_name: str, uncertainty: str = "none", reclamp: bool = True
+def _done_rows(path: Path, suite_name: str, uncertainty: str = "none", reclamp: bool = True, look: str = "plain"
                ) -> dict[tuple[str, int], dict]:
     """Rows already in ``path`` (a resumed run), by (planner, seed); errors are run again."""
     from deburr_env.exceptions import ConfigError
@@ -135,6 +136,9 @@ def _done_rows(path: Path, suite_name: str, uncertainty: str = "none", reclamp: 
         if bool(row.get("reclamp", False)) != reclamp:  # rows without the key come from single-pass runs
             raise ConfigError(f"{path} holds rows {'with' if row.get('reclamp') else 'without'} the second "
                               f"clamping (line {n}): give another --out")
+        if row.get("look", "plain") != look:
+            raise ConfigError(f"{path} holds rows of the {row.get('look', 'plain')!r} look (line {n}), not {look!r}: "
+                              "give another --out")
         if not str(row.get("failure", "")).startswith("error"):
             done[(row["planner"], int(row["seed"]))] = row
     return done
@@ -142,16 +146,17 @@ def _done_rows(path: Path, suite_name: str, uncertainty: str = "none", reclamp: 
 
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
                   progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none",
-                  reclamp: bool = True) -> list[dict]:
+                  reclamp: bool = True, look: str = "plain") -> list[dict]:
     """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
     :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
-    ``reclamp`` False keeps one pass (no second clamping).
+    ``reclamp`` False keeps one pass (no second clamping); ``look`` ``"workshop"`` draws the workshop look.
 
     With ``rows_path``, each finished episode's row is appended there at once, and the
     episodes already there (from an interrupted run) are not run again. An episode that
     raises becomes a row whose ``failure`` starts with ``"error:"``; the others go on.
     """
     from deburr_env.benchmark.registry import PLANNERS, make_planner
+    from deburr_env.exceptions import ConfigError
 
     for module in plugins:
         importlib.import_module(module)
@@ -159,8 +164,10 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
         if spec.partition(":")[0] not in PLANNERS:
             make_planner(spec)  # raises with the registered names
     cell_error_config(uncertainty)  # a level name, checked before any episode runs
-    done = _done_rows(rows_path, suite_name, uncertainty, reclamp) if rows_path is not None else {}
-    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp) for spec in planners
+    if look not in ("plain", "workshop"):
+        raise ConfigError(f"look {look!r} is not 'plain' or 'workshop'")
+    done = _done_rows(rows_path, suite_name, uncertainty, reclamp, look) if rows_path is not None else {}
+    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look) for spec in planners
              for ep in suite(suite_name) if (spec, ep.seed) not in done]
     from tqdm import tqdm
 
@@ -264,7 +271,8 @@ def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) 
     bad = sorted(rows, key=lambda r: r["removed_burr_fraction"])[:worst]
     fig, axes = plt.subplots(1, len(bad), figsize=(5 * len(bad), 4), squeeze=False)
     for ax, r in zip(axes[0], bad):
-        env, _ = _env_for(r["planner"], r.get("uncertainty", "none"), bool(r.get("reclamp", False)))
+        env, _ = _env_for(r["planner"], r.get("uncertainty", "none"), bool(r.get("reclamp", False)),
+                          r.get("look", "plain"))
         ep = Episode(r["seed"], r["family"], r["side"], r["lighting"])
         env.reset(seed=ep.seed, options=ep.options)
         stages_axes(env, ax)
@@ -286,6 +294,9 @@ def build_parser():
                         help="errors of the cell, drawn per episode (none: the thesis reproduction)")
     parser.add_argument("--single-pass", action="store_true",
                         help="no second clamping: one pass, the burr under the clamps stays (the scores before it)")
+    parser.add_argument("--look", default="plain", choices=["plain", "workshop"],
+                        help="plain: the thesis reproduction's renders; workshop: sole colours, shadows, clutter, "
+                             "sensor effects (deburr_env.sim.look)")
     parser.add_argument("--out", type=Path, default=Path("runs/bench"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help=f"processes (this machine: {os.cpu_count()} cores)")
     parser.add_argument("--plugin", nargs="+", action="extend", default=None, metavar="MODULE",
@@ -327,14 +338,15 @@ def _bench(args) -> None:
     if args.fresh:
         (args.out / ROWS_FILE).unlink(missing_ok=True)
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
-                         uncertainty=args.uncertainty, reclamp=not args.single_pass)
+                         uncertainty=args.uncertainty, reclamp=not args.single_pass, look=args.look)
     summary = summarise(rows)
     paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
     _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,
-                                                         "reclamp": not args.single_pass,
+                                                         "reclamp": not args.single_pass, "look": args.look,
                                                          "rows": rows, "summary": summary, "paired": paired},
                                                         indent=1))
     label = args.suite if args.uncertainty == "none" else f"{args.suite}, uncertainty {args.uncertainty}"
+    label += ", workshop look" if args.look == "workshop" else ""
     board = leaderboard(summary, label + (", one pass" if args.single_pass else ""))
     if paired:
         board += "\n" + paired_table(paired)

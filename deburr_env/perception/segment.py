@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Protocol
 
 from deburr_env.exceptions import InputError
+from deburr_env.perception.edge_refine import REFINER_WIDTHS, refine_edge
 from deburr_env.perception.models.unet import UNet
 from deburr_env.perception.weights import load_weights, shipped_weights
 
@@ -123,9 +124,10 @@ def canonical_mask(mask: NDArray[np.bool_], size: tuple[int, int] = (32, 64)) ->
 
     Rotations only, never a mirror, so left and right stay apart.
     """
-    pts = cv2.findNonZero(mask.astype(np.uint8))
-    if pts is None:
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
         return np.zeros(size[::-1], np.float32)
+    pts = np.concatenate(contours)  # the outline has the pixels' hull, at a fraction of the points
     (cx, cy), (w, h), angle = cv2.minAreaRect(pts)
     if w > h:  # make the long side vertical
         angle += 90.0
@@ -163,10 +165,16 @@ class SideClassifier(nn.Module):
 
 def network_input(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     """``(3, 120, 160)`` float input: area-downsampled, standardised per image and channel."""
+    return network_input_and_stats(rgb)[0]
+
+
+def network_input_and_stats(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32],
+                                                              NDArray[np.float32]]:
+    """:func:`network_input` and the ``(3,)`` channel mean and std [0-1] it standardised with."""
     small = cv2.resize(rgb, COARSE, interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
-    mean = small.mean(axis=(0, 1), keepdims=True)
-    std = small.std(axis=(0, 1), keepdims=True) + 1e-3
-    return np.ascontiguousarray(((small - mean) / std).transpose(2, 0, 1))
+    mean = small.mean(axis=(0, 1))
+    std = small.std(axis=(0, 1)) + np.float32(1e-3)
+    return np.ascontiguousarray(((small - mean) / std).transpose(2, 0, 1)), mean, std
 
 
 #: Least step between the sole's and the surroundings' grey levels, in units of their 10-90 % spreads, for the
@@ -207,41 +215,62 @@ def refine_boundary(gray: NDArray[np.uint8], sole: NDArray[np.bool_], clamps: ND
 
 
 class LearnedSegmenter:
-    """U-Net at 160x120 (background / sole / clamp), edge found at 640x480, side from the mask shape.
+    """U-Net at 160x120 (background / sole / clamp), edge by a second U-Net at 640x480, side from the mask shape.
 
     Args:
         weights: Segmenter weights (safetensors with its manifest); None: the shipped ones.
         side_weights: Side classifier weights; None: the shipped ones.
+        refiner_weights: Edge refiner weights (:mod:`~deburr_env.perception.edge_refine`); None: the shipped ones.
         min_area_px: Smaller pieces of the mask are dropped (noise).
     """
 
     def __init__(self, weights: str | Path | None = None, side_weights: str | Path | None = None,
-                 min_area_px: int = 20) -> None:
+                 refiner_weights: str | Path | None = None, min_area_px: int = 20) -> None:
         self.net = UNet(3, 3, SEGMENTER_WIDTHS)
         self.manifest = load_weights(self.net, weights or shipped_weights("segmenter.safetensors"))
         self.net.eval()
         self.side_net = SideClassifier()
         self.side_manifest = load_weights(self.side_net, side_weights or shipped_weights("side_classifier.safetensors"))
         self.side_net.eval()
+        self.refiner: UNet | None = UNet(5, 1, REFINER_WIDTHS)
+        self.refiner_manifest = load_weights(self.refiner, refiner_weights or shipped_weights(
+            "edge_refiner.safetensors"))
+        self.refiner.eval()
         self.min_area_px = min_area_px
 
     @classmethod
-    def from_modules(cls, net: UNet, side_net: SideClassifier, min_area_px: int = 20) -> "LearnedSegmenter":
-        """Wrap networks already in memory (during training), skipping the weight files."""
+    def from_modules(cls, net: UNet, side_net: SideClassifier, refiner: UNet | None = None,
+                     min_area_px: int = 20) -> "LearnedSegmenter":
+        """Wrap networks already in memory (during training), skipping the weight files.
+
+        Without a ``refiner`` the edge is found from the grey levels (:func:`refine_boundary`).
+        """
         obj = cls.__new__(cls)
         obj.net, obj.side_net, obj.min_area_px = net.eval(), side_net.eval(), min_area_px
-        obj.manifest = obj.side_manifest = {}
+        obj.refiner = refiner.eval() if refiner is not None else None
+        obj.manifest = obj.side_manifest = obj.refiner_manifest = {}
         return obj
+
+    @torch.no_grad()
+    def coarse_probabilities(self, rgb: NDArray[np.uint8]) -> tuple[tuple[NDArray[np.float32], ...],
+                                                                     NDArray[np.float32], NDArray[np.float32]]:
+        """The coarse stage: the background, sole and clamp probabilities, each ``(480, 640)`` (upsampled),
+        and the image's ``(3,)`` channel mean and std [0-1]."""
+        x, mean, std = network_input_and_stats(check_image(rgb))
+        prob = torch.softmax(self.net(torch.from_numpy(x)[None]), dim=1)[0].numpy()  # (3, 120, 160)
+        full = cv2.resize(np.ascontiguousarray(prob.transpose(1, 2, 0)), (640, 480), interpolation=cv2.INTER_LINEAR)
+        return tuple(cv2.split(full)), mean, std
 
     @torch.no_grad()
     def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
         rgb = check_image(rgb)
-        x = torch.from_numpy(network_input(rgb))[None]
-        prob = torch.softmax(self.net(x), dim=1)[0].numpy()  # (3, 120, 160)
-        full = np.stack([cv2.resize(p, (640, 480), interpolation=cv2.INTER_LINEAR) for p in prob])
-        label = full.argmax(axis=0)
-        coarse, clamps = label == 1, label == 2
-        mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse, clamps)
+        (p_back, p_sole, p_clamp), mean, std = self.coarse_probabilities(rgb)
+        coarse = (p_sole > p_back) & (p_sole >= p_clamp)  # the argmax (ties to the lower class), without
+        clamps = (p_clamp > p_sole) & (p_clamp > p_back)  # numpy's slow one over axis 0
+        if self.refiner is not None:
+            mask = refine_edge(self.refiner, rgb, mean, std, (p_sole, p_clamp), coarse)
+        else:
+            mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse, clamps)
         n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.min_area_px
@@ -249,5 +278,5 @@ class LearnedSegmenter:
         side_logits = self.side_net(torch.from_numpy(canonical_mask(mask, SIDE_INPUT))[None, None])
         p_side = torch.softmax(side_logits, dim=1)[0].numpy()
         side = "right" if p_side[1] > 0.5 else "left"
-        score = float(full[1][mask].mean() * p_side.max()) if mask.any() else 0.0
+        score = float(p_sole[mask].mean() * p_side.max()) if mask.any() else 0.0
         return _result(mask, clamps, side, score)

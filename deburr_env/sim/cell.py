@@ -95,7 +95,13 @@ def _add_materials(spec: mujoco.MjSpec) -> None:
     felt.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "felt"
     spec.add_material(name="table", rgba=[0.86, 0.86, 0.84, 1.0], specular=0.05)
     spec.add_material(name="rubber", rgba=[0.07, 0.07, 0.075, 1.0], specular=0.05, shininess=0.1)
-    # The workshop look (sim/look.py): a grained sole and flash, clutter. Unused by the plain look.
+    # The workshop look (sim/look.py): a grained sole and flash, clutter, a dark mat for light soles.
+    # Unused by the plain look.
+    spec.add_texture(name="look_mat", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
+                     rgb1=[0.11, 0.11, 0.12], rgb2=[0.11, 0.11, 0.12], mark=mujoco.mjtMark.mjMARK_RANDOM,
+                     markrgb=[0.2, 0.2, 0.21], random=0.06, width=512, height=512)
+    mat = spec.add_material(name="look_plate_dark", specular=0.1, shininess=0.2, texrepeat=[3.0, 3.0], texuniform=True)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "look_mat"
     spec.add_texture(name="look_grain", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
                      rgb1=[1.0, 1.0, 1.0], rgb2=[1.0, 1.0, 1.0], mark=mujoco.mjtMark.mjMARK_RANDOM,
                      markrgb=[0.72, 0.72, 0.72], random=0.25, width=256, height=256)
@@ -147,6 +153,9 @@ def _add_cell(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntrinsics) -
     # 16 samples per pixel: edge pixels take 17 grey levels, so a mid-grey
     # threshold recovers the pixel-centre silhouette to a fraction of a pixel.
     spec.visual.quality.offsamples = 16
+    # The workshop lamp's shadow map: 2048 px renders a frame in two thirds of the time of the default 4096
+    # on Mesa's software renderer, and differs from it only along shadow edges (0.01 grey levels on average).
+    spec.visual.quality.shadowsize = 2048
     spec.visual.global_.offwidth = max(intr.width, 1280)
     spec.visual.global_.offheight = max(intr.height, 960)
 

@@ -5,10 +5,11 @@ an easy picture: a global threshold segments it. A workshop look draws, per seed
 
 | factor | model | default range |
 |---|---|---|
-| sole colour | black, white, beige, brown or grey, jittered | all five |
+| sole colour | black, white, beige, brown or grey; brightness ±15 %, hue ±3 % | all five |
 | finish | specular and shininess, matte to glossy | 0.02-0.7 |
 | top face | a fine random grain (texture), in half of the soles | 0.5 |
-| flash | the burr lighter than the sole (thin flash lets light through) | 2-20 % toward white |
+| flash | the burr slightly lighter than the sole (thin flash lets light through) | 2-10 % toward white |
+| plate | a dark rubber mat under a sole lighter than :data:`DARK_PLATE_ABOVE` (the cell contrasts with the sole) | on |
 | shadows | a spot lamp that casts them (the tool, the clamps shadow the sole) | 70 % of the cells |
 | light colour | a tint per channel | ±8 % |
 | exposure | an extra gain on every light: brighter light washes out | 0.8-1.5 |
@@ -39,7 +40,8 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-__all__ = ["SOLE_COLOURS", "Look", "LookConfig", "apply_look", "draw_look", "look_config_from_yaml", "sensor_effects"]
+__all__ = ["DARK_PLATE_ABOVE", "SOLE_COLOURS", "Look", "LookConfig", "apply_look", "draw_look", "look_config_from_yaml",
+           "sensor_effects"]
 
 #: Base colours of the soles a workshop look draws from (linear RGB).
 SOLE_COLOURS = {"black": (0.07, 0.07, 0.075), "white": (0.86, 0.86, 0.84), "beige": (0.78, 0.68, 0.52),
@@ -50,6 +52,12 @@ _CLUTTER_RADIUS = {"glove": 0.10, "tool": 0.125, "marker": 0.045, "speck": 0.003
 #: Room kept beyond that footprint [m]: a tall item (the glove stands 32 mm) leans outward in the oblique view.
 _CLEARANCE_M = 0.025
 _HIDDEN, _VISIBLE = 5, 1
+#: Sole luminance above which the cell's plate is the dark mat. A sole on the light plates is lost as
+#: soon as the light washes both out: at the brighter level's largest gain (2.6 x 1.5) the cell's lights
+#: saturate any surface of luminance above about 0.23 (a brown sole and the felt both read 251), so a
+#: cell that makes light soles puts them on a dark mat, as a vision engineer would. Black soles
+#: (0.07) keep the light plates of the thesis' cell.
+DARK_PLATE_ABOVE = 0.2
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,8 @@ class LookConfig:
 
     Attributes:
         colours: Sole colours to draw from (keys of :data:`SOLE_COLOURS`).
+        contrast_plate: Put soles lighter than :data:`DARK_PLATE_ABOVE` on the dark mat; False keeps the
+            drawn light plate (a harder set, where brighter light washes the sole and the plate out alike).
         gloss: Range of the sole's specular reflectance (shininess follows it).
         grain_probability: Chance of a grained top face.
         flash_lighten: Range of the flash's blend toward white.
@@ -73,9 +83,10 @@ class LookConfig:
     """
 
     colours: tuple[str, ...] = tuple(SOLE_COLOURS)
+    contrast_plate: bool = True
     gloss: tuple[float, float] = (0.02, 0.7)
     grain_probability: float = 0.5
-    flash_lighten: tuple[float, float] = (0.02, 0.2)
+    flash_lighten: tuple[float, float] = (0.02, 0.1)
     shadow_probability: float = 0.7
     light_tint: float = 0.08
     exposure: tuple[float, float] = (0.8, 1.5)
@@ -89,6 +100,8 @@ class LookConfig:
     def __post_init__(self) -> None:
         if not self.colours or any(c not in SOLE_COLOURS for c in self.colours):
             raise ConfigError(f"colours must be a non-empty tuple of {sorted(SOLE_COLOURS)}, got {self.colours!r}")
+        if not isinstance(self.contrast_plate, bool):
+            raise ConfigError(f"LookConfig.contrast_plate must be true or false, got {self.contrast_plate!r}")
         check_ranges(self, {"grain_probability": (0.0, 1.0), "shadow_probability": (0.0, 1.0),
                             "light_tint": (0.0, 0.5), "clutter_probability": (0.0, 1.0)})
         for name, lo, hi in (("gloss", 0.0, 1.0), ("flash_lighten", 0.0, 1.0), ("exposure", 0.1, 5.0),
@@ -108,6 +121,7 @@ class Look:
         specular, shininess: The sole's finish.
         grain: Whether the top face is grained.
         flash_rgb: The burr's colour.
+        dark_plate: Whether the plate is the dark mat (else the cell's drawn background).
         shadows: Whether the shadow-casting lamp is on; ``lamp_pos`` its position [m, world].
         tint: ``(3,)`` gain of each light colour channel.
         exposure: Extra gain on every light.
@@ -121,6 +135,7 @@ class Look:
     shininess: float
     grain: bool
     flash_rgb: tuple[float, float, float]
+    dark_plate: bool
     shadows: bool
     lamp_pos: tuple[float, float, float]
     tint: tuple[float, float, float]
@@ -172,10 +187,12 @@ def draw_look(rng: np.random.Generator, config: LookConfig, sole_world_xy: shape
     and whose clamps stand at ``clamps_world_xy`` ``(C, 2)`` [m] (empty without the fixture)."""
     cfg, intr = config, intrinsics or CameraIntrinsics()
     colour = str(rng.choice(list(cfg.colours)))
-    rgb = np.clip(np.asarray(SOLE_COLOURS[colour]) * rng.uniform(0.9, 1.1, 3), 0.0, 1.0)
+    # One brightness factor and a slight hue change: jittering each channel by 10 % turned grey soles mint green.
+    rgb = np.clip(np.asarray(SOLE_COLOURS[colour]) * rng.uniform(0.85, 1.1) * rng.uniform(0.97, 1.03, 3), 0.0, 1.0)
     specular = float(rng.uniform(*cfg.gloss))
     grain = bool(rng.uniform() < cfg.grain_probability)
     flash = rgb + float(rng.uniform(*cfg.flash_lighten)) * (1.0 - rgb)
+    dark_plate = cfg.contrast_plate and float(rgb @ (0.299, 0.587, 0.114)) > DARK_PLATE_ABOVE
     shadows = bool(rng.uniform() < cfg.shadow_probability)
     az = rng.uniform(0.0, 2.0 * math.pi)
     centre = T_world_cam[:3, 3]
@@ -203,7 +220,7 @@ def draw_look(rng: np.random.Generator, config: LookConfig, sole_world_xy: shape
                 clutter[name] = (float(xy[0]), float(xy[1]), float(rng.uniform(0.0, 2.0 * math.pi)))
                 break
     return Look(colour, tuple(float(v) for v in rgb), specular, 0.1 + 0.8 * specular, grain,
-                tuple(float(v) for v in flash), shadows, lamp, tint, exposure, clutter,
+                tuple(float(v) for v in flash), dark_plate, shadows, lamp, tint, exposure, clutter,
                 float(rng.uniform(*cfg.blur_px)), float(rng.uniform(*cfg.motion_px)), float(rng.uniform(0.0, 180.0)),
                 float(rng.uniform(*cfg.vignetting)), float(rng.uniform(*cfg.noise_std)))
 
@@ -215,11 +232,13 @@ def apply_look(scene, look: Look | None) -> None:
     ids = scene.look_ids
     if ids is None:  # looked up once per scene: this runs at every reset
         ids = scene.look_ids = (
-            *(m.material(n).id for n in ("rubber", "look_sole_skin", "look_sole_grain", "look_flash")),
-            m.geom("sole").id, m.light("look_lamp").id,
+            *(m.material(n).id for n in ("rubber", "look_sole_skin", "look_sole_grain", "look_flash",
+                                         "look_plate_dark")),
+            m.geom("sole").id, m.geom("fixture_plate").id, m.light("look_lamp").id,
             np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("clutter_")]))
-    rubber, skin, grain, flash, sole_geom, light, clutter_geoms = ids
+    rubber, skin, grain, flash, dark_mat, sole_geom, plate_geom, light, clutter_geoms = ids
     m.geom_group[clutter_geoms] = _HIDDEN
+    scene.set_background(scene.background)  # undo a dark mat
     if look is None:
         m.geom_matid[sole_geom] = rubber
         for mat in (skin, grain, flash):
@@ -234,6 +253,8 @@ def apply_look(scene, look: Look | None) -> None:
     for mat, rgb in ((sole_mat, look.rgb), (flash, look.flash_rgb)):
         m.mat_rgba[mat] = (*rgb, 1.0)
         m.mat_specular[mat], m.mat_shininess[mat] = look.specular, look.shininess
+    if look.dark_plate:
+        m.geom_matid[plate_geom] = dark_mat
     m.light_active[light] = int(look.shadows)
     m.light_pos[light] = look.lamp_pos
     target = np.array([*scene.T_world_cam_home[:2, 3], scene.plate_z])

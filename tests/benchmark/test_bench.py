@@ -147,6 +147,18 @@ def test_an_uncertainty_level_is_kept_in_the_rows_and_a_resume_at_another_is_ref
         run_benchmark(["none"], "smoke", progress=False, uncertainty="huge")
 
 
+def test_the_workshop_look_is_kept_in_the_rows_and_a_resume_in_the_plain_look_is_refused(tmp_path):
+    from deburr_env.benchmark.run import ROWS_FILE
+
+    rows_path = tmp_path / ROWS_FILE
+    rows = run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path, look="workshop")
+    assert rows and all(r["look"] == "workshop" and not r["failure"] for r in rows)
+    with pytest.raises(ConfigError, match="look"):
+        run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path)
+    with pytest.raises(ConfigError, match="look"):
+        run_benchmark(["none"], "smoke", progress=False, look="studio")
+
+
 def test_paired_differences_pair_seeds_and_leave_errors_out():
     from deburr_env.benchmark.compare import paired_differences, paired_table
 

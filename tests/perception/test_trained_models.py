@@ -11,9 +11,12 @@ import numpy as np
 import pytest
 
 FRESH = range(SPLIT_SEEDS["test"] + 50_000, SPLIT_SEEDS["test"] + 50_008)
+FRESH_WORKSHOP = range(SPLIT_SEEDS["test"] + 70_000, SPLIT_SEEDS["test"] + 70_008)
 
 # Thresholds sit just under the figures measured by deburr-eval-perception (README).
 MIN_MEAN_IOU = 0.99
+MIN_MEAN_IOU_WORKSHOP = 0.985  # 99.2 % measured on these 8 and on the test split
+MIN_IOU_WORKSHOP = 0.97  # the worst of these 8: 98.7 %
 MIN_SIDE_ACCURACY = 7 / 8
 MIN_RECON_IOU_AWARE = 0.985  # 6 masks: a little more room than the 99.25 % over 100
 
@@ -36,6 +39,27 @@ def test_learned_segmenter_on_fresh_images(fresh, segmenter):
     for r in results:
         x, y, w, h = r.box
         assert w > 100 and h > 100 and 0 <= r.score <= 1
+
+
+@pytest.fixture(scope="module")
+def workshop_scene():
+    """A scene of its own: a workshop look stays in the scene it was put in, and the shared one is plain."""
+    from deburr_env.sim.scene import Scene
+
+    s = Scene()
+    yield s
+    s.close()
+
+
+def test_learned_segmenter_on_fresh_workshop_images(workshop_scene, segmenter):
+    from deburr_env.sim.look import LookConfig
+
+    fresh = [render_sample(workshop_scene, s, look=LookConfig()) for s in FRESH_WORKSHOP]
+    results = [segmenter.segment(s.rgb) for s in fresh]
+    ious = [iou(r.mask, s.visible) for r, s in zip(results, fresh)]
+    assert np.mean(ious) >= MIN_MEAN_IOU_WORKSHOP, ious
+    assert min(ious) >= MIN_IOU_WORKSHOP, ious
+    assert np.mean([r.side == s.side for r, s in zip(results, fresh)]) >= MIN_SIDE_ACCURACY
 
 
 def test_occlusion_aware_reconstruction_on_synthetic_masks(scene):
@@ -69,3 +93,26 @@ def test_a_few_training_steps_run(scene):
     assert g is not None
     side = train_side(full, np.array([0, 1, 0]), seed=0, epochs=1)
     assert side is not None
+
+
+def test_the_training_command_pools_folders_and_writes_three_weight_files(tmp_path, workshop_scene):
+    import json
+
+    from deburr_env.perception.offline.cli import train_segmenter
+    from deburr_env.perception.offline.dataset import write_split
+    from deburr_env.perception.weights import shipped_weights
+    from deburr_env.sim.look import LookConfig
+
+    write_split(tmp_path / "plain", "train", 3, workshop_scene, progress=False)
+    write_split(tmp_path / "workshop", "train", 3, workshop_scene, progress=False, look=LookConfig())
+    out = tmp_path / "out"
+    train_segmenter(["--data", str(tmp_path / "plain"), str(tmp_path / "workshop"), "--epochs", "1",
+                     "--refiner-steps", "2", "--side-weights", str(shipped_weights("side_classifier.safetensors")),
+                     "--out", str(out)])
+    for name in ("segmenter", "edge_refiner", "side_classifier"):
+        manifest = json.loads((out / f"{name}.json").read_text())
+        assert manifest["sha256"]
+    assert json.loads((out / "edge_refiner.json").read_text())["data"]["folders"] == [
+        str(tmp_path / "plain"), str(tmp_path / "workshop")]
+    LearnedSegmenter(out / "segmenter.safetensors", out / "side_classifier.safetensors",
+                     out / "edge_refiner.safetensors")  # the three load together

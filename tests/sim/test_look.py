@@ -46,7 +46,7 @@ def test_clutter_never_covers_the_sole_or_the_clamps(scene):
 
 def test_sensor_effects_darken_the_corners_and_add_the_noise():
     flat = np.full((120, 160, 3), 128, np.uint8)
-    look = Look("black", (0.07, 0.07, 0.07), 0.1, 0.2, False, (0.1, 0.1, 0.1), False, (0.0, 0.0, 1.0),
+    look = Look("black", (0.07, 0.07, 0.07), 0.1, 0.2, False, (0.1, 0.1, 0.1), False, False, (0.0, 0.0, 1.0),
                 (1.0, 1.0, 1.0), 1.0, {}, blur_px=0.0, motion_px=0.0, vignetting=0.3, noise_std=3.0)
     out = sensor_effects(flat, look, np.random.default_rng(0)).astype(float)
     quiet = sensor_effects(flat, replace(look, noise_std=0.0), np.random.default_rng(0)).astype(float)
@@ -62,6 +62,26 @@ def test_bad_look_factors_are_refused():
         LookConfig(exposure=(2.0, 1.0))
     with pytest.raises(ConfigError, match="shadow_probability"):
         LookConfig(shadow_probability=1.5)
+    with pytest.raises(ConfigError, match="contrast_plate"):
+        LookConfig(contrast_plate="yes")  # type: ignore[arg-type]
+
+
+def test_a_light_sole_lies_on_the_dark_mat_and_stays_apart_from_it_under_bright_light(scene):
+    from deburr_env.sim.look import DARK_PLATE_ABOVE
+
+    quiet = dict(clutter_probability=0.0, specks=(0, 0), shadow_probability=0.0, noise_std=(0.0, 0.0))
+    for seed in (2_000_200, 2_000_201, 2_000_202):
+        s = render_sample(scene, seed, look=LookConfig(colours=("white", "grey"), **quiet))
+        assert s.background == "dark_mat" and float(np.dot(scene.look.rgb, (0.299, 0.587, 0.114))) > DARK_PLATE_ABOVE
+        plate = ~(s.full | s.clamps)
+        lo, hi = np.median(s.rgb[plate]), np.median(s.rgb[s.visible])
+        assert hi > 2.5 * lo and hi - lo > 40, (seed, s.lighting, lo, hi)  # apart at every light level
+        r = np.asarray(scene.look.rgb)
+        assert r.max() / r.min() < 1.07  # a grey sole stays grey: one brightness factor, a slight hue
+    same = render_sample(scene, 2_000_200, look=LookConfig(colours=("white",), contrast_plate=False, **quiet))
+    assert same.background in ("aluminium", "felt")
+    dark = render_sample(scene, 2_000_200, look=LookConfig(colours=("black",), **quiet))
+    assert dark.background in ("aluminium", "felt")  # a black sole keeps the light plate
 
 
 def test_the_env_draws_a_workshop_look_per_episode_and_refuses_a_bad_one():

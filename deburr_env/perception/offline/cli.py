@@ -63,17 +63,23 @@ def make_seg_data(argv: list[str] | None = None) -> None:
 def train_segmenter(argv: list[str] | None = None) -> None:
     """``deburr-train-segmenter``."""
     parser = make_parser("deburr-train-segmenter", _doc("train_segmenter"))
-    parser.add_argument("--data", type=Path, default=Path("data/seg"), help="dataset folder (deburr-make-seg-data)")
+    parser.add_argument("--data", type=Path, nargs="+", default=[Path("data/seg")],
+                        help="dataset folders (deburr-make-seg-data); their train splits are pooled")
     parser.add_argument("--epochs", type=int, default=20, help="U-Net epochs")
+    parser.add_argument("--refiner-steps", type=int, default=3000, help="edge refiner steps (24 crops each)")
+    parser.add_argument("--refiner-minutes", type=float, default=15.0, help="edge refiner wall-time budget")
+    parser.add_argument("--side-weights", type=Path, default=None, metavar="FILE",
+                        help="keep this side classifier (its shape-only input is the same in every look)")
     parser.add_argument("--batch", type=int, default=16, help="images a batch")
     parser.add_argument("--max-minutes", type=float, default=30.0, help="U-Net wall-time budget")
     parser.add_argument("--limit", type=int, default=0, help="use only the first N training images (smoke tests)")
     parser.add_argument("--side-procedural", type=int, default=6000,
                         help="extra procedural masks for the side classifier (geometry only, no rendering)")
     parser.add_argument("--side-only", action="store_true",
-                        help="keep the segmenter of --segmenter, retrain the side classifier only")
-    parser.add_argument("--segmenter", type=Path, default=None,
-                        help="with --side-only: the segmenter weights to keep (none: the shipped ones)")
+                        help="keep the segmenter and edge refiner of --segmenter, retrain the side classifier only")
+    parser.add_argument("--segmenter", type=Path, default=None, metavar="DIR",
+                        help="with --side-only: the folder of the segmenter and refiner to keep "
+                             "(none: the shipped ones)")
     _training_options(parser, "train-segmenter")
     run(parser, _body("train_segmenter", "train_segmenter_command"), argv)
 
@@ -108,6 +114,8 @@ def eval_matching(argv: list[str] | None = None) -> None:
     parser = make_parser("deburr-eval-matching", _doc("evaluate_matching"))
     parser.add_argument("--n", type=int, default=200, help="soles, from the test seed range")
     parser.add_argument("--first-seed", type=int, default=2_000_000, help="first seed (default: the test split's)")
+    parser.add_argument("--look", choices=["plain", "workshop"], default="plain",
+                        help="render the soles in the plain or the workshop look (deburr_env.sim.look)")
     parser.add_argument("--out", type=Path, default=None, help="write per-sole rows and the summary as JSON")
     _weights_option(parser)
     run(parser, _body("evaluate_matching", "eval_matching_command"), argv)

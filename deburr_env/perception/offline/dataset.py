@@ -83,8 +83,9 @@ def render_sample(scene: Scene, seed: int, noise_std: float = 2.0, look: LookCon
         rgb += rng.normal(0.0, noise_std, rgb.shape).astype(np.float32)
         rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
     truth = cell_truth(draw, scene.T_world_cam_home, scene.config.intrinsics)
+    background = "dark_mat" if draw.look is not None and draw.look.dark_plate else draw.background
     return Sample(rgb, truth.visible_sole, truth.sole, truth.clamps, draw.workpiece.side, draw.lighting.level,
-                  draw.background, draw.clamps, int(seed))
+                  background, draw.clamps, int(seed))
 
 
 def occluded_masks(seed: int, T_world_cam: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:

@@ -85,9 +85,10 @@ class SoleCase:
     nominal_rgb: NDArray[np.uint8]
 
 
-def make_case(scene: Scene, seed: int, segmenter, reconstructor) -> SoleCase:
-    """Render sample ``seed``, run Perception I on it and gather its truth."""
-    s = render_sample(scene, seed)
+def make_case(scene: Scene, seed: int, segmenter, reconstructor, look=None) -> SoleCase:
+    """Render sample ``seed`` (``look``: a workshop :class:`~deburr_env.sim.look.LookConfig`, None: plain),
+    run Perception I on it and gather its truth."""
+    s = render_sample(scene, seed, look=look)
     wp, T = scene.workpiece, scene.T_world_sole
     seg = segmenter.segment(s.rgb)
     full = reconstructor.reconstruct(seg.mask, seg.clamps)
@@ -245,17 +246,25 @@ def eval_matching_command(args) -> None:
         raise ConfigError(f"--n must be >= 1, got {args.n}")
     scene = Scene()
     segmenter = LearnedSegmenter(weights_from(args.weights, "segmenter.safetensors"),
-                                 weights_from(args.weights, "side_classifier.safetensors"))
+                                 weights_from(args.weights, "side_classifier.safetensors"),
+                                 weights_from(args.weights, "edge_refiner.safetensors"))
     reconstructor = Reconstructor("aware", weights_from(args.weights, "reconstruct_aware.safetensors"))
     runs: dict[str, list[dict]] = {}
+    look = None
+    if args.look == "workshop":
+        from deburr_env.sim.look import LookConfig
+
+        look = LookConfig()
     for seed in tqdm(range(args.first_seed, args.first_seed + args.n), desc="soles"):
-        case = make_case(scene, seed, segmenter, reconstructor)
+        case = make_case(scene, seed, segmenter, reconstructor, look)
         cad = Template.from_outline(case.workpiece.nominal_mm)
         for masks, mask, occ in (("oracle", case.truth.sole, None),
                                  ("perception", case.perception_mask, case.perception_clamps)):
             for variant in VARIANTS:
                 runs.setdefault(f"{masks}/{variant}/cad", []).append(
                     run_variant(case, scene, variant, mask, cad, occ if variant != "thesis" else None))
+        if look is not None:
+            continue  # the thesis' image template thresholds a dark sole on a light plate: plain renders only
         image_tpl = Template.from_image(case.nominal_rgb)
         runs.setdefault("oracle/ours/image", []).append(run_variant(case, scene, "ours", case.truth.sole, image_tpl))
     scene.close()

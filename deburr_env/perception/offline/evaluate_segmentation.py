@@ -12,11 +12,11 @@ import numpy as np
 __all__ = ["coco_ap", "eval_perception_command", "segmentation_ious", "tune_global_threshold"]
 
 
-def segmentation_ious(data: Path, split: str, net, side_net) -> dict[str, float]:
+def segmentation_ious(data: Path, split: str, net, side_net, refiner=None) -> dict[str, float]:
     """Mean IoU of the learned segmenter per lighting level on a split, and side accuracy."""
     from deburr_env.perception.segment import LearnedSegmenter
 
-    seg = LearnedSegmenter.from_modules(net, side_net)
+    seg = LearnedSegmenter.from_modules(net, side_net, refiner)
     meta, imgs, masks = load_split(data, split)
     per: dict[str, list[float]] = {}
     side_ok = []
@@ -92,7 +92,8 @@ def eval_perception_command(args) -> None:
     from pycocotools import mask as mask_utils
 
     weights = {name: weights_from(args.weights, name) for name in (
-        "segmenter.safetensors", "side_classifier.safetensors", "reconstruct_thesis.safetensors",
+        "segmenter.safetensors", "side_classifier.safetensors", "edge_refiner.safetensors",
+        "reconstruct_thesis.safetensors",
         "reconstruct_aware.safetensors")}
     print("weights: " + ", ".join(str(p) for p in weights.values()))
 
@@ -100,7 +101,8 @@ def eval_perception_command(args) -> None:
     std = [i for i, m in enumerate(meta_tr) if m["lighting"] == "standard"][:150]
     t_global = tune_global_threshold(imgs_tr[std], masks_tr[std])
     meta, imgs, masks = load_split(args.data, args.split)
-    learned = LearnedSegmenter(weights["segmenter.safetensors"], weights["side_classifier.safetensors"])
+    learned = LearnedSegmenter(weights["segmenter.safetensors"], weights["side_classifier.safetensors"],
+                               weights["edge_refiner.safetensors"])
     methods = {"learned": learned, "global_threshold": GlobalThresholdSegmenter(t_global),
                "otsu": OtsuSegmenter(), "adaptive_mean": AdaptiveThresholdSegmenter()}
     ious: dict[str, dict[str, list[float]]] = {k: {} for k in methods}

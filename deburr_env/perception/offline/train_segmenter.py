@@ -1,8 +1,8 @@
-"""Train the learned segmenter (U-Net at 160x120) and the side classifier on the rendered dataset.
+"""Train the learned segmenter (U-Net at 160x120, edge refiner at 640x480) and the side classifier.
 
-    deburr-train-segmenter --data data/seg --epochs 20
+    deburr-train-segmenter --data data/seg data/seg_workshop --epochs 20
 
-Writes ``segmenter.safetensors`` and ``side_classifier.safetensors`` with
+Writes ``segmenter.safetensors``, ``edge_refiner.safetensors`` and ``side_classifier.safetensors`` with
 manifests (command, data seeds, metrics on the val split, wall time, sha256)
 into ``runs/train-segmenter`` (``--out``; ``--install``: the shipped weights folder).
 """
@@ -14,6 +14,7 @@ import json
 import sys
 import time
 
+from deburr_env.perception.edge_refine import REFINER_WIDTHS, refiner_input
 from deburr_env.perception.models.unet import UNet
 from deburr_env.perception.offline.dataset import SIDE_SEEDS_START, SPLIT_SEEDS, load_split, procedural_side_set
 from deburr_env.perception.segment import (
@@ -23,8 +24,9 @@ from deburr_env.perception.segment import (
     SideClassifier,
     canonical_mask,
     network_input,
+    network_input_and_stats,
 )
-from deburr_env.perception.weights import load_weights, save_weights, shipped_weights, training_out_dir
+from deburr_env.perception.weights import load_weights, save_weights, training_out_dir
 
 import cv2
 import numpy as np
@@ -86,6 +88,81 @@ def train_unet(x: np.ndarray, y: np.ndarray, epochs: int, batch: int, seed: int,
     return net.eval()
 
 
+#: Side of the square crops the edge refiner learns on [px, full resolution].
+REFINER_CROP = 96
+#: Largest shift [px] of the coarse probabilities against the image in the refiner's crops: on the
+#: training images the coarse stage is better than on new ones, so the refiner must not trust it.
+PRIOR_SHIFT_PX = 4
+
+
+def coarse_priors(net: UNet, imgs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The coarse stage's sole and clamp probabilities ``(n, 2, 120, 160)`` float16 and channel stats ``(n, 2, 3)``."""
+    probs, stats = np.empty((len(imgs), 2, *COARSE[::-1]), np.float16), np.empty((len(imgs), 2, 3), np.float32)
+    with torch.no_grad():
+        for i, im in enumerate(imgs):
+            x, mean, std = network_input_and_stats(im)
+            probs[i] = torch.softmax(net(torch.from_numpy(x)[None]), dim=1)[0, 1:].numpy()
+            stats[i] = mean, std
+    return probs, stats
+
+
+def _refiner_batch(imgs: np.ndarray, masks: np.ndarray, probs: np.ndarray, stats: np.ndarray,
+                   edges: list[np.ndarray], rng: np.random.Generator, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Crops centred near the true sole's edge (nine in ten) or anywhere near the sole, with the coarse
+    probabilities shifted by up to :data:`PRIOR_SHIFT_PX` and random flips."""
+    c, half = REFINER_CROP, REFINER_CROP // 2
+    xs, ys = np.empty((batch, 5, c, c), np.float32), np.empty((batch, 1, c, c), np.float32)
+    for b in range(batch):
+        i = int(rng.integers(len(imgs)))
+        pts = edges[i]
+        cx, cy = pts[rng.integers(len(pts))] + rng.integers(-half // 2, half // 2 + 1, 2) * (rng.uniform() < 0.9)
+        x0 = int(np.clip(cx - half, 0, imgs.shape[2] - c))
+        y0 = int(np.clip(cy - half, 0, imgs.shape[1] - c))
+        dx, dy = rng.integers(-PRIOR_SHIFT_PX, PRIOR_SHIFT_PX + 1, 2)
+        prob = cv2.resize(np.ascontiguousarray(probs[i].astype(np.float32).transpose(1, 2, 0)), (640, 480),
+                          interpolation=cv2.INTER_LINEAR).transpose(2, 0, 1)
+        prob = np.roll(prob, (int(dy), int(dx)), axis=(1, 2))
+        xs[b] = refiner_input(imgs[i], stats[i, 0], stats[i, 1], prob, (x0, y0, x0 + c, y0 + c))
+        ys[b, 0] = masks[i, y0:y0 + c, x0:x0 + c] & 1
+        if rng.uniform() < 0.5:
+            xs[b], ys[b] = xs[b, :, :, ::-1], ys[b, :, :, ::-1]
+        if rng.uniform() < 0.5:
+            xs[b], ys[b] = xs[b, :, ::-1], ys[b, :, ::-1]
+    return torch.from_numpy(xs), torch.from_numpy(ys)
+
+
+def train_refiner(imgs: np.ndarray, masks: np.ndarray, probs: np.ndarray, stats: np.ndarray, steps: int, seed: int,
+                  max_minutes: float, batch: int = 24, log=print) -> UNet:
+    """The edge refiner (:mod:`~deburr_env.perception.edge_refine`) on crops along the true edges."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng([seed, 0xED6E])
+    edges = []
+    for m in masks:
+        contours, _ = cv2.findContours((m & 1).astype(np.uint8), cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+        pts = np.concatenate([c[:, 0] for c in contours]) if contours else np.array([[320, 240]])
+        edges.append(pts)
+    net = UNet(5, 1, REFINER_WIDTHS)
+    opt = torch.optim.AdamW(net.parameters(), lr=3e-3, weight_decay=1e-4)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=max(steps, 1))
+    t0, total = time.perf_counter(), 0.0
+    for step in range(steps):
+        net.train()
+        xb, yb = _refiner_batch(imgs, masks, probs, stats, edges, rng, batch)
+        loss = nn.functional.binary_cross_entropy_with_logits(net(xb), yb)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+        total += float(loss.detach())
+        if (step + 1) % 200 == 0:
+            log(f"refiner step {step + 1}/{steps} loss {total / 200:.4f} ({time.perf_counter() - t0:.0f} s)")
+            total = 0.0
+        if (time.perf_counter() - t0) / 60 > max_minutes:
+            log("refiner time budget reached")
+            break
+    return net.eval()
+
+
 def train_side(masks: np.ndarray, sides: np.ndarray, seed: int, epochs: int = 12) -> SideClassifier:
     """Side classifier on canonical masks, each also turned by half a turn.
 
@@ -110,61 +187,97 @@ def train_side(masks: np.ndarray, sides: np.ndarray, seed: int, epochs: int = 12
     return net.eval()
 
 
-def train_segmenter_command(args: argparse.Namespace) -> None:
-    """Train (or, with ``--side-only``, keep) the segmenter and train the side classifier; save both."""
-    from deburr_env.exceptions import ConfigError
+def _load_train(dirs: list, limit: int) -> tuple[list[dict], np.ndarray, np.ndarray]:
+    parts = [load_split(d, "train") for d in dirs]
+    meta = [m for p in parts for m in p[0]]
+    imgs, masks = np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
+    if limit:
+        meta, imgs, masks = meta[:limit], imgs[:limit], masks[:limit]
+    return meta, imgs, masks
 
-    for name in ("epochs", "batch"):
+
+def train_segmenter_command(args: argparse.Namespace) -> None:
+    """Train the coarse U-Net, the edge refiner and the side classifier (each may be kept instead); save all three.
+
+    ``--side-only`` keeps the segmenter and refiner of ``--segmenter DIR`` (none: the shipped ones);
+    ``--side-weights FILE`` keeps that side classifier.
+    """
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.perception.weights import weights_from
+
+    for name in ("epochs", "batch", "refiner_steps"):
         if getattr(args, name) < 1:
-            raise ConfigError(f"--{name} must be >= 1, got {getattr(args, name)}")
+            raise ConfigError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if args.segmenter is not None and not args.side_only:
         raise ConfigError("--segmenter names the segmenter to keep: it needs --side-only")
     out = training_out_dir(args.out, args.install, "train-segmenter")
     torch.set_num_threads(max(torch.get_num_threads(), 1))
     t0 = time.perf_counter()
-    meta, imgs, masks = load_split(args.data, "train")
-    if args.limit:
-        meta, imgs, masks = meta[: args.limit], imgs[: args.limit], masks[: args.limit]
+    dirs = list(args.data)
+    meta, imgs, masks = _load_train(dirs, args.limit)
+    net, refiner = UNet(3, 3, SEGMENTER_WIDTHS), UNet(5, 1, REFINER_WIDTHS)
     if args.side_only:
-        net = UNet(3, 3, SEGMENTER_WIDTHS)
-        seg_manifest = load_weights(net, args.segmenter or shipped_weights("segmenter.safetensors"))
-        net.eval()
+        seg_manifest = load_weights(net, weights_from(args.segmenter, "segmenter.safetensors"))
+        ref_manifest = load_weights(refiner, weights_from(args.segmenter, "edge_refiner.safetensors"))
+        net.eval(), refiner.eval()
     else:
         x = np.stack([network_input(im) for im in imgs]).astype(np.float32)
         y = np.stack([coarse_labels(m) for m in masks])
         net = train_unet(x, y, args.epochs, args.batch, args.seed, args.max_minutes)
-    visible = (masks & 1).astype(bool)
-    sides = np.array([0 if m["side"] == "left" else 1 for m in meta])
-    if args.side_procedural and not args.limit:
-        from deburr_env.sim.scene import Scene
+        del x, y
+        probs, stats = coarse_priors(net, imgs)
+        refiner = train_refiner(imgs, masks, probs, stats, args.refiner_steps, args.seed, args.refiner_minutes)
+    if args.side_weights is not None:
+        side_net = SideClassifier()
+        side_manifest = load_weights(side_net, args.side_weights)
+        side_net.eval()
+    else:
+        visible = (masks & 1).astype(bool)
+        sides = np.array([0 if m["side"] == "left" else 1 for m in meta])
+        if args.side_procedural and not args.limit:
+            from deburr_env.sim.scene import Scene
 
-        pm, ps = procedural_side_set(args.side_procedural, Scene().T_world_cam_home)
-        visible, sides = np.concatenate([visible, pm]), np.concatenate([sides, ps])
-    side_net = train_side(visible, sides, args.seed, epochs=12 if not args.limit else 1)
+            pm, ps = procedural_side_set(args.side_procedural, Scene().T_world_cam_home)
+            visible, sides = np.concatenate([visible, pm]), np.concatenate([sides, ps])
+        side_net = train_side(visible, sides, args.seed, epochs=12 if not args.limit else 1)
     wall = time.perf_counter() - t0
 
-    metrics = {}
-    try:  # metrics of the trained pair on the val split
-        from deburr_env.perception.offline.evaluate_segmentation import segmentation_ious
+    metrics: dict = {}
+    from deburr_env.perception.offline.evaluate_segmentation import segmentation_ious
 
-        metrics = segmentation_ious(args.data, "val", net, side_net)
-    except FileNotFoundError:
-        pass
+    for d in dirs:  # metrics of the trained networks on each val split
+        try:
+            val = segmentation_ious(d, "val", net, side_net, refiner)
+        except FileNotFoundError:
+            continue
+        metrics.update(val if len(dirs) == 1 else {f"{d}:{k}": v for k, v in val.items()})
     common = {
         "command": " ".join(["deburr-train-segmenter", *sys.argv[1:]]),
-        "data": {"generator": "deburr-make-seg-data", "train_seeds": [SPLIT_SEEDS["train"],
-                 SPLIT_SEEDS["train"] + len(meta)], "val_seeds_start": SPLIT_SEEDS["val"],
+        "data": {"generator": "deburr-make-seg-data", "folders": [str(d) for d in dirs],
+                 "train_seeds": [SPLIT_SEEDS["train"], SPLIT_SEEDS["train"] + len(meta) // len(dirs)],
+                 "val_seeds_start": SPLIT_SEEDS["val"],
                  "side_procedural_seeds": [SIDE_SEEDS_START, SIDE_SEEDS_START + args.side_procedural]},
         "train_seed": args.seed, "wall_time_s": round(wall, 1),
         "machine": "2-core x86_64 CPU (torch threads: %d)" % torch.get_num_threads(),
     }
-    if args.side_only:  # the kept segmenter, with its own training record and fresh val metrics
-        seg_meta = {k: v for k, v in seg_manifest.items() if k not in ("file", "sha256")}
-        save_weights(out / "segmenter.safetensors", net, dict(seg_meta, metrics_val=metrics))
+
+    def kept(manifest: dict) -> dict:  # a kept network's own training record, with fresh val metrics
+        return dict({k: v for k, v in manifest.items() if k not in ("file", "sha256")}, metrics_val=metrics)
+
+    if args.side_only:
+        save_weights(out / "segmenter.safetensors", net, kept(seg_manifest))
+        save_weights(out / "edge_refiner.safetensors", refiner, kept(ref_manifest))
     else:
         save_weights(out / "segmenter.safetensors", net,
                      dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
-    save_weights(out / "side_classifier.safetensors", side_net,
-                 dict(common, model="SideClassifier on canonical 32x64 masks",
-                      metrics_val={k: v for k, v in metrics.items() if k.startswith("side")}))
+        save_weights(out / "edge_refiner.safetensors", refiner,
+                     dict(common, model=f"UNet(5, 1, widths={REFINER_WIDTHS}) at 640x480 on the sole's box",
+                          crop_px=REFINER_CROP, prior_shift_px=PRIOR_SHIFT_PX, steps=args.refiner_steps,
+                          metrics_val=metrics))
+    side_metrics = {k: v for k, v in metrics.items() if "side" in k}
+    if args.side_weights is not None:
+        save_weights(out / "side_classifier.safetensors", side_net, dict(kept(side_manifest), metrics_val=side_metrics))
+    else:
+        save_weights(out / "side_classifier.safetensors", side_net,
+                     dict(common, model="SideClassifier on canonical 32x64 masks", metrics_val=side_metrics))
     print(json.dumps({"weights": str(out), "wall_time_s": round(wall, 1), **metrics}, indent=2))

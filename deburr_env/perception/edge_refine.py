@@ -1,0 +1,80 @@
+"""The segmenter's second stage: the sole's exact edge at full resolution (640 x 480).
+
+The U-Net of :mod:`~deburr_env.perception.segment` sees the image at 160 x 120, so its edge is
+good to a few full-resolution pixels: enough to find the sole among clutter, not for an IoU of
+99 % (a sole of 45 000 px with a 1 000 px outline loses 2 % for each pixel of edge error). The
+refiner is a small U-Net that runs at full resolution on the box around the coarse sole. It
+reads the colour image and the coarse class probabilities, and decides every pixel within
+:data:`REFINE_REACH_PX` of the coarse sole; outside that band nothing becomes sole.
+
+Input channels: the image's RGB standardised per channel (the statistics of the whole image,
+as the coarse stage's), then the coarse sole and clamp probabilities, bilinearly upsampled.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from deburr_env.perception.models.unet import UNet
+
+import cv2
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+__all__ = ["REFINER_WIDTHS", "REFINE_REACH_PX", "refine_edge", "refiner_input"]
+
+#: U-Net widths of the refiner: three levels (full, half, quarter resolution), so its receptive
+#: field (about 40 px) spans the band it decides, and it costs about 15 ms on the sole's box.
+REFINER_WIDTHS = (8, 16, 32)
+#: How far from the coarse sole [px, full resolution] the refiner may add sole: the coarse edge
+#: is within 2-3 coarse pixels (4 full-resolution pixels each) of the truth.
+REFINE_REACH_PX = 12
+_ALIGN = 4  # the refiner halves its input twice
+
+
+def refiner_input(rgb: NDArray[np.uint8], mean: NDArray[np.float32], std: NDArray[np.float32],
+                  prob: Sequence[NDArray[np.float32]], box: tuple[int, int, int, int]) -> NDArray[np.float32]:
+    """The refiner's ``(5, h, w)`` input on ``box`` = ``(x0, y0, x1, y1)`` [px] of the full image.
+
+    Args:
+        rgb: ``(480, 640, 3)`` uint8 image.
+        mean, std: ``(3,)`` per-channel statistics of the image in [0, 1].
+        prob: The coarse sole and clamp probabilities at full resolution, ``(480, 640)`` each.
+    """
+    x0, y0, x1, y1 = box
+    crop = (rgb[y0:y1, x0:x1].astype(np.float32) * np.float32(1.0 / 255.0) - mean) / std
+    return np.concatenate([crop.transpose(2, 0, 1), np.stack([p[y0:y1, x0:x1] for p in prob])], axis=0)
+
+
+def _band_box(region: NDArray[np.bool_]) -> tuple[int, int, int, int] | None:
+    ys, xs = np.nonzero(region.any(axis=1))[0], np.nonzero(region.any(axis=0))[0]
+    if len(ys) == 0:
+        return None
+    h, w = region.shape
+    x0, y0 = int(xs[0]) // _ALIGN * _ALIGN, int(ys[0]) // _ALIGN * _ALIGN
+    x1 = min(-(-(int(xs[-1]) + 1) // _ALIGN) * _ALIGN, w // _ALIGN * _ALIGN)
+    y1 = min(-(-(int(ys[-1]) + 1) // _ALIGN) * _ALIGN, h // _ALIGN * _ALIGN)
+    return x0, y0, x1, y1
+
+
+@torch.no_grad()
+def refine_edge(refiner: UNet, rgb: NDArray[np.uint8], mean: NDArray[np.float32], std: NDArray[np.float32],
+                prob: Sequence[NDArray[np.float32]], coarse: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The sole ``(480, 640)`` bool at full resolution: the refiner's answer within reach of ``coarse``.
+
+    Args:
+        refiner: ``UNet(5, 1, REFINER_WIDTHS)`` in eval mode.
+        rgb, mean, std, prob: As :func:`refiner_input` takes them (``prob`` over the whole image).
+        coarse: ``(480, 640)`` bool, the coarse stage's sole.
+    """
+    size = 2 * REFINE_REACH_PX + 1
+    region = cv2.dilate(coarse.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))) > 0
+    box = _band_box(region)
+    mask = np.zeros_like(coarse)
+    if box is None:
+        return mask
+    x0, y0, x1, y1 = box
+    x = torch.from_numpy(refiner_input(rgb, mean, std, prob, box))[None]
+    mask[y0:y1, x0:x1] = (refiner(x)[0, 0] > 0).numpy() & region[y0:y1, x0:x1]
+    return mask

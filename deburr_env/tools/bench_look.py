@@ -1,0 +1,107 @@
+"""What a look costs: render time per frame and env reset time, plain against workshop.
+
+    deburr-bench-look [--seeds 20] [--out FILE]
+
+For each look it draws the cells of seeds ``0..n-1`` (as the env draws its episodes) and
+times the home view's render (the first render of a scene, which builds the renderer, is left
+out), then resets ``SoleDeburrEnv`` (pipeline planner, one pass) on the same seeds and times
+the reset (segmentation, reconstruction, matching, planning, path check). Medians and 90th
+percentiles, in ms. Prints a Markdown table (the README's is pasted from it).
+
+| look | meaning |
+|---|---|
+| plain | the thesis reproduction's renders |
+| workshop, no shadows | the workshop look with its lamp off |
+| workshop, shadows | the lamp on in every cell (its shadow map: ``visual.quality.shadowsize``) |
+| workshop | the default draw (lamp on in 70 % of the cells) |
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+from deburr_env.cli import make_parser, run
+
+import numpy as np
+
+__all__ = ["LOOKS", "main", "time_renders", "time_resets"]
+
+
+def _looks() -> dict:
+    from deburr_env.sim.look import LookConfig
+
+    return {"plain": None, "workshop, no shadows": LookConfig(shadow_probability=0.0),
+            "workshop, shadows": LookConfig(shadow_probability=1.0), "workshop": LookConfig()}
+
+
+LOOKS = ("plain", "workshop, no shadows", "workshop, shadows", "workshop")
+
+
+def time_renders(look, seeds: int) -> list[float]:
+    """Seconds of each home-view render (``look`` a :class:`LookConfig` or None), after one warm-up render."""
+    from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.sim.episode import draw_cell, show_cell
+    from deburr_env.sim.scene import Scene
+
+    scene = Scene()
+    scene.render()  # builds the renderer and its context
+    out = []
+    for seed in range(seeds):
+        draw = draw_cell(make_workpiece(seed), np.random.default_rng([seed, 0xB00C]),
+                         T_world_cam=scene.T_world_cam_home, layout=scene.config.layout,
+                         intrinsics=scene.config.intrinsics, look=look)
+        show_cell(scene, draw)
+        t0 = time.perf_counter()
+        scene.render()
+        out.append(time.perf_counter() - t0)
+    scene.close()
+    return out
+
+
+def time_resets(look, seeds: int) -> list[float]:
+    """Seconds of each ``SoleDeburrEnv.reset`` (pipeline planner, one pass) on seeds ``0..n-1``, after a warm-up."""
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+
+    env = SoleDeburrEnv(look=look, reclamp=False)
+    env.reset(seed=seeds)  # loads the networks, builds the renderer
+    out = []
+    for seed in range(seeds):
+        t0 = time.perf_counter()
+        env.reset(seed=seed)
+        out.append(time.perf_counter() - t0)
+    env.close()
+    return out
+
+
+def _bench(args: argparse.Namespace) -> None:
+    from deburr_env.exceptions import ConfigError
+
+    if args.seeds < 1:
+        raise ConfigError(f"--seeds must be >= 1, got {args.seeds}")
+    looks = _looks()
+    rows = {}
+    for name in LOOKS:
+        renders = time_renders(looks[name], args.seeds)
+        resets = time_resets(looks[name], args.seeds) if name in ("plain", "workshop") else []
+        rows[name] = {"render_ms": [1e3 * t for t in renders], "reset_ms": [1e3 * t for t in resets]}
+    print(f"{args.seeds} cells a look; {platform.machine()} CPU, {os.cpu_count()} cores\n")
+    print("| look | render median / p90 [ms] | reset median / p90 [ms] |\n|---|---|---|")
+    for name, r in rows.items():
+        reset = (f"{np.median(r['reset_ms']):.0f} / {np.percentile(r['reset_ms'], 90):.0f}" if r["reset_ms"]
+                 else "–")
+        print(f"| {name} | {np.median(r['render_ms']):.0f} / {np.percentile(r['render_ms'], 90):.0f} | {reset} |")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(rows, indent=1))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = make_parser("deburr-bench-look", __doc__)
+    parser.add_argument("--seeds", type=int, default=20, help="cells a look")
+    parser.add_argument("--out", type=Path, default=None, help="write every timing here (JSON)")
+    run(parser, _bench, argv)
