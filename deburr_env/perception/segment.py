@@ -13,7 +13,7 @@ from typing import Protocol
 
 from deburr_env.exceptions import InputError
 from deburr_env.perception.edge_refine import REFINER_WIDTHS, refine_edge
-from deburr_env.perception.models.unet import UNet
+from deburr_env.perception.models.unet import UNet, fused_for_inference
 from deburr_env.perception.weights import load_weights, shipped_weights
 
 import cv2
@@ -78,8 +78,9 @@ def check_image(rgb: NDArray) -> NDArray[np.uint8]:
 
 def _result(mask: NDArray[np.bool_], clamps: NDArray[np.bool_] | None = None, side: str = "unknown",
             score: float = 1.0) -> SegmentResult:
-    ys, xs = np.nonzero(mask)
-    box = (int(xs.min()), int(ys.min()), int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1) if len(xs) else (0, 0, 0, 0)
+    box = (0, 0, 0, 0)
+    if mask.any():
+        box = tuple(int(v) for v in cv2.boundingRect(np.ascontiguousarray(mask).view(np.uint8)))
     return SegmentResult(mask, clamps if clamps is not None else np.zeros_like(mask), box, side, score)
 
 
@@ -228,14 +229,14 @@ class LearnedSegmenter:
                  refiner_weights: str | Path | None = None, min_area_px: int = 20) -> None:
         self.net = UNet(3, 3, SEGMENTER_WIDTHS)
         self.manifest = load_weights(self.net, weights or shipped_weights("segmenter.safetensors"))
-        self.net.eval()
+        self.net = fused_for_inference(self.net)
         self.side_net = SideClassifier()
         self.side_manifest = load_weights(self.side_net, side_weights or shipped_weights("side_classifier.safetensors"))
         self.side_net.eval()
         self.refiner: UNet | None = UNet(5, 1, REFINER_WIDTHS)
         self.refiner_manifest = load_weights(self.refiner, refiner_weights or shipped_weights(
             "edge_refiner.safetensors"))
-        self.refiner.eval()
+        self.refiner = fused_for_inference(self.refiner)
         self.min_area_px = min_area_px
 
     @classmethod
@@ -274,9 +275,10 @@ class LearnedSegmenter:
         n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.min_area_px
-        mask = keep[lab]
+        if not keep[1:].all():  # most frames have no specks: skip the relabelling
+            mask = keep[lab]
         side_logits = self.side_net(torch.from_numpy(canonical_mask(mask, SIDE_INPUT))[None, None])
         p_side = torch.softmax(side_logits, dim=1)[0].numpy()
         side = "right" if p_side[1] > 0.5 else "left"
-        score = float(p_sole[mask].mean() * p_side.max()) if mask.any() else 0.0
+        score = float(cv2.mean(p_sole, mask.view(np.uint8))[0] * p_side.max()) if mask.any() else 0.0
         return _result(mask, clamps, side, score)

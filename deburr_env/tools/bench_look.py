@@ -1,11 +1,12 @@
-"""What a look costs: render time per frame and env reset time, plain against workshop.
+"""What a look costs: render and segmentation time per frame and env reset time, plain against workshop.
 
     deburr-bench-look [--seeds 20] [--out FILE]
 
 For each look it draws the cells of seeds ``0..n-1`` (as the env draws its episodes) and
 times the home view's render (the first render of a scene, which builds the renderer, is left
-out), then resets ``SoleDeburrEnv`` (pipeline planner, one pass) on the same seeds and times
-the reset (segmentation, reconstruction, matching, planning, path check). Medians and 90th
+out) and the shipped learned segmenter on that frame. Then it resets ``SoleDeburrEnv``
+(pipeline planner, one pass) on the same seeds and times the reset (segmentation,
+reconstruction, matching, planning, path check). Medians and 90th
 percentiles, in ms. Prints a Markdown table (the README's is pasted from it).
 
 | look | meaning |
@@ -42,32 +43,38 @@ def _looks() -> dict:
 LOOKS = ("plain", "workshop, no shadows", "workshop, shadows", "workshop")
 
 
-def time_renders(look, seeds: int) -> list[float]:
-    """Seconds of each home-view render (``look`` a :class:`LookConfig` or None), after one warm-up render."""
+def time_renders(look, seeds: int) -> tuple[list[float], list[float]]:
+    """Seconds of each home-view render (``look`` a :class:`LookConfig` or None), after one warm-up render,
+    and of the shipped learned segmenter on each of those frames."""
     from deburr_env.geometry.workpiece import make_workpiece
+    from deburr_env.perception.segment import LearnedSegmenter
     from deburr_env.sim.episode import draw_cell, show_cell
     from deburr_env.sim.scene import Scene
 
     scene = Scene()
-    scene.render()  # builds the renderer and its context
-    out = []
+    segmenter = LearnedSegmenter()
+    segmenter.segment(scene.render())  # builds the renderer and its context, warms the networks up
+    out, seg = [], []
     for seed in range(seeds):
         draw = draw_cell(make_workpiece(seed), np.random.default_rng([seed, 0xB00C]),
                          T_world_cam=scene.T_world_cam_home, layout=scene.config.layout,
                          intrinsics=scene.config.intrinsics, look=look)
         show_cell(scene, draw)
         t0 = time.perf_counter()
-        scene.render()
+        rgb = scene.render()
         out.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        segmenter.segment(rgb)
+        seg.append(time.perf_counter() - t0)
     scene.close()
-    return out
+    return out, seg
 
 
 def time_resets(look, seeds: int) -> list[float]:
     """Seconds of each ``SoleDeburrEnv.reset`` (pipeline planner, one pass) on seeds ``0..n-1``, after a warm-up."""
     from deburr_env.envs.sole_deburr import SoleDeburrEnv
 
-    env = SoleDeburrEnv(look=look, reclamp=False)
+    env = SoleDeburrEnv(look=look, perception="pipeline", reclamp=False)
     env.reset(seed=seeds)  # loads the networks, builds the renderer
     out = []
     for seed in range(seeds):
@@ -86,15 +93,18 @@ def _bench(args: argparse.Namespace) -> None:
     looks = _looks()
     rows = {}
     for name in LOOKS:
-        renders = time_renders(looks[name], args.seeds)
+        renders, segments = time_renders(looks[name], args.seeds)
         resets = time_resets(looks[name], args.seeds) if name in ("plain", "workshop") else []
-        rows[name] = {"render_ms": [1e3 * t for t in renders], "reset_ms": [1e3 * t for t in resets]}
+        rows[name] = {"render_ms": [1e3 * t for t in renders], "segment_ms": [1e3 * t for t in segments],
+                      "reset_ms": [1e3 * t for t in resets]}
     print(f"{args.seeds} cells a look; {platform.machine()} CPU, {os.cpu_count()} cores\n")
-    print("| look | render median / p90 [ms] | reset median / p90 [ms] |\n|---|---|---|")
+    print("| look | render median / p90 [ms] | learned segmenter median / p90 [ms] | reset median / p90 [ms] |\n"
+          "|---|---|---|---|")
     for name, r in rows.items():
         reset = (f"{np.median(r['reset_ms']):.0f} / {np.percentile(r['reset_ms'], 90):.0f}" if r["reset_ms"]
                  else "–")
-        print(f"| {name} | {np.median(r['render_ms']):.0f} / {np.percentile(r['render_ms'], 90):.0f} | {reset} |")
+        print(f"| {name} | {np.median(r['render_ms']):.0f} / {np.percentile(r['render_ms'], 90):.0f} | "
+              f"{np.median(r['segment_ms']):.0f} / {np.percentile(r['segment_ms'], 90):.0f} | {reset} |")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(rows, indent=1))
