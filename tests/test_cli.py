@@ -75,6 +75,8 @@ def test_help_and_version_import_no_heavy_module(name):
     (["deburr-eval-perception", "--weights", "/no/such/dir"], "does not exist"),
     (["deburr-make-seg-data", "--train", "-1"], "--train"),
     (["deburr-bench-look", "--seeds", "0"], "--seeds"),
+    (["deburr-train-segmenter", "--refiner-minutes", "0"], "--refiner-minutes"),
+    (["deburr-train-segmenter", "--refiner-steps", "0"], "--refiner-steps"),
 ])
 def test_configuration_errors_are_one_error_line_and_exit_2(argv, message, tmp_path):
     name, *args = argv

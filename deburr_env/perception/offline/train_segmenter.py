@@ -208,6 +208,9 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
     for name in ("epochs", "batch", "refiner_steps"):
         if getattr(args, name) < 1:
             raise ConfigError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    for name in ("max_minutes", "refiner_minutes"):
+        if not getattr(args, name) > 0:
+            raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(args, name)}")
     if args.segmenter is not None and not args.side_only:
         raise ConfigError("--segmenter names the segmenter to keep: it needs --side-only")
     out = training_out_dir(args.out, args.install, "train-segmenter")
