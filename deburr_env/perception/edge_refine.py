@@ -48,14 +48,14 @@ def refiner_input(rgb: NDArray[np.uint8], mean: NDArray[np.float32], std: NDArra
 
 
 def _band_box(region: NDArray[np.bool_]) -> tuple[int, int, int, int] | None:
-    ys, xs = np.nonzero(region.any(axis=1))[0], np.nonzero(region.any(axis=0))[0]
-    if len(ys) == 0:
+    """``(x0, y0, x1, y1)`` [px] around ``region``, widened to multiples of 4 inside the image; None if empty."""
+    if not region.any():
         return None
-    h, w = region.shape
-    x0, y0 = int(xs[0]) // _ALIGN * _ALIGN, int(ys[0]) // _ALIGN * _ALIGN
-    x1 = min(-(-(int(xs[-1]) + 1) // _ALIGN) * _ALIGN, w // _ALIGN * _ALIGN)
-    y1 = min(-(-(int(ys[-1]) + 1) // _ALIGN) * _ALIGN, h // _ALIGN * _ALIGN)
-    return x0, y0, x1, y1
+    x, y, w, h = cv2.boundingRect(np.ascontiguousarray(region).view(np.uint8))
+    H, W = region.shape
+    x1 = min(-(-(x + w) // _ALIGN) * _ALIGN, W // _ALIGN * _ALIGN)
+    y1 = min(-(-(y + h) // _ALIGN) * _ALIGN, H // _ALIGN * _ALIGN)
+    return x // _ALIGN * _ALIGN, y // _ALIGN * _ALIGN, x1, y1
 
 
 @torch.no_grad()

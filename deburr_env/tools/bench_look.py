@@ -100,11 +100,12 @@ def _bench(args: argparse.Namespace) -> None:
     print(f"{args.seeds} cells a look; {platform.machine()} CPU, {os.cpu_count()} cores\n")
     print("| look | render median / p90 [ms] | learned segmenter median / p90 [ms] | reset median / p90 [ms] |\n"
           "|---|---|---|---|")
+    def median_p90(ms: list[float]) -> str:
+        return f"{np.median(ms):.0f} / {np.percentile(ms, 90):.0f}" if ms else "–"
+
     for name, r in rows.items():
-        reset = (f"{np.median(r['reset_ms']):.0f} / {np.percentile(r['reset_ms'], 90):.0f}" if r["reset_ms"]
-                 else "–")
-        print(f"| {name} | {np.median(r['render_ms']):.0f} / {np.percentile(r['render_ms'], 90):.0f} | "
-              f"{np.median(r['segment_ms']):.0f} / {np.percentile(r['segment_ms'], 90):.0f} | {reset} |")
+        cells = " | ".join(median_p90(r[k]) for k in ("render_ms", "segment_ms", "reset_ms"))
+        print(f"| {name} | {cells} |")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(rows, indent=1))
