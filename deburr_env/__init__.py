@@ -1,8 +1,9 @@
 """SoleDeburr: simulation environment and benchmark for robotic deburring of shoe soles.
 
 Importing the package sets ``MUJOCO_GL=egl`` when it is unset, before MuJoCo
-is imported anywhere (the variable is read once, at MuJoCo's import), and
-registers ``SoleDeburr-v0`` with Gymnasium. The subpackages follow the data
+is imported anywhere (the variable is read once, at MuJoCo's import), bounds
+oneDNN's primitive cache (``ONEDNN_PRIMITIVE_CACHE_CAPACITY``, when unset: see
+:data:`ONEDNN_CACHE_CAPACITY`), and registers ``SoleDeburr-v0`` with Gymnasium. The subpackages follow the data
 flow and load on first use (``deburr_env.envs.SoleDeburrEnv`` works right
 after ``import deburr_env``):
 
@@ -22,6 +23,14 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+#: oneDNN primitives torch may keep compiled (its default is 1 024). The segmenter's edge refiner runs on the
+#: sole's box, a new input shape almost every reset, and each shape compiles ~25 primitives of ~170 KiB kept for
+#: good: 500 pipeline resets grew the process by ~520 MiB (deburr-bench-env --memory-resets). Compiling again
+#: costs well under a millisecond a layer and gives the same kernels, so the results are the same bit for bit.
+#: oneDNN reads the variable when it first builds a primitive, so this holds unless the process ran a torch
+#: convolution before importing deburr_env.
+ONEDNN_CACHE_CAPACITY = 128
+os.environ.setdefault("ONEDNN_PRIMITIVE_CACHE_CAPACITY", str(ONEDNN_CACHE_CAPACITY))
 
 from deburr_env.exceptions import (  # noqa: E402  (MUJOCO_GL must be set first)
     ActionError,

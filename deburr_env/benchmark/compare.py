@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from deburr_env.text import markdown_code
+
 import numpy as np
 
 __all__ = ["PAIRED_KEYS", "paired_differences", "paired_table"]
@@ -53,7 +55,7 @@ def paired_table(paired: dict[str, dict]) -> str:
     if not paired:
         return ""
     baseline = next(iter(paired.values()))["baseline"]
-    lines = [f"Paired differences to `{baseline}` on the same episodes, mean ± 95 % CI "
+    lines = [f"Paired differences to {markdown_code(baseline)} on the same episodes, mean ± 95 % CI "
              "(* : the interval excludes 0).", "",
              "| planner | episodes | " + " | ".join(label for _, _, label in PAIRED_KEYS) + " |",
              "|---|---|" + "---|" * len(PAIRED_KEYS)]
@@ -63,5 +65,5 @@ def paired_table(paired: dict[str, dict]) -> str:
             m, c = e[key]["mean"] * scale, e[key]["ci95"] * scale
             star = "*" if math.isfinite(c) and abs(m) > c else ""
             cells.append(f"{m:+.1f} ± {c:.1f}{star}" if math.isfinite(c) else f"{m:+.1f}")
-        lines.append(f"| `{spec}` | {e['episodes']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {markdown_code(spec)} | {e['episodes']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

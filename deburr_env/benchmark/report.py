@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from deburr_env.text import markdown_code
+
 import numpy as np
 
 __all__ = ["SCORE_KEYS", "leaderboard", "summarise"]
@@ -52,7 +54,7 @@ def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     ranked = sorted(summary.items(), key=lambda kv: -kv[1]["net_removed_mm2"]["mean"])
     for i, (spec, s) in enumerate(ranked, 1):
-        lines.append(f"| {i} | `{spec}` | {cell(s, 'net_removed_mm2', 1, 0)} | "
+        lines.append(f"| {i} | {markdown_code(spec)} | {cell(s, 'net_removed_mm2', 1, 0)} | "
                      f"{cell(s, 'removed_burr_fraction', 100)} | "
                      f"{cell(s, 'removed_clamp_free_fraction', 100)} | {cell(s, 'gouge_mm2', 1, 2)} | "
                      f"{cell(s, 'removed_pass2_mm2', 1, 1)} / {cell(s, 'gouge_pass2_mm2', 1, 2)} | "

@@ -2,7 +2,7 @@
 
 from deburr_env._lazy import lazy_exports
 
-__all__ = ["CellCalibration", "PhotoPlan", "SoleCad", "load_calibration", "plan_from_photo"]
+__all__ = ["CellCalibration", "PhotoPlan", "SoleCad", "load_calibration", "plan_from_photo", "read_photo"]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
     "CellCalibration": "calibration",
@@ -10,4 +10,5 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "SoleCad": "plan",
     "load_calibration": "calibration",
     "plan_from_photo": "plan",
+    "read_photo": "photo_file",
 })

@@ -24,13 +24,22 @@ from scipy.spatial.transform import Rotation
 __all__ = ["HIDDEN_GROUP", "Scene", "SceneConfig", "clamp_centres_mm", "place_clamps"]
 
 # Process state, not configuration: MuJoCo's EGL renderer cannot be used in a process forked from one
-# that had created a renderer (the child hangs for ever in EGL, even after the parent closed its
-# renderer), so the fork is recorded and the child's first render fails at once instead.
+# that had an EGL display (the child hangs for ever in EGL, even after the parent closed its renderer),
+# so the fork is recorded and the child's first render fails at once instead. Any renderer counts, not
+# only ours: mujoco.egl keeps one display per process, opened by the first GLContext of anyone.
 _EGL_STATE = {"rendered_in": None, "inherited": False}
 
 
+def egl_display_open() -> bool:
+    """Whether this process has opened MuJoCo's EGL display (any ``mujoco.Renderer`` or ``GLContext`` under EGL)."""
+    import sys
+
+    egl = sys.modules.get("mujoco.egl")
+    return _EGL_STATE["rendered_in"] is not None or getattr(egl, "EGL_DISPLAY", None) is not None
+
+
 def _after_fork_in_child() -> None:
-    _EGL_STATE["inherited"] = _EGL_STATE["rendered_in"] is not None
+    _EGL_STATE["inherited"] = egl_display_open()
 
 
 os.register_at_fork(after_in_child=_after_fork_in_child)
@@ -329,7 +338,8 @@ class Scene:
         if self._renderer is None:
             if _EGL_STATE["inherited"]:
                 raise ConfigError(
-                    "this process was forked from one that had already rendered, and MuJoCo's EGL renderer "
+                    "this process was forked from one that had already rendered (an EGL display was open), and "
+                    "MuJoCo's EGL renderer "
                     "hangs after such a fork; start worker processes with the 'forkserver' or 'spawn' method "
                     "(gymnasium AsyncVectorEnv(..., context='forkserver'), SB3 SubprocVecEnv(..., "
                     "start_method='forkserver')), or render in the parent only after the workers started")

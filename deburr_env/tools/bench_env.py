@@ -1,12 +1,14 @@
 """Measure SoleDeburr-v0 with zero residual: removal, gouge, path and tracking errors, reset time, throughput.
 
     deburr-bench-env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000] [--image-steps 2000]
-                     [--single-pass]
+                     [--single-pass] [--memory-resets 500]
 
 Each mode runs ``--seeds`` episodes (reset seeds 0..n-1) to the end with a
 zero action. Throughput is measured in ``oracle`` mode without rendering in
-one process, next to Gymnasium's ``Pusher-v5`` in the same run. Prints
-Markdown tables (the README's results are pasted from them).
+one process, next to Gymnasium's ``Pusher-v5`` in the same run. ``--memory-resets N``
+resets one ``pipeline`` env N times (seeds 0..N-1) and reports its resident memory
+after the first 20 resets and at the end (a long training run lives through
+thousands). Prints Markdown tables (the README's results are pasted from them).
 """
 
 from __future__ import annotations
@@ -63,6 +65,34 @@ def throughput(env_id: str, steps: int, **kwargs) -> float:
     return rate
 
 
+def resident_mib() -> float:
+    """This process' resident memory [MiB] (Linux: ``/proc/self/statm``)."""
+    import os
+
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def memory_over_resets(resets: int, warm_up: int = 20) -> dict:
+    """Resident memory over ``resets`` resets of one ``perception="pipeline"`` env.
+
+    Returns ``rss_mib`` every ``warm_up`` resets, and the growth from reset ``warm_up`` to the last [MiB]
+    (the first resets load the networks and fill the allocators' pools).
+    """
+    from tqdm import tqdm
+
+    env = gym.make("SoleDeburr-v0", perception="pipeline")
+    series = {}
+    for i in tqdm(range(resets), desc="memory"):
+        env.reset(seed=i)
+        if (i + 1) % warm_up == 0 or i + 1 == resets:
+            series[i + 1] = round(resident_mib(), 1)
+    env.close()
+    first = series.get(warm_up, series[min(series)])
+    return {"resets": resets, "warm_up": warm_up, "rss_mib": series,
+            "growth_after_warm_up_mib": round(series[resets] - first, 1)}
+
+
 def summary_table(results: dict[str, list[dict]]) -> str:
     head = ("| mode | episodes | removed burr mean / min | episodes ≥ 95 % | clamp-free burrs removed "
             "| gouge mean / max [mm²] "
@@ -90,10 +120,18 @@ def summary_table(results: dict[str, list[dict]]) -> str:
 def _bench(args: argparse.Namespace) -> None:
     from deburr_env.exceptions import ConfigError
 
-    if args.seeds < 1 or args.throughput_steps < 0 or args.image_steps < 0:
-        raise ConfigError(f"--seeds must be >= 1 and --throughput-steps >= 0, got {args.seeds}, "
-                          f"{args.throughput_steps}")
+    if args.seeds < 1 or args.throughput_steps < 0 or args.image_steps < 0 or args.memory_resets < 0:
+        raise ConfigError(f"--seeds must be >= 1 and --throughput-steps, --image-steps, --memory-resets >= 0, got "
+                          f"{args.seeds}, {args.throughput_steps}, {args.image_steps}, {args.memory_resets}")
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
+    if args.memory_resets:
+        memory = memory_over_resets(args.memory_resets)
+        print(f"resident memory over {memory['resets']} pipeline resets [MiB]: {memory['rss_mib']}")
+        print(f"growth after the first {memory['warm_up']} resets: {memory['growth_after_warm_up_mib']} MiB")
+        if args.out:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(json.dumps(memory, indent=1))
+        return
     results = {mode: run_episodes(mode, args.seeds, not args.single_pass) for mode in args.modes}
     print(summary_table(results))
     if args.out:
@@ -120,6 +158,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="steps of the image-observation throughput run (0: skip)")
     parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
     parser.add_argument("--single-pass", action="store_true", help="no second clamping (one pass an episode)")
+    parser.add_argument("--memory-resets", type=int, default=0,
+                        help="only measure resident memory over this many pipeline resets of one env (0: skip)")
     run(parser, _bench, argv)
 
 

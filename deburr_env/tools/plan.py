@@ -44,19 +44,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _read_photo(path: Path):
-    from deburr_env.exceptions import InputError
-
-    import cv2
-
-    if not path.is_file():
-        raise FileNotFoundError(f"no photo at {path}")
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise InputError(f"{path} is not an image OpenCV can read (PNG or JPEG)")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-
-
 def _report(plan, cad, args) -> dict:
     from deburr_env.planning.toolpath import CUT
 
@@ -84,7 +71,9 @@ def _markdown(report: dict) -> str:
             ("path check", f"joint margin {report['path_check']['min_limit_margin_rad']:.3f} rad, peak joint speed "
                            f"{100 * report['path_check']['peak_speed_fraction']:.0f} % of the limit, "
                            f"{report['path_check']['retimes']} retimes (contacts not checked)")]
-    lines = [f"# Deburring plan for {report['photo']}", "", "| | |", "|---|---|"]
+    from deburr_env.text import markdown_text
+
+    lines = [f"# Deburring plan for {markdown_text(report['photo'], 500)}", "", "| | |", "|---|---|"]
     lines += [f"| {a} | {b} |" for a, b in rows]
     return "\n".join(lines) + "\n"
 
@@ -93,6 +82,7 @@ def _plan(args: argparse.Namespace) -> None:
     from deburr_env.export.files import write_path_exports
     from deburr_env.geometry.polygon import load_outline
     from deburr_env.photo.calibration import load_calibration
+    from deburr_env.photo.photo_file import read_photo
     from deburr_env.photo.plan import SoleCad, plan_from_photo
     from deburr_env.viz import draw_stages
 
@@ -100,7 +90,7 @@ def _plan(args: argparse.Namespace) -> None:
 
     calibration = load_calibration(args.calibration)
     cad = SoleCad(load_outline(args.outline), args.thickness_mm, args.parting_mm)
-    plan = plan_from_photo(_read_photo(args.photo), cad, calibration)
+    plan = plan_from_photo(read_photo(args.photo), cad, calibration)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     draw_stages(plan.image, plan.perception, plan.path, calibration.intrinsics, calibration.T_base_cam,

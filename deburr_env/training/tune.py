@@ -29,6 +29,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.text import markdown_code, markdown_text
 from deburr_env.training.hyperparams import Hyperparams, read_yaml
 from deburr_env.training.train import TrainSettings
 
@@ -139,8 +140,8 @@ def _table(rows: list[dict]) -> str:
     lines = ["| trial | steps | held-out return | removed | gouge [mm²] | failures |", "|---|---|---|---|---|---|"]
     for r in rows:
         if r["error"]:
-            lines.append(f"| {r['trial']} | – | {r['error']} | | | |")
+            lines.append(f"| {markdown_code(r['trial'])} | – | {markdown_text(r['error'])} | | | |")
             continue
-        lines.append(f"| {r['trial']} | {r['timesteps']:.0f} | {r['return']:.2f} | "
+        lines.append(f"| {markdown_code(r['trial'])} | {r['timesteps']:.0f} | {r['return']:.2f} | "
                      f"{100 * r['removed_burr_fraction']:.1f} % | {r['gouge_mm2']:.2f} | {r['failures']:.0f} |")
     return "\n".join(lines) + "\n"

@@ -179,14 +179,19 @@ def test_planner_config_fields_are_validated():
             PlannerConfig(**bad)
 
 
-def test_fork_after_a_render_fails_at_once_instead_of_hanging(tmp_path):
+_OURS = "from deburr_env.sim.scene import Scene\ns = Scene(); s.render(); s.close()"
+_FOREIGN = ("import mujoco\nm = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>')\n"
+            "r = mujoco.Renderer(m, 32, 32); r.update_scene(mujoco.MjData(m)); r.render(); r.close()")
+
+
+@pytest.mark.parametrize("parent_render", [_OURS, _FOREIGN], ids=["our-scene", "a-plain-mujoco-renderer"])
+def test_fork_after_a_render_fails_at_once_instead_of_hanging(tmp_path, parent_render):
     import subprocess
     import sys
 
     code = '''
 import deburr_env, gymnasium as gym, numpy as np
-from deburr_env.sim.scene import Scene
-s = Scene(); s.render(); s.close()
+''' + parent_render + '''
 envs = gym.vector.AsyncVectorEnv([lambda: gym.make("SoleDeburr-v0", perception="pipeline")] * 2, context="fork")
 try:
     envs.reset(seed=0)

@@ -99,3 +99,49 @@ def test_bad_inputs_name_the_problem(example, tmp_path):
                           str(EXAMPLE / "outline.csv"), "--calibration", str(EXAMPLE / "cell.yaml"), "--out",
                           str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "not an image" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_a_hostile_photo_name_stays_a_comment_and_a_cell(example, tmp_path):
+    import shutil
+
+    _, _, _, sole = example
+    name = 'x\nimport os; os.system("id") #|<b>.png'
+    shutil.copy(EXAMPLE / "home.png", tmp_path / name)
+    cmd = [sys.executable, "-m", "deburr_env.tools.plan", str(tmp_path / name), "--outline",
+           str(EXAMPLE / "outline.csv"), "--calibration", str(EXAMPLE / "cell.yaml"), "--thickness-mm",
+           f"{sole['thickness_mm']:.3f}", "--parting-mm", f"{sole['parting_z_mm']:.3f}", "--out", str(tmp_path / "o")]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    drl = (tmp_path / "o" / "path.drl").read_text()
+    assert not any(line.lstrip().startswith("import") for line in drl.splitlines())
+    read_drl(tmp_path / "o" / "path.drl")
+    report = (tmp_path / "o" / "report.md").read_text().splitlines()
+    assert report[0].startswith("# Deburring plan for ") and "\\nimport os" in report[0]
+    assert "<b>" not in report[0] and "\\|" in report[0]
+    assert json.loads((tmp_path / "o" / "report.json").read_text())["photo"].endswith(name)
+
+
+def test_an_image_too_large_is_refused_from_its_header_before_decoding(tmp_path):
+    import struct
+    import time
+    import zlib
+
+    from deburr_env.photo.photo_file import read_photo
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    # A 30000 x 30000 PNG header over a few compressed rows: decoding it all would take gigabytes.
+    ihdr = struct.pack(">IIBBBBB", 30000, 30000, 8, 2, 0, 0, 0)
+    body = zlib.compress(b"\0" * (3 * 30000 + 1) * 16, 9)
+    (tmp_path / "bomb.png").write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", body)
+                                        + chunk(b"IEND", b""))
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="by its header"):
+        read_photo(tmp_path / "bomb.png")
+    assert time.perf_counter() - t0 < 1.0
+    (tmp_path / "a.gif").write_bytes(b"GIF89a" + b"\0" * 64)
+    with pytest.raises(InputError):
+        read_photo(tmp_path / "a.gif")
+    with pytest.raises(FileNotFoundError, match="folder"):
+        read_photo(tmp_path)
