@@ -24,12 +24,14 @@ from pathlib import Path
 
 from deburr_env.benchmark.compare import paired_differences, paired_table
 from deburr_env.benchmark.report import SCORE_KEYS, leaderboard, summarise
+from deburr_env.benchmark.rows_file import ROWS_FILE, RowsFile
 from deburr_env.benchmark.suites import SUITES, Episode, suite
+from deburr_env.provenance import provenance
 from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS, cell_error_config
 
 import numpy as np
 
-__all__ = ["SCORE_KEYS", "error_row", "leaderboard", "main", "run_benchmark", "run_episode", "summarise"]
+__all__ = ["ROWS_FILE", "SCORE_KEYS", "error_row", "leaderboard", "main", "run_benchmark", "run_episode", "summarise"]
 
 _ENVS: dict[tuple[str, str, bool], tuple] = {}  # per process: (planner spec, uncertainty, reclamp) -> (env, policy)
 
@@ -111,46 +113,10 @@ def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool, str]) -> di
     return row
 
 
-#: File of finished episodes in ``--out``, one JSON row a line, appended as each finishes.
-ROWS_FILE = "rows.jsonl"
-
-
-def _done_rows(path: Path, suite_name: str, uncertainty: str = "none", reclamp: bool = True, look: str = "plain"
-               ) -> dict[tuple[str, int], dict]:
-    """Rows already in ``path`` (a resumed run), by (planner, seed); errors are run again."""
-    from deburr_env.exceptions import ConfigError
-
-    done: dict[tuple[str, int], dict] = {}
-    if not path.is_file():
-        return done
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # a line cut short by a stop: that episode runs again
-        if row.get("suite") != suite_name:
-            raise ConfigError(f"{path} holds rows of suite {row.get('suite')!r} (line {n}), not {suite_name!r}: "
-                              "give another --out")
-        if row.get("uncertainty", "none") != uncertainty:
-            raise ConfigError(f"{path} holds rows at uncertainty {row.get('uncertainty', 'none')!r} (line {n}), "
-                              f"not {uncertainty!r}: give another --out")
-        if bool(row.get("reclamp", False)) != reclamp:  # rows without the key come from single-pass runs
-            raise ConfigError(f"{path} holds rows {'with' if row.get('reclamp') else 'without'} the second "
-                              f"clamping (line {n}): give another --out")
-        if row.get("look", "plain") != look:
-            raise ConfigError(f"{path} holds rows of the {row.get('look', 'plain')!r} look (line {n}), not {look!r}: "
-                              "give another --out")
-        if not str(row.get("failure", "")).startswith("error"):
-            done[(row["planner"], int(row["seed"]))] = row
-    return done
-
-
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
                   progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none",
                   reclamp: bool = True, look: str = "plain", backend: str = "local",
-                  address: str | None = None) -> list[dict]:
+                  address: str | None = None, fresh: bool = False) -> list[dict]:
     """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
     :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
     ``reclamp`` False keeps one pass (no second clamping); ``look`` ``"workshop"`` draws the workshop look.
@@ -160,8 +126,10 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     ``workers`` CPUs when ``address`` is None. The rows are the same.
 
     With ``rows_path``, each finished episode's row is appended there at once, and the
-    episodes already there (from an interrupted run) are not run again. An episode that
-    raises becomes a row whose ``failure`` starts with ``"error:"``; the others go on.
+    episodes already there (from an interrupted run) are not run again, unless ``fresh``
+    (:class:`~deburr_env.benchmark.rows_file.RowsFile`: one run at a time, rows of these settings
+    and assets only). An episode that raises becomes a row whose ``failure`` starts with
+    ``"error:"``; the others go on. Every row records the package version and the assets' sha256.
     """
     from deburr_env.benchmark.registry import PLANNERS, make_planner
     from deburr_env.exceptions import ConfigError
@@ -182,20 +150,38 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     cell_error_config(uncertainty)  # a level name, checked before any episode runs
     if look not in ("plain", "workshop"):
         raise ConfigError(f"look {look!r} is not 'plain' or 'workshop'")
-    done = _done_rows(rows_path, suite_name, uncertainty, reclamp, look) if rows_path is not None else {}
-    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look) for spec in planners
-             for ep in suite(suite_name) if (spec, ep.seed) not in done]
+    if rows_path is None:
+        return _run_tasks(planners, suite_name, workers, plugins, progress, None, uncertainty, reclamp, look,
+                          backend, address)
+    expect = {"suite": suite_name, "uncertainty": uncertainty, "reclamp": reclamp, "look": look}
+    # Rows without a key come from earlier versions: no errors, one pass, the plain look.
+    with RowsFile(rows_path, expect, defaults={"uncertainty": "none", "reclamp": False, "look": "plain"}) as file:
+        if fresh:
+            file.drop()
+        return _run_tasks(planners, suite_name, workers, plugins, progress, file, uncertainty, reclamp, look,
+                          backend, address)
+
+
+def _run_tasks(planners: list[str], suite_name: str, workers: int, plugins: tuple[str, ...], progress: bool,
+               file: RowsFile | None, uncertainty: str, reclamp: bool, look: str, backend: str,
+               address: str | None) -> list[dict]:
     from tqdm import tqdm
 
+    done: dict[tuple[str, int], dict] = {}
+    for row in file.read() if file is not None else ():
+        if not row["failure"].startswith("error"):  # errors run again
+            done[(row["planner"], row["seed"])] = row
+    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look) for spec in planners
+             for ep in suite(suite_name) if (spec, ep.seed) not in done]
     bar = tqdm(total=len(tasks), desc=f"{suite_name}", disable=not progress)
     rows = [r for r in done.values() if r["planner"] in planners]
-    sink = rows_path.open("a") if rows_path is not None else None
+    stamp = provenance()
 
     def finished(row: dict) -> None:
+        row.update(stamp)
         rows.append(row)
-        if sink is not None:
-            sink.write(json.dumps(row) + "\n")
-            sink.flush()
+        if file is not None:
+            file.append(row)
         bar.update()
 
     try:
@@ -214,8 +200,6 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
                 for row in pool.imap_unordered(_task, tasks):
                     finished(row)
     finally:
-        if sink is not None:
-            sink.close()
         bar.close()
     order = {spec: i for i, spec in enumerate(planners)}
     return sorted(rows, key=lambda r: (order[r["planner"]], r["seed"]))
@@ -317,11 +301,9 @@ def _bench(args) -> None:
     if args.baseline is not None and args.baseline not in planners:
         raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
     _check_writable(args.out)  # before the first episode, not after the last
-    if args.fresh:
-        (args.out / ROWS_FILE).unlink(missing_ok=True)
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
                          uncertainty=args.uncertainty, reclamp=not args.single_pass, look=args.look,
-                         backend=args.backend, address=args.address)
+                         backend=args.backend, address=args.address, fresh=args.fresh)
     summary = summarise(rows)
     paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
     _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,

@@ -26,9 +26,8 @@ def read_photo(path: str | Path) -> NDArray[np.uint8]:
         InputError: Not a PNG or JPEG, larger than :data:`MAX_PHOTO_PIXELS` or :data:`MAX_PHOTO_BYTES`
             (read from the file's header, before decoding), or not decodable.
     """
-    from PIL import Image, UnidentifiedImageError
-
     import cv2
+    from PIL import Image, UnidentifiedImageError
 
     path = Path(path)
     if not path.is_file():

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from deburr_env.exceptions import ConfigError, WeightsError
+from deburr_env.provenance import provenance
 
 import numpy as np
 from numpy.typing import NDArray
@@ -182,7 +183,7 @@ def save_agent(model, folder: str | Path, *, env_id: str = "SoleDeburr-v0", env_
                 "observation_space": _box_to_json(model.observation_space),
                 "action_space": _box_to_json(model.action_space), "env_id": env_id, "env_kwargs": env_kwargs or {},
                 "normalization": norm, "weights": WEIGHTS_NAME, "sha256": _sha256(weights),
-                "training": training or {}}
+                "training": training or {}, "provenance": provenance()}
     (folder / MANIFEST_NAME).write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
     return folder
 
@@ -205,6 +206,29 @@ def _read_manifest(folder: Path) -> dict[str, Any]:
         if key not in manifest:
             raise WeightsError(f"{path} lacks the field {key!r}")
     return manifest
+
+
+def _check_normalization(norm: Any, obs_space, where: Path) -> None:
+    """A manifest's ``normalization``: None, or finite means, non-negative variances of the observation's size."""
+    if norm is None:
+        return
+    fix = "save the agent again with save_agent"
+    if not isinstance(norm, dict):
+        raise WeightsError(f"{where}: 'normalization' must be an object or null, got {type(norm).__name__}; {fix}")
+    n = int(np.prod(obs_space.shape))
+    for key in ("obs_mean", "obs_var"):
+        try:
+            v = np.asarray(norm.get(key), dtype=np.float64)
+        except (TypeError, ValueError):
+            v = np.zeros(0)
+        if v.shape != (n,) or not np.isfinite(v).all():
+            raise WeightsError(f"{where}: normalization.{key} must be {n} finite numbers; {fix}")
+        if key == "obs_var" and (v < 0).any():
+            raise WeightsError(f"{where}: normalization.obs_var holds negative variances; {fix}")
+    for key in ("clip_obs", "epsilon"):
+        value = norm.get(key)
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
+            raise WeightsError(f"{where}: normalization.{key} must be a positive number, got {value!r}; {fix}")
 
 
 def load_agent(path: str | Path) -> SafeAgent:
@@ -233,9 +257,10 @@ def load_agent(path: str | Path) -> SafeAgent:
     obs_space = _box_from_json(manifest["observation_space"])
     act_space = _box_from_json(manifest["action_space"])
     policy_cls = algo.policy_aliases["MlpPolicy"]
+    _check_normalization(manifest.get("normalization"), obs_space, folder / MANIFEST_NAME)
     try:
         policy = policy_cls(obs_space, act_space, lambda _: 0.0, **_kwargs_from_json(manifest["policy_kwargs"]))
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, RuntimeError) as exc:  # torch refuses negative or zero layer widths
         raise WeightsError(f"{MANIFEST_NAME} describes no valid {manifest['algo']} policy: {exc}") from None
     from safetensors.torch import load_model
 

@@ -19,6 +19,7 @@ from deburr_env.geometry.burrs import BURR_CHUNKS, CHUNK_POINTS
 from deburr_env.geometry.mesh import prism_mesh
 from deburr_env.geometry.workpiece import MAX_BURRS, OUTLINE_POINTS
 from deburr_env.paths import A0509_XML, BLADE_XML, D435I_XML, HAND_TOOL_XML
+from deburr_env.provenance import load_mjcf
 from deburr_env.sim.camera import CameraIntrinsics
 
 import mujoco
@@ -61,7 +62,7 @@ class CellLayout:
 
 def _attach(frame: mujoco.MjsFrame | mujoco.MjsSite, xml: Path, body: str, prefix: str) -> mujoco.MjsBody:
     """Attach ``body`` of the model in ``xml`` at ``frame``, its names prefixed."""
-    child = mujoco.MjSpec.from_file(str(xml))
+    child = load_mjcf(xml)
     return frame.attach_body(child.body(body), prefix, "")
 
 
@@ -252,7 +253,7 @@ def _add_demonstration(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntr
     depth along the handle is hardly observable.
     """
     frame = spec.worldbody.add_frame()
-    child = mujoco.MjSpec.from_file(str(HAND_TOOL_XML))
+    child = load_mjcf(HAND_TOOL_XML)
     for name in ("hand_tool", "hand"):
         frame.attach_body(child.body(name), "demo/", "")
         spec.body(f"demo/{name}").name = name
@@ -276,7 +277,7 @@ def build_cell_spec(layout: CellLayout | None = None, intrinsics: CameraIntrinsi
     """
     layout = layout or CellLayout()
     intr = intrinsics or CameraIntrinsics()
-    spec = mujoco.MjSpec.from_file(str(A0509_XML))
+    spec = load_mjcf(A0509_XML)
     spec.modelname = "sole_deburr_cell"
     _add_robot(spec, layout)
     spec.camera("wrist_cam").fovy = intr.fovy_deg

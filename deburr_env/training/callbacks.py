@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from deburr_env.benchmark.suites import suite
+from deburr_env.training.checkpoint_seal import write_seal
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -128,7 +129,8 @@ class Checkpoint(_Periodic):
 
     Args:
         folder: Checkpoint folder: ``model.zip``, ``replay_buffer.pkl`` (off-policy), ``vecnormalize.pkl``,
-            ``progress.json`` (steps and wall time so far).
+            ``progress.json`` (steps and wall time so far), ``SEAL.json``
+            (:mod:`~deburr_env.training.checkpoint_seal`).
         every: Steps between checkpoints.
         clock: Wall time of the run before this process [s].
     """
@@ -159,6 +161,7 @@ class Checkpoint(_Periodic):
             atomic("vecnormalize.pkl", lambda p: vec.save(p))
         atomic("progress.json", lambda p: p.write_text(json.dumps(
             {"timesteps": int(self.num_timesteps), "wall_s": self.wall_s()})))
+        write_seal(self.folder)  # what a resume checks before it unpickles anything
 
 
 def actor_parameters(model) -> list:

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Callable
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.training.checkpoint_seal import check_seal
 from deburr_env.training.hyperparams import Hyperparams, build_algo_kwargs
 
 import numpy as np
@@ -176,7 +177,9 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
     # against the env (or a second run) for the other core (measured: 0.5 s an SAC update when
     # two threads met a busy core, against a few ms).
     torch.set_num_threads(1)
-    resuming = settings.resume and (ckpt / "model.zip").is_file()
+    resuming = settings.resume and ckpt.exists() and any(ckpt.iterdir())
+    if resuming:
+        check_seal(ckpt)  # before anything in it is read
     progress = json.loads((ckpt / "progress.json").read_text()) if resuming else {"timesteps": 0, "wall_s": 0.0}
 
     venv = make_vec_env(hp.env_id, n_envs=hp.n_envs, seed=settings.seed + progress["timesteps"],

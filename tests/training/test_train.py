@@ -137,3 +137,40 @@ def test_the_residual_on_force_control_trains_and_its_agent_keeps_the_base(algo,
     agent = load_agent(folder)
     assert agent.manifest["env_kwargs"]["base_policy"] == "force-control"
     assert make_planner(f"residual:{folder}").env_kwargs["base_policy"] == "force-control"  # the benchmark's env
+
+
+def test_a_planted_checkpoint_is_refused_before_anything_is_unpickled(tmp_path, monkeypatch):
+    import pickle
+
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.training.checkpoint_seal import SEAL_NAME, check_seal, write_seal
+
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    marker = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    hp = load_hyperparams(AGENTS_DIR / "hyperparams" / "sac.yml", "SoleDeburrCell-v0", "sac")
+    hp = replace(hp, algo_kwargs={**hp.algo_kwargs, **SMOKE["sac"]}, env_kwargs={"max_steps": 40})
+    settings = TrainSettings(seed=1, timesteps=60, eval_every=0, eval_episodes=1, checkpoint_every=50)
+    run = tmp_path / "run"
+    (run / "checkpoint").mkdir(parents=True)
+    for name in ("model.zip", "vecnormalize.pkl"):
+        (run / "checkpoint" / name).write_bytes(pickle.dumps(Payload()))
+    (run / "checkpoint" / "progress.json").write_text('{"timesteps": 10, "wall_s": 0}')
+    with pytest.raises(ConfigError, match="no SEAL.json"):
+        train(hp, run, settings)
+    # A seal made with another user's key is refused too, and so is a sealed file changed afterwards.
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "other"))
+    write_seal(run / "checkpoint")
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    with pytest.raises(ConfigError, match="not made with this user's key"):
+        train(hp, run, settings)
+    write_seal(run / "checkpoint")
+    check_seal(run / "checkpoint")
+    (run / "checkpoint" / "replay_buffer.pkl").write_bytes(b"planted")
+    with pytest.raises(ConfigError, match="replay_buffer.pkl changed"):
+        check_seal(run / "checkpoint")
+    assert not marker.exists() and (run / "checkpoint" / SEAL_NAME).is_file()
