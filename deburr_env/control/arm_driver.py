@@ -32,8 +32,9 @@ from numpy.typing import NDArray
 __all__ = ["FAILURES", "ArmDriver"]
 
 #: Values of :attr:`ArmDriver.failure`: none yet, the IK had no answer, the physics went wrong, the arm or
-#: tool touched the cell, the TCP lost its target.
-FAILURES = ("", "ik", "physics", "collision", "tracking")
+#: tool touched the cell, the TCP lost its target, the workpiece moved in its clamps (the env's check:
+#: :meth:`ArmDriver.record_failure`).
+FAILURES = ("", "ik", "physics", "collision", "tracking", "workpiece")
 #: Collision bits of the cell model (``sim/cell.py``): robot and tool geoms, static cell geoms.
 _ROBOT_CONTYPE, _CELL_CONTYPE = 1, 2
 
@@ -128,6 +129,12 @@ class ArmDriver:
         elif np.linalg.norm(d.site_xpos[self._tcp] - T_world_tcp[:3, 3]) > self._max_err:
             self.failure = self.failure or "tracking"
         return message
+
+    def record_failure(self, kind: str) -> None:
+        """Record a failure the cell found around the arm (one of :data:`FAILURES`); the first one stays."""
+        if kind not in FAILURES[1:]:
+            raise ValueError(f"failure {kind!r} is not one of {FAILURES[1:]}")
+        self.failure = self.failure or kind
 
     def _touches_cell(self) -> bool:
         """Whether a robot or tool geom is in contact with the plate, the table or a clamp."""

@@ -164,7 +164,8 @@ and ``truth_of_pass(i)`` give each home view's masks.
   answer), ``"physics"`` (a non-finite state, any MuJoCo warning, a joint jump),
   ``"collision"`` (the arm or tool touched the plate, the table or a clamp) or
   ``"tracking"`` (the TCP ended a step more than ``max_tracking_error_mm`` from its
-  target); or the env's own time limit ``max_steps``. (Gymnasium's
+  target) or ``"workpiece"`` (the sole moved from where it was clamped by more than
+  :data:`WORKPIECE_TOLERANCE`, 0.5 mm or 0.5 deg: a clamp slipping); or the env's own time limit ``max_steps``. (Gymnasium's
   ``max_episode_steps`` wraps the env in a ``TimeLimit`` that cannot add the
   scores: use ``max_steps`` to cut episodes short.)
 
@@ -314,6 +315,10 @@ __all__ = ["SoleDeburrEnv", "yaw_window"]
 _KEEP_OUT_STEPS_M = (0.0, 0.002, 0.004, 0.007, 0.010)
 #: New placements tried when no keep-out step gives a path that passes the check.
 _MAX_REDRAWS = 4
+#: How far the sole may move from where it was clamped before the run ends with ``failure="workpiece"``
+#: ([m], [rad]): nothing in the cell moves a clamped sole, so any motion is a clamp slipping (or a
+#: script moving the body), and the path planned on the old pose no longer fits.
+WORKPIECE_TOLERANCE = (0.5e-3, np.radians(0.5))
 #: Times a path that needs too fast a joint is slowed down (each pass slows where the last one still was too fast).
 _MAX_RETIMES = 3
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
@@ -539,6 +544,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self.observation_space = gym.spaces.Dict(
                 {"state": self._state_obs.space, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
         self._quat = np.zeros(4)
+        self._sole_dpos, self._sole_drot = np.zeros(3), np.zeros((3, 3))
         self._image: NDArray[np.uint8] | None = None
         self.path: ToolPath | None = None
         self.workpiece: Workpiece | None = None
@@ -866,6 +872,14 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.ft_sensor.apply(T[:3, :3] @ F_sole, T[:3, :3] @ delta.engagement.point_sole_m + T[:3, 3])
         return float(np.linalg.norm(F_sole))
 
+    def _workpiece_moved(self) -> bool:
+        """Whether the sole left its clamped pose ``self._T_world_sole`` by more than :data:`WORKPIECE_TOLERANCE`."""
+        d, b, T = self.scene.data, self.scene.workpiece_body, self._T_world_sole
+        np.subtract(d.xpos[b], T[:3, 3], out=self._sole_dpos)
+        np.subtract(d.xmat[b].reshape(3, 3), T[:3, :3], out=self._sole_drot)  # |dR|_max ~ the angle, small angles
+        return bool(np.abs(self._sole_dpos).max() > WORKPIECE_TOLERANCE[0]
+                    or np.abs(self._sole_drot).max() > WORKPIECE_TOLERANCE[1])
+
     def step(self, action):
         if self.path is None:
             raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
@@ -880,6 +894,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         message = self.driver.step(target)
         if message:
             info["failure_message"] = message
+        if self._workpiece_moved():
+            self.driver.record_failure("workpiece")
+            info["failure_message"] = (f"the sole moved more than {WORKPIECE_TOLERANCE[0] * 1e3:.1f} mm or "
+                                       f"{np.degrees(WORKPIECE_TOLERANCE[1]):.1f} deg from where it was clamped")
         self._wrench[:] = self.ft_sensor.read(self.driver.sensor_mean)
         delta, segment = self._cut(k)
         force_n = self._apply_cutting_force(delta)

@@ -276,6 +276,11 @@ class Scene:
         mujoco.mj_forward(m, self.data)
 
     @property
+    def workpiece_body(self) -> int:
+        """Id of the workpiece body (the sole frame)."""
+        return self._body
+
+    @property
     def T_world_sole(self) -> NDArray[np.float64]:
         """Current 4x4 pose of the sole frame (the workpiece body) in the world [m]."""
         T = np.eye(4)

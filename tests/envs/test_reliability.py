@@ -240,3 +240,26 @@ def test_a_pipeline_reset_is_the_same_in_every_process(tmp_path):
     runs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
                            check=True).stdout.strip() for _ in range(3)}
     assert len(runs) == 1
+
+
+@pytest.mark.parametrize("shift", [(0.02, 0.0, 0.0), (0.0, -0.03, 0.0), "turn"])
+def test_a_workpiece_that_moves_mid_episode_ends_it_as_a_workpiece_failure(shift):
+    import mujoco
+
+    env = gym.make("SoleDeburr-v0")
+    env.reset(seed=0)
+    u = env.unwrapped
+    zero = np.zeros(env.action_space.shape, np.float32)
+    for _ in range(300):
+        _, _, term, trunc, info = env.step(zero)
+        assert not (term or trunc) and info["failure"] == ""
+    b = u.scene.workpiece_body
+    if shift == "turn":
+        q = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(q, np.array([0.0, 0.0, 1.0]), np.radians(2.0))
+        mujoco.mju_mulQuat(u.model.body_quat[b], q, u.model.body_quat[b].copy())
+    else:
+        u.model.body_pos[b] += shift
+    _, _, term, trunc, info = env.step(zero)
+    assert trunc and not term and info["failure"] == "workpiece" and "moved" in info["failure_message"]
+    env.close()
