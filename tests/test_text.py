@@ -36,9 +36,9 @@ def test_markdown_code_quotes_plain_names_only():
 
 
 def test_a_hostile_title_stays_a_comment_of_the_drl_program(tmp_path):
-    import gymnasium as gym
-
     from deburr_env.export.drl import drl_program
+
+    import gymnasium as gym
 
     env = gym.make("SoleDeburr-v0")
     env.reset(seed=0)

@@ -131,7 +131,7 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     and assets only). An episode that raises becomes a row whose ``failure`` starts with
     ``"error:"``; the others go on. Every row records the package version and the assets' sha256.
     """
-    from deburr_env.benchmark.registry import PLANNERS, make_planner
+    from deburr_env.benchmark.registry import make_planner
     from deburr_env.exceptions import ConfigError
 
     if backend not in ("local", "ray"):
@@ -145,8 +145,7 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     for module in plugins:
         importlib.import_module(module)
     for spec in planners:
-        if spec.partition(":")[0] not in PLANNERS:
-            make_planner(spec)  # raises with the registered names
+        make_planner(spec)  # raises with the registered names, or on an agent that does not load
     cell_error_config(uncertainty)  # a level name, checked before any episode runs
     if look not in ("plain", "workshop"):
         raise ConfigError(f"look {look!r} is not 'plain' or 'workshop'")
@@ -206,6 +205,8 @@ def _run_tasks(planners: list[str], suite_name: str, workers: int, plugins: tupl
 
 
 def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) -> None:
+    if not rows:
+        return  # every episode raised: nothing to draw
     import matplotlib
 
     matplotlib.use("Agg")

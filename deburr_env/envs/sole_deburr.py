@@ -165,7 +165,8 @@ and ``truth_of_pass(i)`` give each home view's masks.
   ``"collision"`` (the arm or tool touched the plate, the table or a clamp) or
   ``"tracking"`` (the TCP ended a step more than ``max_tracking_error_mm`` from its
   target) or ``"workpiece"`` (the sole moved from where it was clamped by more than
-  :data:`WORKPIECE_TOLERANCE`, 0.5 mm or 0.5 deg: a clamp slipping); or the env's own time limit ``max_steps``. (Gymnasium's
+  :data:`WORKPIECE_TOLERANCE`, 0.5 mm or 0.5 deg: a clamp slipping); or the env's own time limit
+  ``max_steps``. (Gymnasium's
   ``max_episode_steps`` wraps the env in a ``TimeLimit`` that cannot add the
   scores: use ``max_steps`` to cut episodes short.)
 

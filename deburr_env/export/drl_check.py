@@ -32,6 +32,7 @@ from deburr_env.exceptions import DeburrError
 from deburr_env.export.drl import MAX_SPLINE_POINT
 from deburr_env.planning.motion import straight_poses
 from deburr_env.sim.robot import urdf_flange_pose
+from deburr_env.text_file import read_text
 
 import numpy as np
 from numpy.typing import NDArray
@@ -348,7 +349,7 @@ def read_drl(source: str | Path) -> DrlReading:
     Raises:
         DrlError: The program is not valid Python, calls what the reader does not know, or breaks a limit.
     """
-    text = Path(source).read_text() if isinstance(source, Path) else source
+    text = read_text(source, "DRL program") if isinstance(source, Path) else source
     try:
         tree = ast.parse(text)
     except SyntaxError as exc:

@@ -112,14 +112,24 @@ def load_outline(source: str | Path | ArrayLike) -> NDArray[np.float64]:
     Returns the validated counter-clockwise outline; raises :class:`OutlineError`.
     """
     if isinstance(source, (str, Path)):
+        import io
+
+        from deburr_env.exceptions import ConfigError
+        from deburr_env.text_file import read_text
+
         path = Path(source)
-        if not path.is_file():
+        if not path.exists():
             raise OutlineError(f"outline file {str(path)!r} does not exist")
         try:
-            pts = np.loadtxt(path, delimiter=",", dtype=np.float64, comments="#", ndmin=2)
+            text = read_text(path, "outline file")
+        except ConfigError as exc:
+            raise OutlineError(str(exc)) from None
+        try:
+            pts = np.loadtxt(io.StringIO(text), delimiter=",", dtype=np.float64, comments="#", ndmin=2)
         except ValueError:
             try:
-                pts = np.loadtxt(path, delimiter=",", dtype=np.float64, comments="#", ndmin=2, skiprows=1)
+                pts = np.loadtxt(io.StringIO(text), delimiter=",", dtype=np.float64, comments="#", ndmin=2,
+                                 skiprows=1)
             except ValueError as exc:
                 raise OutlineError(
                     f"outline file {str(path)!r} is not a CSV of x,y numbers in mm: {exc}"

@@ -23,6 +23,8 @@ import json
 import time
 from pathlib import Path
 
+from deburr_env.cli import check_counts
+
 import numpy as np
 
 __all__ = ["EVAL_VIDEO_SEEDS", "LEARN_VIDEO_SEEDS", "THESIS_ADD_S"]
@@ -40,6 +42,7 @@ THESIS_ADD_S = 0.6485
 
 
 def data_command(args: argparse.Namespace) -> None:
+    check_counts(args, workers=1, train=0, val=0, test=0)
     from deburr_env.lfd.pose_dataset import PoseDatasetConfig, generate_pose_dataset
     from deburr_env.sim.depth_camera import DepthCameraConfig
 
@@ -165,6 +168,7 @@ def _tip_poses(estimator, video, poses):
 
 
 def learn_command(args: argparse.Namespace) -> None:
+    check_counts(args, videos=1)
     import sys
 
     from deburr_env.lfd.metrics import rotation_error_deg

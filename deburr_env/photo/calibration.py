@@ -38,6 +38,7 @@ from pathlib import Path
 from deburr_env.exceptions import ConfigError
 from deburr_env.export.robot_cell import RobotCell, check_rigid
 from deburr_env.sim.camera import CameraIntrinsics
+from deburr_env.text_file import read_yaml
 from deburr_env.validation import check_number
 
 import numpy as np
@@ -166,13 +167,8 @@ def load_calibration(path: str | Path) -> CellCalibration:
         ConfigError: The file is not YAML, misses or misspells a key, or holds a value out of range;
             the message names the key.
     """
-    import yaml
-
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not a YAML file ({exc})") from None
+    data = read_yaml(path, "calibration file")
     if not isinstance(data, dict) or set(data) != _KEYS:
         got = sorted(data) if isinstance(data, dict) else type(data).__name__
         raise ConfigError(f"{path}: a calibration holds exactly the keys {sorted(_KEYS)}, got {got}")

@@ -154,13 +154,10 @@ def look_config_from_yaml(path: str | Path) -> LookConfig:
     Raises:
         ConfigError: the file is missing or not YAML, names an unknown field, or a value is out of range.
     """
-    import yaml
+    from deburr_env.text_file import read_yaml
 
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"cannot read the look config {path}: {exc}") from None
+    data = read_yaml(path, "look config") or {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path} must hold a mapping of LookConfig fields, got {type(data).__name__}")
     known = {f.name for f in fields(LookConfig)}

@@ -28,7 +28,7 @@ import argparse
 import time
 from pathlib import Path
 
-from deburr_env.cli import make_parser, run
+from deburr_env.cli import check_counts, make_parser, run
 
 import numpy as np
 
@@ -148,6 +148,7 @@ def _summary(rows: list[dict]) -> dict:
 
 
 def _bench(args: argparse.Namespace) -> None:
+    check_counts(args, episodes=0)
     from deburr_env.benchmark.suites import suite
     from deburr_env.export.robot_cell import RobotCell
     from deburr_env.tools.bench_output import machine, write_summary

@@ -18,7 +18,7 @@ import argparse
 import json
 from pathlib import Path
 
-from deburr_env.cli import make_parser, run
+from deburr_env.cli import check_counts, make_parser, run
 
 
 def user_outline(seed: int):
@@ -82,6 +82,7 @@ def _episode(args: tuple[str, int, bool]) -> dict:
 
 
 def _bench(args: argparse.Namespace) -> None:
+    check_counts(args, oracle=0, pipeline=0, workers=1)
     import multiprocessing as mp
 
     import numpy as np

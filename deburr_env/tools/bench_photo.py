@@ -24,7 +24,7 @@ import argparse
 import time
 from pathlib import Path
 
-from deburr_env.cli import make_parser, run
+from deburr_env.cli import check_counts, make_parser, run
 
 import numpy as np
 
@@ -55,6 +55,7 @@ def _attempt(photo, cad, calibration, pipeline) -> tuple[str, object, float]:
 
 
 def _bench(args: argparse.Namespace) -> None:
+    check_counts(args, episodes=0)
     from deburr_env.benchmark.suites import suite
     from deburr_env.photo.calibration import CellCalibration
     from deburr_env.photo.plan import SoleCad

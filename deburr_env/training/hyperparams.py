@@ -23,8 +23,10 @@ from pathlib import Path
 from typing import Any
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.text_file import read_yaml
 
 __all__ = ["ALGOS", "Hyperparams", "build_algo_kwargs", "load_hyperparams", "parse_call_dict", "read_yaml"]
+
 
 #: Algorithms ``deburr-train`` trains (the safe agent format stores these).
 ALGOS = ("ppo", "sac", "td3")
@@ -95,17 +97,15 @@ def parse_call_dict(text: str, what: str) -> dict[str, Any]:
     raise ConfigError(f"{what}: {text!r} is not a dict(...) expression")
 
 
-def read_yaml(path: Path, what: str) -> Any:
-    """The YAML document in ``path`` (read with ``safe_load``); a ConfigError naming ``what`` when it is missing or
-    not YAML."""
-    import yaml
-
-    if not path.is_file():
-        raise ConfigError(f"{what} {path} not found")
+def _count(value: Any, where: str) -> int:
+    """A positive whole number given as an int, a float (``1e6``) or such a string (``"1e6"``)."""
     try:
-        return yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path} is not valid YAML: {exc}") from None
+        n = float(value)
+    except (TypeError, ValueError):
+        n = float("nan")
+    if isinstance(value, bool) or not (n >= 1 and n == int(n) and n < 2**53):
+        raise ConfigError(f"{where} must be a positive whole number, got {value!r}")
+    return int(n)
 
 
 def load_hyperparams(path: str | Path, env_id: str, algo: str) -> Hyperparams:
@@ -122,17 +122,20 @@ def load_hyperparams(path: str | Path, env_id: str, algo: str) -> Hyperparams:
     if not isinstance(table, dict) or env_id not in table:
         names = sorted(table) if isinstance(table, dict) else []
         raise ConfigError(f"{path} has no entry for {env_id!r}; it has {names}")
+    if not isinstance(table[env_id], dict):
+        raise ConfigError(f"{path} [{env_id}]: an entry is a mapping of hyperparameters, got "
+                          f"{table[env_id]!r}")
     entry = dict(table[env_id])
     refused = sorted(set(entry) & set(_REFUSED))
     if refused:
         raise ConfigError(f"{path} [{env_id}]: {refused} name Python objects or wrappers, which deburr-train does "
                           "not take; rl_zoo3.train does")
     kw = dict(entry)
-    n_timesteps = int(float(kw.pop("n_timesteps", 1e6)))
+    n_timesteps = _count(kw.pop("n_timesteps", 1e6), f"{path} [{env_id}] n_timesteps")
     policy = kw.pop("policy", "MlpPolicy")
     if policy != "MlpPolicy":
         raise ConfigError(f"{path} [{env_id}]: policy {policy!r}; the safe agent format stores MlpPolicy only")
-    n_envs = int(kw.pop("n_envs", 1))
+    n_envs = _count(kw.pop("n_envs", 1), f"{path} [{env_id}] n_envs")
     normalize = kw.pop("normalize", False)
     if isinstance(normalize, str):
         normalize = parse_call_dict(normalize, f"{path} [{env_id}] normalize")

@@ -30,7 +30,8 @@ from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.text import markdown_code, markdown_text
-from deburr_env.training.hyperparams import Hyperparams, read_yaml
+from deburr_env.text_file import read_yaml
+from deburr_env.training.hyperparams import Hyperparams
 from deburr_env.training.train import TrainSettings
 
 __all__ = ["load_sweep", "run_sweep", "trial_name"]

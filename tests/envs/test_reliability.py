@@ -180,7 +180,8 @@ def test_planner_config_fields_are_validated():
 
 
 _OURS = "from deburr_env.sim.scene import Scene\ns = Scene(); s.render(); s.close()"
-_FOREIGN = ("import mujoco\nm = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>')\n"
+_FOREIGN = ("import mujoco\n"
+            "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>')\n"
             "r = mujoco.Renderer(m, 32, 32); r.update_scene(mujoco.MjData(m)); r.render(); r.close()")
 
 

@@ -1,0 +1,92 @@
+"""Every console script ends a bad input with one ``PROG: error:`` line and exit status 2, never a traceback.
+
+Each command gets a handful of inputs a careless or hostile user gives: a folder where a file goes, a
+binary file, a file that does not exist, a count out of range, a YAML file of the wrong shape.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import tomllib
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+PHOTO = REPO / "docs" / "example_photo"
+
+
+@pytest.fixture(scope="module")
+def bad(tmp_path_factory) -> dict[str, str]:
+    d = tmp_path_factory.mktemp("bad")
+    (d / "folder").mkdir()
+    (d / "binary.yaml").write_bytes(bytes(range(256)) * 8)
+    (d / "list.yaml").write_text("- 1\n- 2\n")
+    (d / "entry5.yml").write_text("SoleDeburrCell-v0: 5\n")
+    (d / "steps.yml").write_text("SoleDeburrCell-v0:\n  n_timesteps: abc\n")
+    (d / "blocker").write_text("")
+    (d / "outline.csv").write_text("x,y\n0,0\n1,nan\n")
+    (d / "photo.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 100)
+    agent = d / "agent"
+    agent.mkdir()
+    (agent / "agent.json").write_text(json.dumps({"format": "nope"}))
+    return {k: str(d / v) for k, v in {"folder": "folder", "binary": "binary.yaml", "list": "list.yaml",
+                                      "entry5": "entry5.yml", "steps": "steps.yml", "blocker": "blocker",
+                                      "outline": "outline.csv", "photo": "photo.png", "agent": "agent",
+                                      "missing": "no/such/file"}.items()}
+
+
+CASES = {
+    "deburr-view": [["--exposure", "-1"], ["--out", "{blocker}/x"], ["--seed", "-5"]],
+    "deburr-bench-foundation": [["--seeds", "0"]],
+    "deburr-bench-cutting": [["--seeds", "0"]],
+    "deburr-make-seg-data": [["--look", "workshop", "--look-config", "{binary}"],
+                             ["--look", "workshop", "--look-config", "{folder}"],
+                             ["--look", "workshop", "--look-config", "{list}"], ["--train", "-1"]],
+    "deburr-train-segmenter": [["--data", "{missing}"], ["--data", "{blocker}"], ["--max-minutes", "0"]],
+    "deburr-train-reconstructor": [["--data", "{missing}"], ["--data", "{folder}"]],
+    "deburr-eval-perception": [["--weights", "{missing}"], ["--data", "{folder}"], ["--weights", "{blocker}"]],
+    "deburr-eval-matching": [["--weights", "{missing}"], ["--weights", "{blocker}"]],
+    "deburr-bench-env": [["--seeds", "0"], ["--memory-resets", "-1"]],
+    "deburr-bench-reclamp": [["--seeds", "0"]],
+    "deburr-bench-look": [["--seeds", "0"]],
+    "deburr-episode": [["--outline", "{missing}"], ["--outline", "{folder}"], ["--outline", "{binary}"],
+                       ["--outline", "{outline}"]],
+    "deburr-bench": [["--workers", "0"], ["--planner", "residual:{agent}"], ["--planner", "residual:{folder}"],
+                     ["--out", "{blocker}/x"]],
+    "deburr-convert-agent": [["{missing}", "{folder}"], ["{binary}", "{folder}/o", "--allow-pickle"]],
+    "deburr-bench-paths": [["--oracle", "-1"]],
+    "deburr-bench-noise": [["--episodes", "0"]],
+    "deburr-train": [["--conf", "{binary}"], ["--conf", "{folder}"], ["--conf", "{entry5}"], ["--conf", "{steps}"],
+                     ["--conf", "{missing}"], ["--conf", "{list}"]],
+    "deburr-lfd": [["eval", "--weights", "{missing}"], ["learn", "--videos", "0"], ["data", "--workers", "0"]],
+    "deburr-bench-export": [["--episodes", "-1"]],
+    "deburr-plan": [["{photo}", "--outline", str(PHOTO / "outline.csv"), "--calibration", str(PHOTO / "cell.yaml")],
+                    ["{folder}", "--outline", str(PHOTO / "outline.csv"), "--calibration", str(PHOTO / "cell.yaml")],
+                    [str(PHOTO / "home.png"), "--outline", "{binary}", "--calibration", str(PHOTO / "cell.yaml")],
+                    [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{binary}"],
+                    [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{folder}"],
+                    [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{list}"]],
+    "deburr-bench-photo": [["--episodes", "-1"]],
+    "deburr-tune": [["--conf", "{binary}"], ["--sweep", "{folder}"], ["--sweep", "{list}"]],
+}
+
+
+def test_every_command_has_bad_inputs_here():
+    assert set(CASES) == set(SCRIPTS)
+
+
+@pytest.mark.parametrize("name, argv", [(n, a) for n, cases in CASES.items() for a in cases],
+                         ids=[f"{n}:{i}" for n, cases in CASES.items() for i in range(len(cases))])
+def test_a_bad_input_is_one_error_line_and_exit_2(name, argv, bad, capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    module, func = SCRIPTS[name].split(":")
+    main = getattr(importlib.import_module(module), func)
+    with pytest.raises(SystemExit) as exit_:
+        main([a.format(**bad) for a in argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exit_.value.code == 2, err
+    assert len(err) >= 1 and "error:" in err[-1] and "unexpected" not in err[-1], err
+    assert not any("Traceback" in line for line in err), err
