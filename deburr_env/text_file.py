@@ -39,4 +39,4 @@ def read_yaml(path: str | Path, what: str) -> Any:
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{what} {path} is not valid YAML: {exc}") from None
+        raise ConfigError(f"{what} {path} is not valid YAML (not a YAML file at all?): {exc}") from None
