@@ -30,9 +30,10 @@ def _entry(name: str):
 def _parser_of(name: str, monkeypatch):
     """The parser a script builds (its body is not run)."""
     seen = {}
+    modules = [importlib.import_module(m) for m in {SCRIPTS[n].split(":")[0] for n in SCRIPTS}]  # before the patch:
+    # a module first imported under it would keep the stand-in as its own `run` after the test
     monkeypatch.setattr(deburr_env.cli, "run", lambda parser, body, argv=None: seen.setdefault("p", parser))
-    for module in {SCRIPTS[n].split(":")[0] for n in SCRIPTS}:
-        mod = importlib.import_module(module)
+    for mod in modules:
         if hasattr(mod, "run"):
             monkeypatch.setattr(mod, "run", deburr_env.cli.run)
     _entry(name)([])

@@ -157,7 +157,10 @@ def look_config_from_yaml(path: str | Path) -> LookConfig:
     from deburr_env.text_file import read_yaml
 
     path = Path(path)
-    data = read_yaml(path, "look config") or {}
+    try:
+        data = read_yaml(path, "look config") or {}
+    except ConfigError as exc:
+        raise ConfigError(f"cannot read the look config: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path} must hold a mapping of LookConfig fields, got {type(data).__name__}")
     known = {f.name for f in fields(LookConfig)}
