@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 import unicodedata
 
-__all__ = ["markdown_code", "markdown_text", "one_line"]
+__all__ = ["markdown_code", "markdown_name", "markdown_text", "one_line"]
 
 # Unicode categories that do not print as themselves on one line: controls, format characters
 # (bidi overrides among them), line and paragraph separators, surrogates, private use, unassigned.
@@ -55,6 +55,13 @@ def markdown_text(text: object, limit: int = 200) -> str:
     """``text`` for a Markdown table cell or heading: :func:`one_line`, with Markdown and HTML inert."""
     s = one_line(text, limit)
     return "".join(_HTML.get(ch) or ("\\" + ch if ch in _MARKDOWN_ACTIVE else ch) for ch in s)
+
+
+def markdown_name(text: object) -> str:
+    """A name in a Markdown table as it is when it is a plain name (as :func:`markdown_code` decides), else
+    :func:`markdown_text` of it."""
+    s = str(text)
+    return s if _PLAIN_NAME.fullmatch(s) else markdown_text(s)
 
 
 def markdown_code(text: object) -> str:

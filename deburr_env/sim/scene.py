@@ -1,4 +1,7 @@
-"""The simulated cell: one compiled model, workpieces swapped in place, one lazy renderer."""
+"""The simulated cell: one compiled model, workpieces swapped in place, one lazy renderer.
+
+This file is long because the scene owns every in-place edit of its one compiled model (workpiece,
+clamps, lights, materials, blade error) and the renderer that must see each edit."""
 
 from __future__ import annotations
 

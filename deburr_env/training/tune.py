@@ -29,7 +29,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.text import markdown_code, markdown_text
+from deburr_env.text import markdown_name, markdown_text
 from deburr_env.text_file import read_yaml
 from deburr_env.training.hyperparams import Hyperparams
 from deburr_env.training.train import TrainSettings
@@ -141,8 +141,8 @@ def _table(rows: list[dict]) -> str:
     lines = ["| trial | steps | held-out return | removed | gouge [mm²] | failures |", "|---|---|---|---|---|---|"]
     for r in rows:
         if r["error"]:
-            lines.append(f"| {markdown_code(r['trial'])} | – | {markdown_text(r['error'])} | | | |")
+            lines.append(f"| {markdown_name(r['trial'])} | – | {markdown_text(r['error'])} | | | |")
             continue
-        lines.append(f"| {markdown_code(r['trial'])} | {r['timesteps']:.0f} | {r['return']:.2f} | "
+        lines.append(f"| {markdown_name(r['trial'])} | {r['timesteps']:.0f} | {r['return']:.2f} | "
                      f"{100 * r['removed_burr_fraction']:.1f} % | {r['gouge_mm2']:.2f} | {r['failures']:.0f} |")
     return "\n".join(lines) + "\n"
