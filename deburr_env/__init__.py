@@ -53,6 +53,19 @@ __version__ = "0.2.0"
 CELL_TASK_KWARGS = {"uncertainty": "typical", "action_mode": "orientation+offset+height", "max_offset_mm": 8.0,
                     "max_residual_deg": (2.0, 2.0, 15.0), "reclamp": False}
 
+#: The residual task, version 1 (``SoleDeburrCellTypical-v1``, ``SoleDeburrCellSevere-v1``; the level is in the
+#: id): a set-point residual on ``force-control`` (the agent's normal offset pushes the controller's own offset,
+#: its turn about z and height offset are set-points), one decision every 5 control steps (0.1 s), removal
+#: paid when the kerf parts the burr, and an observation that remembers the episode (``history``: 4
+#: decisions, and the running estimate of the cell's miss). Why each: README, "Residual RL that learns".
+CELL_TASK_V1_KWARGS = {"action_mode": "turn+offset+height", "max_offset_mm": 8.0,
+                       "max_residual_deg": (2.0, 2.0, 15.0), "reclamp": False, "base_policy": "force-control",
+                       "residual_on": "setpoint", "action_repeat": 5, "removal_reward": "kerf",
+                       "progress_weight": 0.0, "history": 4}
+#: The cell-error level of each v1 residual task id.
+CELL_TASK_V1_LEVELS = {"SoleDeburrCellTypical-v1": "typical", "SoleDeburrCellSevere-v1": "severe"}
+
+
 def _register() -> None:
     import gymnasium as gym
 
@@ -65,6 +78,10 @@ def _register() -> None:
     if "SoleDeburrCellForce-v0" not in gym.registry:  # the same task, the agent's action added to force-control's
         gym.register(id="SoleDeburrCellForce-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
                      kwargs=dict(CELL_TASK_KWARGS, base_policy="force-control"))
+    for env_id, level in CELL_TASK_V1_LEVELS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
+                         kwargs=dict(CELL_TASK_V1_KWARGS, uncertainty=level))
 
 
 _register()
@@ -84,6 +101,8 @@ def __getattr__(name: str):
 
 __all__ = [
     "CELL_TASK_KWARGS",
+    "CELL_TASK_V1_KWARGS",
+    "CELL_TASK_V1_LEVELS",
     "ActionError",
     "ConfigError",
     "DeburrError",

@@ -68,18 +68,20 @@ def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool
     core = env.unwrapped
     check = core.path_check if core.check_paths else core.path_checker.check(core.path)
     zero = np.zeros(env.action_space.shape, np.float32)
-    steps = 0
+    steps, total = 0, 0.0
     while True:
         action = zero if policy is None else policy(obs)
-        obs, _, term, trunc, info = env.step(action)
+        obs, reward, term, trunc, info = env.step(action)
         steps += 1
+        total += reward
         if term or trunc:
             break
         if info.get("new_pass") and callable(getattr(policy, "on_reset", None)):
             policy.on_reset(env)  # a new path on a sole clamped again
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
            "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"],
-           "path_check": check.reason, "uncertainty": uncertainty, "reclamp": reclamp, "look": look}
+           "path_check": check.reason, "uncertainty": uncertainty, "reclamp": reclamp, "look": look,
+           "return": total}
     row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
     row["seconds_reclamp"] = float(info["reclamp_seconds"])
     row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
@@ -249,6 +251,10 @@ def build_parser():
                         help="planners to score, registered by name (see --list) or name:argument; "
                              "repeat the option or list several (default: pipeline)")
     parser.add_argument("--suite", default="smoke", choices=sorted(SUITES), help="fixed seed suite")
+    parser.add_argument("--seeds", default=None, metavar="START:STOP",
+                        help="episodes of seeds START to STOP-1 instead of a suite (families, sides and lights "
+                             "cycle as in the suites); keep them outside every suite (700000-730049) for held-out "
+                             "scores")
     parser.add_argument("--uncertainty", default="none", choices=sorted(UNCERTAINTY_LEVELS),
                         help="errors of the cell, drawn per episode (none: the thesis reproduction)")
     parser.add_argument("--single-pass", action="store_true",
@@ -270,7 +276,7 @@ def build_parser():
                         help="modules to import that register more planners (found from the current directory too)")
     parser.add_argument("--baseline", default=None, metavar="NAME[:ARG]",
                         help="one of the --planner names: add each other planner's paired difference to it "
-                             "(same episodes), with its 95 %% CI")
+                             "(same episodes): mean and 95 %% t-interval, median, wins/losses, signed-rank p")
     parser.add_argument("--worst", type=int, default=4, help="episodes in the gallery of the worst (0: none)")
     parser.add_argument("--list", action="store_true", help="list the registered planners and exit")
     parser.add_argument("--fresh", action="store_true",
@@ -298,6 +304,11 @@ def _bench(args) -> None:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     if args.worst < 0:
         raise ConfigError(f"--worst must be >= 0, got {args.worst}")
+    if args.seeds is not None:
+        from deburr_env.benchmark.suites import suite
+
+        args.suite = args.seeds
+        suite(args.seeds)  # START:STOP checked here, with the fix in its message
     planners = list(dict.fromkeys(args.planner or ["pipeline"]))
     if args.baseline is not None and args.baseline not in planners:
         raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
@@ -311,7 +322,8 @@ def _bench(args) -> None:
                                                          "reclamp": not args.single_pass, "look": args.look,
                                                          "rows": rows, "summary": summary, "paired": paired},
                                                         indent=1))
-    label = args.suite if args.uncertainty == "none" else f"{args.suite}, uncertainty {args.uncertainty}"
+    name = f"seeds {args.seeds}" if args.seeds is not None else args.suite
+    label = name if args.uncertainty == "none" else f"{name}, uncertainty {args.uncertainty}"
     label += ", workshop look" if args.look == "workshop" else ""
     board = leaderboard(summary, label + (", one pass" if args.single_pass else ""))
     if paired:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from deburr_env.exceptions import ConfigError
 
-__all__ = ["SUITES", "Episode", "suite"]
+__all__ = ["SUITES", "Episode", "seed_range", "suite"]
 
 #: Suite name -> (number of episodes, first seed). Seed ranges are disjoint. ``val`` is the held-out
 #: suite agents are evaluated on while they train (``deburr-train``), so ``test`` stays unseen.
@@ -45,13 +45,28 @@ class Episode:
 
 
 def suite(name: str) -> list[Episode]:
-    """The episodes of a named suite (see :data:`SUITES`)."""
+    """The episodes of a named suite (see :data:`SUITES`), or of seeds ``"START:STOP"`` (:func:`seed_range`)."""
     if name not in SUITES:
-        raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}")
-    from deburr_env.geometry.outline import FAMILIES
+        start, sep, stop = name.partition(":")
+        if sep and start.isdigit() and stop.isdigit() and int(start) < int(stop):
+            return seed_range(int(start), int(stop))
+        raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}, or seeds START:STOP "
+                          "(non-negative integers, START < STOP)")
 
     n, first = SUITES[name]
+    return seed_range(first, first + n)
+
+
+def seed_range(start: int, stop: int) -> list[Episode]:
+    """Episodes of seeds ``start`` to ``stop - 1``, families, sides and lights cycling as in the suites.
+
+    Episode ``i`` of the range gets the combination a suite's ``i``-th episode gets, so a range that
+    starts where a suite starts is that suite.
+    """
+    from deburr_env.geometry.outline import FAMILIES
+
     combos = list(itertools.product(sorted(FAMILIES), ("left", "right"), LEVELS))
+    first, n = int(start), int(stop) - int(start)
     # Step through the combinations with a stride coprime to their count, so short suites spread out.
     stride = 7
     return [Episode(first + i, *combos[(i * stride) % len(combos)]) for i in range(n)]

@@ -7,6 +7,7 @@ per step and hands out a copy.
 
 from __future__ import annotations
 
+from deburr_env.envs.memory import HISTORY_FIELDS, EpisodeMemory
 from deburr_env.planning.toolpath import ToolPath
 
 import gymnasium as gym
@@ -38,6 +39,8 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "torque_nm": slice(39, 42),              # flange F/T sensor: external torque on the tool, sensor frame
     "offset": slice(42, 43),                 # the normal offset being applied (filtered action)
     "height": slice(43, 44),                 # the height offset being applied (filtered action)
+    "estimate_mm": slice(44, 48),            # with history: the running estimate of the cell's miss (envs/memory.py)
+    "history": slice(48, 48),                # with history: 5 per past decision, most recent first (envs/memory.py)
 }
 
 
@@ -58,11 +61,20 @@ class StateObservation:
     Args:
         offsets: How many offsets the action has after its rotation: 0, 1 (normal) or 2 (normal, height);
             one more entry each.
+        history: Past decisions remembered (:class:`~deburr_env.envs.memory.EpisodeMemory`); 0: no memory
+            blocks. With memory the observation always has both offset entries.
     """
 
-    def __init__(self, offsets: int) -> None:
+    def __init__(self, offsets: int, history: int = 0) -> None:
         skip = {0: ("offset", "height"), 1: ("height",), 2: ()}[int(offsets)]
+        if history:
+            skip = ()
+        else:
+            skip = (*skip, "estimate_mm", "history")
         self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if k not in skip}
+        if history:
+            start = self.structure["estimate_mm"].stop
+            self.structure["history"] = slice(start, start + HISTORY_FIELDS * int(history))
         self.size = max(s.stop for s in self.structure.values())
         self.space = gym.spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
         self._o = np.zeros(self.size, np.float32)
@@ -72,7 +84,7 @@ class StateObservation:
               curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
               e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,
               cutting: bool = False, removed_step_mm2: float = 0.0, gouge_step_mm2: float = 0.0,
-              wrench: NDArray[np.float64] | None = None) -> NDArray[np.float32]:
+              wrench: NDArray[np.float64] | None = None, memory: EpisodeMemory | None = None) -> NDArray[np.float32]:
         """The observation at path sample ``k`` (a copy; the buffer is reused).
 
         Args:
@@ -90,6 +102,7 @@ class StateObservation:
             removed_step_mm2: Burr removed this step [mm²].
             gouge_step_mm2: Gouge this step [mm²].
             wrench: The F/T sensor's reading, ``(6,)`` force [N] and torque [N·m], sensor frame.
+            memory: The episode's memory, for the ``estimate_mm`` and ``history`` blocks (with ``history``).
         """
         o, s = self._o, self.structure
         o[:] = 0.0
@@ -120,6 +133,8 @@ class StateObservation:
             o[s["offset"]] = action[3]
         if "height" in s:
             o[s["height"]] = action[4]
+        if memory is not None and "history" in s:
+            memory.fill(o[s["estimate_mm"]], o[s["history"]], k)
         # A diverged state ends the episode as a failure; its last observation stays finite all the same.
         np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return o.copy()

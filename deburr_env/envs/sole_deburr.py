@@ -267,6 +267,7 @@ from deburr_env.control.arm_driver import ArmDriver
 from deburr_env.control.ik import IKConfig
 from deburr_env.control.path_check import PathCheck, PathChecker
 from deburr_env.control.retime import retime_path
+from deburr_env.envs.memory import EpisodeMemory
 from deburr_env.envs.observation import StateObservation, path_curvature
 from deburr_env.exceptions import ActionError, ConfigError, DeburrError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
@@ -325,8 +326,21 @@ _MAX_RETIMES = 3
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
-#: Action size of each action mode: the residual rotation, then the offsets.
-_ACTION_SIZES = {"orientation": 3, "orientation+offset": 4, "orientation+offset+height": 5}
+#: The reward's terms in ``info`` (see Rewards), summed over the control steps of one action.
+_REWARD_TERMS = ("reward_removed", "reward_progress", "reward_gouge", "reward_action", "reward_failure",
+                 "reward_settle")
+#: The residual's components, in the order the arm applies them (:meth:`SoleDeburrEnv._target_pose`).
+RESIDUAL_COMPONENTS = ("tilt_tangent", "tilt_normal", "turn", "offset", "height")
+#: The components each action mode's action holds, in its order (indices into :data:`RESIDUAL_COMPONENTS`).
+ACTION_COMPONENTS = {"orientation": (0, 1, 2), "orientation+offset": (0, 1, 2, 3),
+                     "orientation+offset+height": (0, 1, 2, 3, 4), "turn+offset+height": (2, 3, 4)}
+_ACTION_SIZES = {mode: len(c) for mode, c in ACTION_COMPONENTS.items()}
+#: Ways the reward pays the removed burr (see Rewards).
+REMOVAL_REWARDS = ("fall", "kerf")
+#: Where the agent's normal offset acts with a base policy (see A residual on a controller).
+RESIDUAL_ON = ("output", "setpoint")
+#: The controller's offset rate that a unit of the agent's offset action adds with ``residual_on="setpoint"`` [m/s].
+SETPOINT_RATE = 10e-3
 #: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
 _DT_RANGE = (0.002, 0.1)
 
@@ -439,6 +453,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         base_policy: str | None = None,
         reclamp: bool | ReclampConfig = True,
         look: str | LookConfig | None = None,
+        action_repeat: int = 1,
+        removal_reward: str = "fall",
+        history: int = 0,
+        residual_on: str = "output",
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -477,9 +495,22 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         _instance("force_config", force_config, CuttingForceConfig)
         if base_policy is not None and base_policy not in BASE_POLICIES:
             raise ConfigError(f"base_policy must be None or one of {sorted(BASE_POLICIES)}, got {base_policy!r}")
-        if base_policy is not None and _ACTION_SIZES[action_mode] < 4:
+        if base_policy is not None and 3 not in ACTION_COMPONENTS[action_mode]:
             raise ConfigError(f"base_policy {base_policy!r} acts on the normal offset: use action_mode "
-                              f"'orientation+offset' or 'orientation+offset+height', not {action_mode!r}")
+                              f"'orientation+offset', 'orientation+offset+height' or 'turn+offset+height', "
+                              f"not {action_mode!r}")
+        #: Control steps each action is held for (the agent's decision is every ``action_repeat * dt``).
+        self.action_repeat = check_integer("action_repeat", action_repeat, 1, 50)
+        if removal_reward not in REMOVAL_REWARDS:
+            raise ConfigError(f"removal_reward must be one of {REMOVAL_REWARDS}, got {removal_reward!r}")
+        self.removal_reward = removal_reward
+        #: Past decisions the observation remembers (0: no memory blocks).
+        self.history = check_integer("history", history, 0, 64)
+        if residual_on not in RESIDUAL_ON:
+            raise ConfigError(f"residual_on must be one of {RESIDUAL_ON}, got {residual_on!r}")
+        if residual_on == "setpoint" and base_policy is None:
+            raise ConfigError("residual_on='setpoint' acts on a base policy's set-point: give base_policy too")
+        self.residual_on = residual_on
         if isinstance(reclamp, bool):
             reclamp = ReclampConfig() if reclamp else None
         elif not isinstance(reclamp, ReclampConfig):
@@ -533,8 +564,12 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._base_state: NDArray[np.float32] | None = None  # the observation the base policy acts on
 
         n_act = _ACTION_SIZES[action_mode]
+        self._components = np.array(ACTION_COMPONENTS[action_mode])
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        self._state_obs = StateObservation(offsets=n_act - 3)
+        offsets = sum(c in ACTION_COMPONENTS[action_mode] for c in (3, 4))
+        self._state_obs = StateObservation(offsets=offsets, history=self.history)
+        self._memory = EpisodeMemory(self.history) if self.history else None
+        self._full_action = np.zeros(len(RESIDUAL_COMPONENTS))
         #: Name -> slice of the state vector (see the Observation Space table).
         self.observation_structure = self._state_obs.structure
         self.image_obs, self.image_size = image_obs, tuple(image_size)
@@ -600,7 +635,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._pass_poses = [(self._T_world_sole, self._true_keep_out, path)]
         self._views = [(self._perception, wp, self._T_world_sole, self.scene.clamp_centres_mm.copy())]
         self._action = np.zeros(self.action_space.shape, np.float64)
-        self._residual = np.zeros(self.action_space.shape, np.float64)
+        #: The residual the arm applies, every component of :data:`RESIDUAL_COMPONENTS` (the filtered action).
+        self._residual = np.zeros(len(RESIDUAL_COMPONENTS), np.float64)
+        if self._memory is not None:
+            self._memory.reset(path)
         self._target = T_tcp
         self._err_mm: list[float] = []
         self._err_deg: list[float] = []
@@ -751,6 +789,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._curvature = path_curvature(path)
         self._k = 0
         self._target = T_tcp
+        if self._memory is not None:
+            self._memory.reset(path)
         record["burr_under_new_clamps_mm2"] = burr_under_clamps_mm2(wp, self.cutting, T, self._true_keep_out)
         record["shift_mm"] = float(1e3 * np.linalg.norm(T[:2, 3] - self._pass_poses[0][0][:2, 3]))
         record["reclamp_seconds"] = perf_counter() - t0
@@ -825,15 +865,20 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             raise ActionError(f"action contains NaN or inf: {a}; MuJoCo would silently zero such controls")
         return np.clip(a, -1.0, 1.0)
 
-    def _target_pose(self, k: int, a: NDArray[np.float64]) -> NDArray[np.float64]:
+    def action_slot(self, component: str) -> int | None:
+        """Where a residual component (one of :data:`RESIDUAL_COMPONENTS`) sits in the action; None: not in it."""
+        index = RESIDUAL_COMPONENTS.index(component)
+        where = np.flatnonzero(self._components == index)
+        return int(where[0]) if len(where) else None
+
+    def _target_pose(self, k: int, r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The TCP target at path sample ``k`` under the applied residual ``r`` (every component, in [-1, 1])."""
         F = self.path.T_base_burr[k]
         rel = self._T_burr_tcp[k].copy()
-        if np.any(a[:3]):
-            rel[:3, :3] = Rotation.from_rotvec(a[:3] * self.max_residual).as_matrix() @ rel[:3, :3]
-        if len(a) >= 4:
-            rel[1, 3] += a[3] * self.max_offset  # along the burr frame's outward normal
-        if len(a) == 5:
-            rel[2, 3] += a[4] * self.max_offset  # along the burr frame's z, up
+        if np.any(r[:3]):
+            rel[:3, :3] = Rotation.from_rotvec(r[:3] * self.max_residual).as_matrix() @ rel[:3, :3]
+        rel[1, 3] += r[3] * self.max_offset  # along the burr frame's outward normal
+        rel[2, 3] += r[4] * self.max_offset  # along the burr frame's z, up
         return F @ rel
 
     def _get_rew(self, delta: CutDelta, a: NDArray[np.float64], a_prev: NDArray[np.float64],
@@ -841,7 +886,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         """The step's reward and its terms (see Rewards); the reward is their sum."""
         change = a - a_prev
         remaining = max(self._scored_mm2 - self._removed_mm2, 0.0)
-        terms = {"reward_removed": self.reward_scale * delta.removed_mm2,
+        removed = delta.separated_mm2 if self.removal_reward == "kerf" else delta.removed_mm2
+        terms = {"reward_removed": self.reward_scale * removed,
                  "reward_progress": self.reward_scale * self.progress_weight * delta.severed_mm,
                  "reward_gouge": -self.reward_scale * self.gouge_weight * delta.gouge_mm2,
                  "reward_action": -self.action_cost * float(change @ change) if segment in (CUT, CROSS) else 0.0,
@@ -886,10 +932,35 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
                               if not self._closed else "the env is closed; make a new one")
         a = self._check_action(action)
+        if self.action_repeat == 1:
+            return self._control_step(a, True)
+        total, terms = 0.0, {}
+        for i in range(self.action_repeat):
+            obs, reward, terminated, truncated, info = self._control_step(a, i == self.action_repeat - 1)
+            total += reward
+            for name in _REWARD_TERMS:
+                terms[name] = terms.get(name, 0.0) + info[name]
+            if terminated or truncated or info.get("new_pass"):
+                break
+        info.update(terms)
+        info["control_steps"] = i + 1
+        return obs, total, terminated, truncated, info
+
+    def _control_step(self, a: NDArray[np.float64], last: bool):
+        """One control period under the agent's action ``a`` (checked); ``last``: the decision ends here."""
+        applied = a
         if self.base_policy is not None:
-            a = np.clip(a + self.base_policy(self._base_state), -1.0, 1.0)
+            add = a
+            if self.residual_on == "setpoint":
+                slot = self.action_slot("offset")
+                self.base_policy.nudge(float(a[slot]) * SETPOINT_RATE)
+                add = a.copy()
+                add[slot] = 0.0
+            applied = np.clip(add + self.base_policy(self._base_state), -1.0, 1.0)
         k = min(self._k, len(self.path) - 1)
-        self._residual += self._filter_gain * (a - self._residual)  # in place: the residual the arm applies
+        full = self._full_action
+        full[self._components] = applied
+        self._residual += self._filter_gain * (full - self._residual)  # in place: the residual the arm applies
         target = self._target_pose(k, self._residual) if len(self.path) else self._target
         info: dict = {"failure": ""}
         message = self.driver.step(target)
@@ -910,23 +981,35 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if segment == CUT:
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
-        reward, terms = self._get_rew(delta, a, self._action, segment, bool(self.driver.failure))
-        self._action = a
+        # The action's change is the agent's own with a set-point residual; else what the arm was asked for.
+        acted = a if self.residual_on == "setpoint" else applied
+        reward, terms = self._get_rew(delta, acted, self._action, segment, bool(self.driver.failure))
+        self._action = acted
         self._target = target
         self._k += 1
         self._steps += 1
-        info.update(terms)
-        info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
-                     "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos)),
-                     "cutting_force_n": force_n})
+        if self._memory is not None:
+            self._memory.record(k, segment, self._wrench, self._residual[3] * self.max_offset,
+                                self._residual[4] * self.max_offset, delta.separated_mm2, delta.gouge_mm2)
         failure = self.driver.failure
         terminated = self._k >= len(self.path) and not failure
         if terminated and self._pass + 1 < self._n_passes:
             terminated = not self._second_clamping()
             info["new_pass"] = not terminated
         truncated = bool(failure) or (not terminated and self.max_steps is not None and self._steps >= self.max_steps)
+        terms["reward_settle"] = 0.0
+        if (terminated or truncated) and self.removal_reward == "kerf":
+            # What the kerf parted but never fell is taken back: the episode's removal pay is the score's.
+            terms["reward_settle"] = self.reward_scale * (self._removed_mm2 - self.cutting.separated_mm2())
+            reward += terms["reward_settle"]
+        info.update(terms)
+        info.update({"removed_mm2": delta.removed_mm2, "gouge_mm2": delta.gouge_mm2, "cutting": delta.cutting,
+                     "segment": segment, "tracking_error_mm_now": float(np.linalg.norm(e_pos)),
+                     "cutting_force_n": force_n})
         if terminated or truncated:
             info.update(self.episode_scores())
+        if self._memory is not None and (last or terminated or truncated or info.get("new_pass")):
+            self._memory.end_decision()
         state = self._observation(e_pos, e_rot, delta)
         self._base_state = state
         return self._full_observation(state), float(reward), bool(terminated), truncated, info
@@ -953,7 +1036,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
-                                     delta.gouge_mm2, self._wrench)
+                                     delta.gouge_mm2, self._wrench, self._memory)
 
     def episode_scores(self) -> dict:
         """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`) over every pass, each pass'

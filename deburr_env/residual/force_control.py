@@ -19,7 +19,8 @@ The errors of a cell are mostly a rigid miss of the whole sole (hand–eye, plat
 what the loop learned on one burr is worth keeping for the next: the offsets held where the
 force was on target are fitted, by ridge least squares, with a planar rigid motion
 ``u(p, n) = n · (t + ω ẑ × (p - c))`` of the believed path (``t`` the shift [m], ``ω`` the
-rotation [rad], ``c`` the path's centre), and every cut starts from that prediction.
+rotation [rad], ``c`` the path's centre: :class:`~deburr_env.residual.rigid_miss.RigidMissFit`),
+and every cut starts from that prediction.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from dataclasses import dataclass
 
 from deburr_env.exceptions import ConfigError
 from deburr_env.planning.toolpath import CUT
+from deburr_env.residual.rigid_miss import RigidMissFit
 from deburr_env.validation import check_ranges
 
 import numpy as np
@@ -86,64 +88,59 @@ class ForceControl:
     def on_reset(self, env) -> None:
         """Take the new episode's plan; forget the last sole's offsets."""
         core = env.unwrapped
-        if core.action_space.shape[0] < 4:
-            raise ConfigError("force-control needs an offset in the action: action_mode 'orientation+offset' "
-                              "or 'orientation+offset+height'")
-        self._env = core
+        slot = core.action_slot("offset")
+        if slot is None:
+            raise ConfigError("force-control needs an offset in the action: action_mode 'orientation+offset', "
+                              "'orientation+offset+height' or 'turn+offset+height'")
+        self._env, self._slot = core, slot
         path = core.path
-        self._normal = path.T_base_burr[:, :2, 1].copy()  # outward normal, world xy
-        p = path.T_base_burr[:, :2, 3]
-        self._centre = p.mean(axis=0) if len(p) else np.zeros(2)
-        # Regressors of the rigid fit per sample: u = n · t + ω n · (ẑ × (p - c)).
-        r = p - self._centre
-        self._basis = np.c_[self._normal, self._normal[:, 1] * r[:, 0] - self._normal[:, 0] * r[:, 1]]
-        self._gram = np.zeros((3, 3))
-        self._rhs = np.zeros(3)
-        self._rigid = np.zeros(3)
+        cfg = self.config
+        self._n_samples = len(path)
+        self._fit = RigidMissFit(path.T_base_burr, _ON_ROOT_SCATTER_MM * 1e-3, cfg.ridge_mm * 1e-3,
+                                 math.radians(cfg.ridge_deg))
         self._offset = 0.0  # [m], outward
+        self._nudge = 0.0  # [m/s], the rate an agent adds (set-point residual)
         tau = core.residual_filter_s
         self._gain = 1.0 - math.exp(-core.dt / tau) if tau > 0 else 1.0
         self._force = core.observation_structure["force_n"]
         self._segment = core.observation_structure["segment"]
         self._applied = core.observation_structure["offset"]
-        cfg = self.config
-        # Ridge prior: the scatter of on-root offsets against the expected size of the cell's miss.
-        noise = _ON_ROOT_SCATTER_MM * 1e-3
-        shift, turn = cfg.ridge_mm * 1e-3, math.radians(cfg.ridge_deg)
-        self._prior = np.diag([(noise / shift) ** 2, (noise / shift) ** 2, (noise / turn) ** 2])
+
+    def nudge(self, rate_m_s: float) -> None:
+        """Add ``rate_m_s`` [m/s] to the offset's rate from the next call on (a residual on the set-point).
+
+        The push goes into the controller's own offset, so its force loop takes it as its state
+        instead of pushing back against an offset added after it (Residual Feedback Learning,
+        Ranjbar et al. 2021).
+        """
+        self._nudge = float(rate_m_s)
 
     def __call__(self, obs) -> NDArray[np.float32]:
         if self._env is None:
             raise ConfigError("ForceControl: call on_reset(env) after each reset")
         core, cfg = self._env, self.config
         state = obs["state"] if isinstance(obs, dict) else obs
-        if not len(self._normal):  # nothing planned: nothing to hold
+        if not self._n_samples:  # nothing planned: nothing to hold
             return np.zeros(core.action_space.shape, np.float32)
-        k = min(core._k, len(self._normal) - 1)
+        k = min(core._k, self._n_samples - 1)
         in_cut = int(np.argmax(state[self._segment])) == CUT
         if not in_cut:
             # Off the burr, glide toward where the rigid fit puts the root, so that the next cut starts there.
             step = cfg.travel_rate_mm_s * 1e-3 * core.dt
-            predicted = float(self._basis[k] @ self._rigid)
-            self._offset += float(np.clip(predicted - self._offset, -step, step))
+            predicted = self._fit.normal_miss(k)
+            self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
         else:
             force = float(np.linalg.norm(state[self._force]))
             error = force - cfg.target_force_n
             rate = float(np.clip(cfg.gain_mm_s_per_n * error, -cfg.max_rate_mm_s, cfg.max_rate_mm_s)) * 1e-3
             # Anti-windup: the offset stays within what the action can apply.
-            self._offset = float(np.clip(self._offset + rate * core.dt, -core.max_offset, core.max_offset))
+            self._offset = float(np.clip(self._offset + (rate + self._nudge) * core.dt,
+                                         -core.max_offset, core.max_offset))
             if abs(error) < cfg.on_target_n:
-                self._learn(k, self._offset)
+                self._fit.add(k, self._offset)
         action = np.zeros(core.action_space.shape, np.float64)
         desired = np.clip(self._offset / core.max_offset, -1.0, 1.0)
         applied = float(state[self._applied][0])
         # Ahead of the residual filter, so that the applied offset is the controller's.
-        action[3] = applied + (desired - applied) / self._gain
+        action[self._slot] = applied + (desired - applied) / self._gain
         return np.clip(action, -1.0, 1.0).astype(np.float32)
-
-    def _learn(self, k: int, offset_m: float) -> None:
-        """Add one on-root sample to the rigid fit and solve it again (3 x 3)."""
-        b = self._basis[k]
-        self._gram += np.outer(b, b)
-        self._rhs += b * offset_m
-        self._rigid = np.linalg.solve(self._gram + self._prior, self._rhs)

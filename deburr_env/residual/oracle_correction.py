@@ -36,9 +36,9 @@ class OracleCorrection:
     def on_reset(self, env) -> None:
         """Work out the whole episode's actions from the env's path and drawn errors."""
         core = env.unwrapped
-        if core.action_mode == "orientation":
-            raise ConfigError("oracle-correction needs an offset in the action: action_mode 'orientation+offset' "
-                              "or 'orientation+offset+height'")
+        if core.action_slot("offset") is None:
+            raise ConfigError("oracle-correction needs an offset in the action: action_mode 'orientation+offset', "
+                              "'orientation+offset+height' or 'turn+offset+height'")
         e, sc, path = core.cell_errors, core.scene, core.path
         T_bel, intr_bel = believed_camera(e, sc.T_world_cam_home, sc.config.intrinsics)
         # The burr frame's origin is the believed root point (on the believed cut plane); the TCP
@@ -59,18 +59,21 @@ class OracleCorrection:
                  - _normal_hits(seen_ring[:, :2], p_b[:, :2], normal[:, :2]))
         projected = np.einsum("ki,ki->k", p_t - p_b, normal)
         along = np.where(np.isfinite(along), along, projected)
-        offsets = [along - np.einsum("ki,ki->k", tip, normal)]
-        if core.action_space.shape[0] == 5:
-            offsets.append(np.einsum("ki,ki->k", p_t - p_b - tip, up))
+        offsets = [along - np.einsum("ki,ki->k", tip, normal), np.einsum("ki,ki->k", p_t - p_b - tip, up)]
         R_burr_tcp = core._T_burr_tcp[:, :3, :3]
         r = -np.einsum("kij,j->ki", R_burr_tcp, e.tcp_tilt)
         # About z: turn the edge from the believed tangent to the true outline's tangent where it cuts
         # (a tangential miss on a curve turns the tangent by miss / radius).
         hit = p_b[:, :2] + along[:, None] * normal[:, :2]
         r[:, 2] += _tangent_turn(true_ring[:, :2], hit, path.T_base_burr[:, :2, 0])
-        acts = np.c_[r / core.max_residual, np.stack(offsets, axis=1) / core.max_offset]
-        self._actions = np.clip(acts, -1.0, 1.0).astype(np.float32)
+        full = np.clip(np.c_[r / core.max_residual, np.stack(offsets, axis=1) / core.max_offset], -1.0, 1.0)
+        #: ``(K, 5)``: the correction at each path sample, every residual component (the env's
+        #: ``RESIDUAL_COMPONENTS``), in action units; what the privileged policy makes the arm apply.
+        self.corrections = full
+        self._actions = full[:, core._components].astype(np.float32)
         self._env = core
+        # Held for action_repeat control steps, the filter closes 1 - (1 - g)^n of the gap.
+        self._lead = 1.0 - (1.0 - core._filter_gain) ** core.action_repeat
 
     def __call__(self, obs) -> NDArray[np.float32]:
         if self._actions is None:
@@ -78,8 +81,8 @@ class OracleCorrection:
         core = self._env
         k = min(core._k, len(self._actions) - 1)
         # Ahead of the residual filter, so that the applied residual is the correction at this step.
-        applied = core._residual
-        return np.clip(applied + (self._actions[k] - applied) / core._filter_gain, -1.0, 1.0).astype(np.float32)
+        applied = core._residual[core._components]
+        return np.clip(applied + (self._actions[k] - applied) / self._lead, -1.0, 1.0).astype(np.float32)
 
 
 def _normal_hits(ring_xy: NDArray[np.float64], p_xy: NDArray[np.float64], n_xy: NDArray[np.float64],

@@ -164,7 +164,9 @@ def save_agent(model, folder: str | Path, *, env_id: str = "SoleDeburr-v0", env_
     """
     from safetensors.torch import save_model
 
-    name = type(model).__name__.lower()
+    # A subclass (TD3BC) stores as the SB3 algorithm whose policy it trains.
+    name = next((c.__name__.lower() for c in type(model).__mro__ if c.__name__.lower() in ("ppo", "sac", "td3")),
+                type(model).__name__.lower())
     _algo(name)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -124,6 +124,8 @@ class CutDelta:
         severed_mm: Length of burr, along the outline, that the kerf reached this step for the first time [mm]:
             progress before the burr falls off.
         engagement: What the kerf cut, where and moving which way (None when it cut nothing).
+        separated_mm2: Scored burr the kerf parted from the body this step, within each column [mm²]: what
+            falls once the kerf has run the burr's length (:meth:`CuttingModel.separated_mm2`).
     """
 
     removed_mm2: float
@@ -131,6 +133,7 @@ class CutDelta:
     cutting: bool
     severed_mm: float = 0.0
     engagement: Engagement | None = None
+    separated_mm2: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -220,6 +223,7 @@ class CuttingModel:
         self._hi = np.empty((n, cfg.max_intervals))
         # Work buffers of the kernels, allocated once.
         self._burr_out, self._burr_any, self._deep = np.zeros(n), np.zeros(n), np.zeros(n)
+        self._rooted = np.zeros(n)
         self._changed = np.empty(n, np.int64)
         self._severed = np.zeros(n, np.bool_)
         self._attached = np.empty(n * cfg.max_intervals, np.bool_)
@@ -252,7 +256,7 @@ class CuttingModel:
 
     def _update_scores(self, cols: NDArray[np.int64]) -> None:
         kern.column_scores(self._lo, self._hi, cols, self._w0, self._w1, self._widths, self.config.band_mm,
-                           self.config.depth_inside_mm, self._burr_out, self._burr_any, self._deep)
+                           self.config.depth_inside_mm, self._burr_out, self._burr_any, self._deep, self._rooted)
 
     # -- state ---------------------------------------------------------------
     def reset(self) -> None:
@@ -287,6 +291,15 @@ class CuttingModel:
             per_burr_removed_mm2=self._per_burr_total - per_left,
             per_burr_mm2=self._per_burr_total.copy(),
         )
+
+    def separated_mm2(self) -> float:
+        """Scored burr no longer joined to the sole body within its own column [mm²]: removed, or parted by the
+        kerf and held only by uncut neighbours (it falls when the kerf reaches them).
+
+        Column by column, the first interval joins the body when it reaches ``-depth_inside_mm``; the scored
+        burr beyond the band outside it is parted. Always at least :attr:`CuttingScores.removed_mm2`.
+        """
+        return float(self._burr_total.sum() - self._rooted.sum())
 
     def burr_left_mm2(self) -> NDArray[np.float64]:
         """``(n_columns,)`` scored burr still on the sole in each column [mm²] (columns at ``s_mm``)."""
@@ -375,11 +388,12 @@ class CuttingModel:
         if kern.drop_detached(self._lo, self._hi, region, self.config.depth_inside_mm, closed,
                               self._attached, self._stack):
             cols = region
-        before = (self._burr_out[cols].sum(), self._deep[cols].sum())
+        before = (self._burr_out[cols].sum(), self._deep[cols].sum(), self._rooted[cols].sum())
         self._update_scores(cols)
         removed = float(before[0] - self._burr_out[cols].sum())
         gouge = float(before[1] - self._deep[cols].sum()) + body
-        return CutDelta(removed, gouge, True, len(fresh) * self._ds, engagement)
+        separated = float(before[2] - self._rooted[cols].sum())
+        return CutDelta(removed, gouge, True, len(fresh) * self._ds, engagement, separated)
 
     def _body_area(self, moving: tuple | None) -> float:
         """Area [mm²] the kerf swept in the sole body beyond the modelled strip (deeper than ``depth_inside_mm``).

@@ -217,15 +217,17 @@ def drop_detached(lo: np.ndarray, hi: np.ndarray, region: np.ndarray, depth: flo
 @njit(cache=True)
 def column_scores(lo: np.ndarray, hi: np.ndarray, cols: np.ndarray, w0: np.ndarray, w1: np.ndarray,
                   width: np.ndarray, band: float, depth: float, burr_out: np.ndarray,
-                  burr_any: np.ndarray, deep: np.ndarray) -> None:
-    """Per column of ``cols``: burr left beyond the band, burr left, nominal left deeper than the band [mm²].
+                  burr_any: np.ndarray, deep: np.ndarray, rooted: np.ndarray) -> None:
+    """Per column of ``cols``: burr left beyond the band, burr left, nominal left deeper than the band, and
+    burr beyond the band still joined to the body within the column (the first interval, when it reaches
+    ``-depth``) [mm²].
 
     Area of [a, b] in column c: w0 (b - a) + w1 (b^2 - a^2) / 2.
     """
     K = lo.shape[1]
     for ci in range(cols.shape[0]):
         c = cols[ci]
-        s_out = s_any = s_deep = 0.0
+        s_out = s_any = s_deep = s_root = 0.0
         for k in range(K):
             a0, b0 = lo[c, k], hi[c, k]
             if not b0 > a0:
@@ -241,11 +243,13 @@ def column_scores(lo: np.ndarray, hi: np.ndarray, cols: np.ndarray, w0: np.ndarr
                     area = w0[c] * (b - a) + w1[c] * (b * b - a * a) / 2.0
                     if which == 0:
                         s_out += area
+                        if k == 0 and a0 <= -depth + 1e-9:
+                            s_root = area
                     elif which == 1:
                         s_any += area
                     else:
                         s_deep += area
-        burr_out[c], burr_any[c], deep[c] = s_out, s_any, s_deep
+        burr_out[c], burr_any[c], deep[c], rooted[c] = s_out, s_any, s_deep, s_root
 
 
 @njit(cache=True)

@@ -61,7 +61,8 @@ def _train(args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     parser = make_parser("deburr-train", __doc__)
-    parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3"), help="algorithm")
+    parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3", "td3bc"),
+                        help="algorithm (td3bc: TD3 held near the base controller, deburr_env.training.td3_bc)")
     parser.add_argument("--env", default="SoleDeburrCell-v0", help="Gymnasium id (its entry in --conf)")
     parser.add_argument("--conf", type=Path, required=True, help="rl-zoo hyperparameter YAML (agents/hyperparams)")
     parser.add_argument("--out", type=Path, required=True,

@@ -28,8 +28,9 @@ from deburr_env.text_file import read_yaml
 __all__ = ["ALGOS", "Hyperparams", "build_algo_kwargs", "load_hyperparams", "parse_call_dict", "read_yaml"]
 
 
-#: Algorithms ``deburr-train`` trains (the safe agent format stores these).
-ALGOS = ("ppo", "sac", "td3")
+#: Algorithms ``deburr-train`` trains (the safe agent format stores these; ``td3bc`` is TD3 with a
+#: behaviour-cloning term toward the base controller, :mod:`~deburr_env.training.td3_bc`, stored as ``td3``).
+ALGOS = ("ppo", "sac", "td3", "td3bc")
 _REFUSED = ("env_wrapper", "callback", "vec_env_wrapper", "replay_buffer_class", "replay_buffer_kwargs",
             "frame_stack")
 _SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")

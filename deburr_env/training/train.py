@@ -84,7 +84,9 @@ def start_at_zero_residual(model) -> None:
     policy = model.policy
     layer = getattr(policy, "action_net", None)  # PPO
     if layer is None and hasattr(policy, "actor"):
-        layer = policy.actor.mu  # SAC, TD3
+        layer = policy.actor.mu  # SAC: the output layer; TD3: the whole network, of which the last linear layer
+        if isinstance(layer, torch.nn.Sequential):
+            layer = [m for m in layer if isinstance(m, torch.nn.Linear)][-1]
     with torch.no_grad():
         for p in layer.parameters():
             p.zero_()
@@ -146,9 +148,11 @@ def _best_return(folder: Path) -> float:
 
 
 def _algo_class(name: str):
+    from deburr_env.training.td3_bc import TD3BC
+
     import stable_baselines3 as sb3
 
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "td3bc": TD3BC}[name]
 
 
 def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainSettings(),

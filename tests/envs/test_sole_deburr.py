@@ -63,7 +63,7 @@ def test_reward_is_the_sum_of_its_terms_and_deterministic():
             obs, r, term, trunc, info = e.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32))
             terms = {k: v for k, v in info.items() if k.startswith("reward_")}
             assert set(terms) == {"reward_removed", "reward_progress", "reward_gouge", "reward_action",
-                                  "reward_failure"}
+                                  "reward_failure", "reward_settle"}
             assert r == pytest.approx(sum(terms.values()), abs=1e-12)
             seen |= {k for k, v in terms.items() if v}
             if info["segment"] not in (2, 4):

@@ -9,22 +9,25 @@ from dataclasses import replace
 from deburr_env.paths import AGENTS_DIR
 from deburr_env.residual.safe_agent import load_agent
 from deburr_env.training.hyperparams import load_hyperparams
-from deburr_env.training.train import TrainSettings, train
+from deburr_env.training.train import TrainSettings, _algo_class, effective_env_kwargs, train
 
 import numpy as np
 import pytest
 
 #: Few enough steps to run in seconds, with updates in them.
 SMOKE = {"sac": {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000},
-         "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1}}
+         "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+         "td3bc": {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000}}
 
 
 @pytest.mark.parametrize("algo", sorted(p.stem for p in (AGENTS_DIR / "hyperparams").glob("*.yml")))
 def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(algo, tmp_path):
-    import stable_baselines3 as sb3
+    import yaml
     from stable_baselines3.common.vec_env import VecNormalize
 
-    hp = load_hyperparams(AGENTS_DIR / "hyperparams" / f"{algo}.yml", "SoleDeburrCell-v0", algo)
+    conf = AGENTS_DIR / "hyperparams" / f"{algo}.yml"
+    env_id = next(iter(yaml.safe_load(conf.read_text())))  # each file's first task
+    hp = load_hyperparams(conf, env_id, algo)
     hp = replace(hp, algo_kwargs={**hp.algo_kwargs, **SMOKE.get(algo, {})}, env_kwargs={"max_steps": 40})
     settings = TrainSettings(seed=1, timesteps=100, eval_every=0, eval_episodes=1, checkpoint_every=50)
     train(hp, tmp_path, settings)
@@ -39,11 +42,12 @@ def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(
     agent = load_agent(folder)
     t = agent.manifest["training"]
     assert t["timesteps"] >= 150 and t["wall_s"] > 0 and "cores" in t["machine"] and t["held_out"]["episodes"] == 1
-    assert agent.manifest["env_kwargs"]["uncertainty"] == "typical"  # the registered task's own arguments
+    # The registered task's own arguments.
+    assert agent.manifest["env_kwargs"]["uncertainty"] == effective_env_kwargs(env_id, {})["uncertainty"]
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
     best = load_agent(tmp_path / "best").manifest["training"]["held_out"]  # the best evaluation is kept
     assert best["return"] == max(float(e["return"]) for e in evals)
-    model = getattr(sb3, algo.upper()).load(tmp_path / "checkpoint" / "model.zip", device="cpu")
+    model = _algo_class(algo).load(tmp_path / "checkpoint" / "model.zip", device="cpu")
     with open(tmp_path / "checkpoint" / "vecnormalize.pkl", "rb") as f:
         import pickle
 

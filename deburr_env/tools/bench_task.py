@@ -1,0 +1,172 @@
+"""``deburr-bench-task``: is the residual task learnable? The checks to pass before training on it.
+
+* ``--rank``: does the return rank the known policies as the score does? On held-out episodes
+  (seeds outside every suite), the zero residual, ``force-control`` and ``oracle-correction``
+  (the privileged ceiling) act on the task's reward with no base policy (one control step an
+  action, as the controllers run); the paired differences of their returns, and the Spearman
+  correlation of episode return with net removed area (removed minus gouge) over all of them.
+* ``--probe``: can the observation see the errors? With the task as an agent meets it
+  (``force-control`` underneath, a zero agent), a ridge regression on the decision-time
+  observations in cuts predicts ``oracle-correction``'s correction, component by component;
+  R² on other episodes. A component no observation predicts cannot be learned and has no place
+  in the action.
+
+Results go to ``--out`` as JSON (and are printed as Markdown tables).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main", "probe", "rank"]
+
+#: First seeds of the checks' episodes: outside every suite (700 000-730 049) and every training range.
+PROBE_FIT_SEED, PROBE_TEST_SEED, RANK_SEED = 800_000, 810_000, 820_000
+
+
+def _task_kwargs(env_id: str) -> dict:
+    from deburr_env.training.train import effective_env_kwargs
+
+    return effective_env_kwargs(env_id, {})
+
+
+def _run(env, policy, episode) -> dict:
+    obs, _ = env.reset(seed=episode.seed, options=episode.options)
+    if policy is not None and callable(getattr(policy, "on_reset", None)):
+        policy.on_reset(env)
+    total = 0.0
+    zero = np.zeros(env.action_space.shape, np.float32)
+    while True:
+        obs, reward, terminated, truncated, info = env.step(zero if policy is None else policy(obs))
+        total += reward
+        if terminated or truncated:
+            break
+    return {"return": total, "removed_mm2": info["removed_burr_mm2"], "gouge_mm2": info["gouge_mm2"],
+            "net_mm2": info["removed_burr_mm2"] - info["gouge_mm2"], "failure": info["failure"]}
+
+
+def rank(env_id: str, episodes: int, seed: int = RANK_SEED) -> dict:
+    """Returns and net removal of zero residual, ``force-control`` and ``oracle-correction`` on the task's reward."""
+    from deburr_env.benchmark.compare import paired_difference
+    from deburr_env.benchmark.suites import seed_range
+    from deburr_env.residual.force_control import ForceControl
+    from deburr_env.residual.oracle_correction import OracleCorrection
+
+    import gymnasium as gym
+    from scipy.stats import spearmanr
+
+    kwargs = {k: v for k, v in _task_kwargs(env_id).items() if k not in ("base_policy", "residual_on")}
+    kwargs["action_repeat"] = 1  # the controllers act every control step; the reward sums the same steps
+    env = gym.make("SoleDeburr-v0", **kwargs)  # the task's arguments without its base (gym.make(env_id) keeps it)
+    policies = {"zero residual": None, "force-control": ForceControl(), "oracle-correction": OracleCorrection()}
+    rows = {name: [_run(env, policy, ep) for ep in seed_range(seed, seed + episodes)]
+            for name, policy in policies.items()}
+    env.close()
+    returns = {name: np.array([r["return"] for r in rs]) for name, rs in rows.items()}
+    pairs = {}
+    for a, b in (("oracle-correction", "force-control"), ("force-control", "zero residual"),
+                 ("oracle-correction", "zero residual")):
+        pairs[f"{a} - {b}"] = paired_difference(returns[a], returns[b])
+    all_rows = [r for rs in rows.values() for r in rs]
+    rho = float(spearmanr([r["return"] for r in all_rows], [r["net_mm2"] for r in all_rows]).statistic)
+    means = {name: {k: float(np.mean([r[k] for r in rs])) for k in ("return", "removed_mm2", "gouge_mm2", "net_mm2")}
+             for name, rs in rows.items()}
+    for name, rs in rows.items():
+        means[name]["failures"] = sum(bool(r["failure"]) for r in rs)
+    return {"env_id": env_id, "episodes": episodes, "first_seed": seed, "means": means, "paired_return": pairs,
+            "spearman_return_net": rho}
+
+
+def _probe_samples(env_id: str, episodes, history: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Decision-time observations in cuts, and the oracle's correction there (every component)."""
+    from deburr_env.planning.toolpath import CUT
+    from deburr_env.residual.oracle_correction import OracleCorrection
+
+    import gymnasium as gym
+
+    extra = {} if history is None else {"history": history}
+    env = gym.make(env_id, **extra)
+    core = env.unwrapped
+    X, Y = [], []
+    zero = np.zeros(env.action_space.shape, np.float32)
+    segment = core.observation_structure["segment"]
+    for ep in episodes:
+        obs, _ = env.reset(seed=ep.seed, options=ep.options)
+        oracle = OracleCorrection()
+        oracle.on_reset(env)
+        while True:
+            if int(np.argmax(obs[segment])) == CUT:
+                X.append(obs.copy())
+                Y.append(oracle.corrections[min(core._k, len(oracle.corrections) - 1)])
+            obs, _, terminated, truncated, _ = env.step(zero)
+            if terminated or truncated:
+                break
+    env.close()
+    return np.array(X, np.float64), np.array(Y, np.float64)
+
+
+def probe(env_id: str, fit_episodes: int, test_episodes: int, history: int | None = None,
+          ridge: float = 1.0) -> dict:
+    """Held-out R² of a ridge probe from the observation to each component of the oracle's correction."""
+    from deburr_env.benchmark.suites import seed_range
+    from deburr_env.envs.sole_deburr import RESIDUAL_COMPONENTS
+
+    X, Y = _probe_samples(env_id, seed_range(PROBE_FIT_SEED, PROBE_FIT_SEED + fit_episodes), history)
+    Xt, Yt = _probe_samples(env_id, seed_range(PROBE_TEST_SEED, PROBE_TEST_SEED + test_episodes), history)
+    mu, sd = X.mean(0), X.std(0)
+    sd[sd < 1e-9] = 1.0
+    A, At = np.c_[(X - mu) / sd, np.ones(len(X))], np.c_[(Xt - mu) / sd, np.ones(len(Xt))]
+    penalty = ridge * np.eye(A.shape[1])
+    penalty[-1, -1] = 0.0
+    W = np.linalg.solve(A.T @ A + penalty, A.T @ Y)
+    pred = At @ W
+    r2 = {}
+    for i, name in enumerate(RESIDUAL_COMPONENTS):
+        var = float(np.var(Yt[:, i]))
+        r2[name] = float(1.0 - np.mean((Yt[:, i] - pred[:, i]) ** 2) / var) if var > 1e-12 else float("nan")
+    return {"env_id": env_id, "history": history, "fit_episodes": fit_episodes, "test_episodes": test_episodes,
+            "samples": [len(X), len(Xt)], "ridge": ridge, "observation_size": int(X.shape[1]), "r2": r2,
+            "target_std": dict(zip(RESIDUAL_COMPONENTS, map(float, Yt.std(0))))}
+
+
+def main(argv: list[str] | None = None) -> None:
+    from deburr_env.cli import check_counts, run
+
+    parser = argparse.ArgumentParser(prog="deburr-bench-task", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", nargs="+", default=["SoleDeburrCellTypical-v1", "SoleDeburrCellSevere-v1"])
+    parser.add_argument("--rank", type=int, default=0, metavar="EPISODES", help="rank check on this many episodes")
+    parser.add_argument("--probe", type=int, nargs=2, default=None, metavar=("FIT", "TEST"),
+                        help="probe on FIT episodes, scored on TEST others")
+    parser.add_argument("--probe-history", type=int, nargs="+", default=None,
+                        help="also probe with these history lengths (0: the observation without memory)")
+    parser.add_argument("--out", type=Path, default=Path("docs/results/task_checks.json"))
+
+    def go(args: argparse.Namespace) -> None:
+        check_counts(args, rank=0)
+        results = json.loads(args.out.read_text()) if args.out.is_file() else {}
+        for env_id in args.env:
+            if args.rank:
+                r = results.setdefault(env_id, {})["rank"] = rank(env_id, args.rank)
+                print(f"{env_id}: Spearman(return, net removed) = {r['spearman_return_net']:.3f}")
+                for name, m in r["means"].items():
+                    print(f"  {name}: return {m['return']:.2f}, net {m['net_mm2']:.0f} mm², failures {m['failures']}")
+                for name, d in r["paired_return"].items():
+                    print(f"  {name}: {d['mean']:+.3f} ± {d['ci95']:.3f}")
+            if args.probe:
+                for history in [None] + list(args.probe_history or []):
+                    p = probe(env_id, *args.probe, history=history)
+                    results.setdefault(env_id, {}).setdefault("probe", {})[str(p["observation_size"])] = p
+                    print(f"{env_id} probe, observation {p['observation_size']}: "
+                          + ", ".join(f"{k} {v:.2f}" for k, v in p["r2"].items()))
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(results, indent=1))
+
+    run(parser, go, argv)
+
+
+if __name__ == "__main__":
+    main()
