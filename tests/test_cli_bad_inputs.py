@@ -59,6 +59,7 @@ CASES = {
     "deburr-convert-agent": [["{missing}", "{folder}"], ["{binary}", "{folder}/o", "--allow-pickle"]],
     "deburr-bench-paths": [["--oracle", "-1"]],
     "deburr-bench-noise": [["--episodes", "0"]],
+    "deburr-bench-task": [["--rank", "-1"], ["--env", "NoSuchEnv-v9", "--rank", "1"]],
     "deburr-train": [["--conf", "{binary}"], ["--conf", "{folder}"], ["--conf", "{entry5}"], ["--conf", "{steps}"],
                      ["--conf", "{missing}"], ["--conf", "{list}"]],
     "deburr-lfd": [["eval", "--weights", "{missing}"], ["learn", "--videos", "0"], ["data", "--workers", "0"]],

@@ -77,7 +77,7 @@ def paired_table(paired: dict[str, dict]) -> str:
         return ""
     baseline = next(iter(paired.values()))["baseline"]
     lines = [f"Paired differences to {markdown_code(baseline)} on the same episodes: mean ± 95 % t-interval; "
-             "median; wins/losses; signed-rank p (* : both tests agree that it differs from 0).", "",
+             "median; episodes above/below 0; signed-rank p (* : both tests agree that it differs from 0).", "",
              "| planner | episodes | " + " | ".join(label for _, _, label in PAIRED_KEYS) + " |",
              "|---|---|" + "---|" * len(PAIRED_KEYS)]
     for spec, e in paired.items():

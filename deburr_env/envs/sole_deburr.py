@@ -17,8 +17,11 @@ again elsewhere and a second pass looks, plans and cuts the rest (below).
 ## Action Space
 
 ``Box(-1, 1, (3,))`` for ``action_mode="orientation"``, ``(4,)`` for
-``"orientation+offset"``, ``(5,)`` for ``"orientation+offset+height"``. Actions are scaled
-and held for one control step.
+``"orientation+offset"``, ``(5,)`` for ``"orientation+offset+height"``, and ``(3,)`` for
+``"turn+offset+height"`` (rows 2, 3 and 4 below, in that order: the tilts left out). Actions are
+scaled and held for ``action_repeat`` control steps (1 by default; the reward is the sum over
+them, and ``info["control_steps"]`` says how many ran). ``env.unwrapped.action_slot(name)`` gives
+a component's place in the action (:data:`RESIDUAL_COMPONENTS`).
 
 | Num | Action | Min | Max | Frame | Unit |
 |-----|--------|-----|-----|-------|------|
@@ -105,7 +108,13 @@ sensor noise (0.05 N, 0.003 N·m).
 
 - ``reward_removed = reward_scale * Δremoved_mm2``: scored burr area cut off this step. The
   main term, and what the benchmark scores; it comes a whole burr at once, when the kerf
-  frees it.
+  frees it. With ``removal_reward="kerf"`` it is paid as the kerf parts the burr from the sole
+  body, column by column (``reward_scale * Δseparated_mm2``, :meth:`CuttingModel.separated_mm2
+  <deburr_env.sim.cutting.CuttingModel.separated_mm2>`), at the step that earns it, not when the
+  piece falls hundreds of steps later;
+- ``reward_settle``: with ``"kerf"``, on the episode's last step,
+  ``reward_scale * (removed_mm2 - separated_mm2)``: burr parted but never fallen is taken back, so
+  the episode's removal pay is exactly the score's (0 otherwise).
 - ``reward_progress = reward_scale * progress_weight * Δsevered_mm``: burr length along the
   outline that the kerf reaches for the first time this step (``CutDelta.severed_mm``). It
   pays while a burr is being cut, before it falls off; at the default 1 mm² per mm it is
@@ -217,6 +226,10 @@ refused it with one of the package's errors; the episode then ends after one pas
 | base_policy | str or None | None | ``"force-control"``: the action adds to that controller's (below) |
 | reclamp | bool or ReclampConfig | True | clamp again, second pass over the burr the clamps covered; False: one pass |
 | look | str, LookConfig or None | None | ``"workshop"``: sole colours, shadows, clutter, sensor effects per episode |
+| action_repeat | int | 1 | control steps each action is held (1-50): a decision every ``action_repeat * dt`` |
+| removal_reward | str | ``"fall"`` | ``"fall"``: paid when a piece falls; ``"kerf"``: when the kerf parts it |
+| history | int | 0 | past decisions the observation remembers (0-64), with the running estimate (Memory) |
+| residual_on | str | ``"output"`` | with a base policy: added to its ``"output"``, or to its ``"setpoint"`` (below) |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -246,6 +259,33 @@ added to what the ``force-control`` baseline would do on the same observation,
 ``clip(a_base + a, -1, 1)`` (:mod:`~deburr_env.residual.base_policies`): residual policy
 learning on a working controller. A zero action then scores as ``force-control`` does.
 ``SoleDeburrCellForce-v0`` is ``SoleDeburrCell-v0`` with this argument.
+
+There the controller's force loop pushes back against an offset added after it (one unit of
+action moves the applied offset by 0.6 mm, and the loop undoes it). With
+``residual_on="setpoint"`` the agent's normal-offset action is instead a rate,
+:data:`SETPOINT_RATE` (10 mm/s) per unit, added to the controller's own offset (its
+set-point: :meth:`ForceControl.nudge <deburr_env.residual.force_control.ForceControl.nudge>`),
+which the loop then holds as its own (Residual Feedback Learning, Ranjbar et al. 2021); the
+other components are set-points added to the controller's zero. The controller still runs
+every control step, whatever ``action_repeat``.
+
+## Memory (``history > 0``)
+
+Two blocks join the end of the observation (:mod:`~deburr_env.envs.memory`), and the offset
+and height entries are always there: ``estimate_mm`` (4: the rigid miss fitted to where the
+force held the root, predicted at the target along the normal and the tangent [mm]; the mean
+height of the cutting force's line of action on the tool [mm]; the fit's samples [hundreds])
+and ``history`` (5 per past decision, most recent first: mean force [N], mean applied normal
+and height offsets [mm], burr parted and gouge [cm²]). ``observation_structure`` has their
+slices.
+
+## The residual task, version 1
+
+``SoleDeburrCellTypical-v1`` and ``SoleDeburrCellSevere-v1`` (``deburr_env.CELL_TASK_V1_KWARGS``,
+the level in the id) are this env with ``base_policy="force-control"``, ``residual_on="setpoint"``,
+``action_mode="turn+offset+height"``, ``action_repeat=5`` (a decision every 0.1 s: about 250 a
+sole), ``removal_reward="kerf"``, ``progress_weight=0``, ``history=4``, ``max_offset_mm=8``,
+``max_residual_deg=(2, 2, 15)`` and one pass.
 
 ## Version History
 

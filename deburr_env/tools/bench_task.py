@@ -11,6 +11,12 @@
   R² on other episodes. A component no observation predicts cannot be learned and has no place
   in the action.
 
+* ``--noise FILE...``: the exploration noise each hyperparameter entry really applies, in
+  action units: a fresh policy of the entry (as ``deburr-train`` starts it) acts stochastically
+  on the observations of a zero-residual episode; the standard deviation of (stochastic -
+  deterministic) action per component, plus the entry's action noise (TD3). gSDE's noise
+  scales with the policy's latent features, so its ``log_std_init`` alone does not tell it.
+
 Results go to ``--out`` as JSON (and are printed as Markdown tables).
 """
 
@@ -22,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "probe", "rank"]
+__all__ = ["exploration_noise", "main", "probe", "rank"]
 
 #: First seeds of the checks' episodes: outside every suite (700 000-730 049) and every training range.
 PROBE_FIT_SEED, PROBE_TEST_SEED, RANK_SEED = 800_000, 810_000, 820_000
@@ -133,6 +139,81 @@ def probe(env_id: str, fit_episodes: int, test_episodes: int, history: int | Non
             "target_std": dict(zip(RESIDUAL_COMPONENTS, map(float, Yt.std(0))))}
 
 
+def _noisy_returns(model, vec, hp, episodes) -> tuple[list[float], list[float]]:
+    """Returns of ``model``'s deterministic and exploring policy on the same episodes of the entry's env."""
+    import gymnasium as gym
+
+    env = gym.make(hp.env_id, **hp.env_kwargs)
+    noise = getattr(model, "action_noise", None)
+    out = []
+    for deterministic in (True, False):
+        returns = []
+        for ep in episodes:
+            obs, _ = env.reset(seed=ep.seed, options=ep.options)
+            total = 0.0
+            while True:
+                a, _ = model.predict(vec.normalize_obs(obs), deterministic=deterministic)
+                if not deterministic and noise is not None:
+                    a = np.clip(a + noise(), -1.0, 1.0)
+                obs, reward, terminated, truncated, _ = env.step(a)
+                total += reward
+                if terminated or truncated:
+                    break
+            returns.append(total)
+        out.append(returns)
+    env.close()
+    return out[0], out[1]
+
+
+def exploration_noise(conf: Path, samples_seed: int = RANK_SEED, episodes: int = 0) -> dict:
+    """Per entry of an rl-zoo file: the effective exploration noise std per action component (action units), and
+    with ``episodes`` the mean return of the fresh policy with and without it on the same episodes."""
+    from deburr_env.benchmark.suites import seed_range
+    from deburr_env.training.hyperparams import build_algo_kwargs, load_hyperparams, read_yaml
+    from deburr_env.training.train import _algo_class, start_at_zero_residual
+
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    out = {}
+    algo = conf.stem
+    for env_id in read_yaml(conf, "hyperparameter file"):
+        hp = load_hyperparams(conf, env_id, algo)
+        env = gym.make(hp.env_id, **hp.env_kwargs)
+        obs, _ = env.reset(seed=seed_range(samples_seed, samples_seed + 1)[0].seed)
+        states = [obs]
+        for _ in range(200):
+            obs, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+            states.append(obs)
+            if terminated or truncated:
+                break
+        venv = DummyVecEnv([lambda: gym.make(hp.env_id, **hp.env_kwargs)])
+        vec = VecNormalize(venv, norm_reward=False)
+        x = np.array(states, np.float32)
+        vec.obs_rms.mean, vec.obs_rms.var = x.mean(0), x.var(0) + 1e-8
+        model = _algo_class(hp.algo)(hp.policy, vec, seed=0, device="cpu", verbose=0,
+                                     **build_algo_kwargs(hp, env.action_space.shape[0]))
+        start_at_zero_residual(model)
+        xn = vec.normalize_obs(x)
+        det, _ = model.predict(xn, deterministic=True)
+        if getattr(model, "use_sde", False):
+            model.policy.reset_noise(len(xn))
+        sto, _ = model.predict(xn, deterministic=False)
+        std = np.std(sto - det, axis=0)
+        noise = getattr(model, "action_noise", None)
+        if noise is not None:
+            std = np.sqrt(std ** 2 + np.asarray(noise._sigma) ** 2)
+        out[env_id] = {"algo": hp.algo, "noise_std": [round(float(v), 4) for v in std],
+                       "use_sde": bool(getattr(model, "use_sde", False))}
+        if episodes:
+            det_r, noisy_r = _noisy_returns(model, vec, hp, seed_range(samples_seed, samples_seed + episodes))
+            out[env_id].update({"episodes": episodes, "return_deterministic": float(np.mean(det_r)),
+                                "return_exploring": float(np.mean(noisy_r))})
+        env.close()
+        vec.close()
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     from deburr_env.cli import check_counts, run
 
@@ -143,10 +224,14 @@ def main(argv: list[str] | None = None) -> None:
                         help="probe on FIT episodes, scored on TEST others")
     parser.add_argument("--probe-history", type=int, nargs="+", default=None,
                         help="also probe with these history lengths (0: the observation without memory)")
+    parser.add_argument("--noise", type=Path, nargs="+", default=None, metavar="FILE",
+                        help="measure the exploration noise of each entry of these rl-zoo files")
+    parser.add_argument("--noise-episodes", type=int, default=0,
+                        help="with --noise: also the return with and without the noise on this many episodes")
     parser.add_argument("--out", type=Path, default=Path("docs/results/task_checks.json"))
 
     def go(args: argparse.Namespace) -> None:
-        check_counts(args, rank=0)
+        check_counts(args, rank=0, noise_episodes=0)
         results = json.loads(args.out.read_text()) if args.out.is_file() else {}
         for env_id in args.env:
             if args.rank:
@@ -162,6 +247,13 @@ def main(argv: list[str] | None = None) -> None:
                     results.setdefault(env_id, {}).setdefault("probe", {})[str(p["observation_size"])] = p
                     print(f"{env_id} probe, observation {p['observation_size']}: "
                           + ", ".join(f"{k} {v:.2f}" for k, v in p["r2"].items()))
+        for conf in args.noise or ():
+            measured = exploration_noise(conf, episodes=args.noise_episodes)
+            results.setdefault("exploration_noise", {})[conf.name] = measured
+            for env_id, m in measured.items():
+                kept = (f", return {m['return_exploring']:.2f} exploring against {m['return_deterministic']:.2f}"
+                        if "episodes" in m else "")
+                print(f"{conf.name} {env_id}: noise std {m['noise_std']} (gSDE: {m['use_sde']}){kept}")
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(results, indent=1))
 
