@@ -18,7 +18,8 @@ again elsewhere and a second pass looks, plans and cuts the rest (below).
 
 ``Box(-1, 1, (3,))`` for ``action_mode="orientation"``, ``(4,)`` for
 ``"orientation+offset"``, ``(5,)`` for ``"orientation+offset+height"``, and ``(3,)`` for
-``"turn+offset+height"`` (rows 2, 3 and 4 below, in that order: the tilts left out). Actions are
+``"turn+offset+height"`` (rows 2, 3 and 4 below, in that order: the tilts left out), ``(1,)`` for
+``"offset"`` (row 3 alone). Actions are
 scaled and held for ``action_repeat`` control steps (1 by default; the reward is the sum over
 them, and ``info["control_steps"]`` says how many ran). ``env.unwrapped.action_slot(name)`` gives
 a component's place in the action (:data:`RESIDUAL_COMPONENTS`).
@@ -373,7 +374,7 @@ _REWARD_TERMS = ("reward_removed", "reward_progress", "reward_gouge", "reward_ac
 RESIDUAL_COMPONENTS = ("tilt_tangent", "tilt_normal", "turn", "offset", "height")
 #: The components each action mode's action holds, in its order (indices into :data:`RESIDUAL_COMPONENTS`).
 ACTION_COMPONENTS = {"orientation": (0, 1, 2), "orientation+offset": (0, 1, 2, 3),
-                     "orientation+offset+height": (0, 1, 2, 3, 4), "turn+offset+height": (2, 3, 4)}
+                     "orientation+offset+height": (0, 1, 2, 3, 4), "turn+offset+height": (2, 3, 4), "offset": (3,)}
 _ACTION_SIZES = {mode: len(c) for mode, c in ACTION_COMPONENTS.items()}
 #: Ways the reward pays the removed burr (see Rewards).
 REMOVAL_REWARDS = ("fall", "kerf")
@@ -536,9 +537,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if base_policy is not None and base_policy not in BASE_POLICIES:
             raise ConfigError(f"base_policy must be None or one of {sorted(BASE_POLICIES)}, got {base_policy!r}")
         if base_policy is not None and 3 not in ACTION_COMPONENTS[action_mode]:
-            raise ConfigError(f"base_policy {base_policy!r} acts on the normal offset: use action_mode "
-                              f"'orientation+offset', 'orientation+offset+height' or 'turn+offset+height', "
-                              f"not {action_mode!r}")
+            modes = sorted(m for m, c in ACTION_COMPONENTS.items() if 3 in c)
+            raise ConfigError(f"base_policy {base_policy!r} acts on the normal offset: use an action_mode with one, "
+                              f"{modes}, not {action_mode!r}")
         #: Control steps each action is held for (the agent's decision is every ``action_repeat * dt``).
         self.action_repeat = check_integer("action_repeat", action_repeat, 1, 50)
         if removal_reward not in REMOVAL_REWARDS:

@@ -91,7 +91,7 @@ class ForceControl:
         slot = core.action_slot("offset")
         if slot is None:
             raise ConfigError("force-control needs an offset in the action: action_mode 'orientation+offset', "
-                              "'orientation+offset+height' or 'turn+offset+height'")
+                              "'orientation+offset+height', 'turn+offset+height' or 'offset'")
         self._env, self._slot = core, slot
         path = core.path
         cfg = self.config

@@ -38,7 +38,7 @@ class OracleCorrection:
         core = env.unwrapped
         if core.action_slot("offset") is None:
             raise ConfigError("oracle-correction needs an offset in the action: action_mode 'orientation+offset', "
-                              "'orientation+offset+height' or 'turn+offset+height'")
+                              "'orientation+offset+height', 'turn+offset+height' or 'offset'")
         e, sc, path = core.cell_errors, core.scene, core.path
         T_bel, intr_bel = believed_camera(e, sc.T_world_cam_home, sc.config.intrinsics)
         # The burr frame's origin is the believed root point (on the believed cut plane); the TCP

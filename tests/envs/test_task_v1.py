@@ -112,3 +112,12 @@ def test_memory_remembers_the_episode():
     assert obs[s["estimate_mm"]][3] > 0  # on-root samples in the rigid fit
     assert np.any(obs[s["history"]] != 0.0)
     assert len(obs) == s["history"].stop == 48 + 5 * CELL_TASK_V1_KWARGS["history"]
+
+
+def test_offset_mode_holds_the_offset_alone():
+    env = gym.make("SoleDeburrCellSevere-v1", action_mode="offset")
+    core = env.unwrapped
+    assert env.action_space.shape == (1,) and core.action_slot("offset") == 0 and core.action_slot("turn") is None
+    env.reset(seed=SEED)
+    obs, *_ = env.step(np.ones(1, np.float32))
+    assert np.all(np.isfinite(obs)) and core._residual[[0, 1, 2, 4]].tolist() == [0.0] * 4
