@@ -19,7 +19,7 @@ SoleDeburrCellSevere-v1: &td3bc
   policy_delay: 2
   noise_type: 'normal'
   noise_std: 0.1
-  bc_alpha: 1.0
+  bc_alpha: 0.5
   policy_kwargs: "dict(net_arch=[256, 256])"
 
 SoleDeburrCellTypical-v1:

@@ -284,7 +284,7 @@ slices.
 
 ``SoleDeburrCellTypical-v1`` and ``SoleDeburrCellSevere-v1`` (``deburr_env.CELL_TASK_V1_KWARGS``,
 the level in the id) are this env with ``base_policy="force-control"``, ``residual_on="setpoint"``,
-``action_mode="turn+offset+height"``, ``action_repeat=5`` (a decision every 0.1 s: about 250 a
+``action_mode="offset"``, ``action_repeat=5`` (a decision every 0.1 s: about 250 a
 sole), ``removal_reward="kerf"``, ``progress_weight=0``, ``history=4``, ``max_offset_mm=8``,
 ``max_residual_deg=(2, 2, 15)`` and one pass.
 
