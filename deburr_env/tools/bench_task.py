@@ -215,10 +215,11 @@ def exploration_noise(conf: Path, samples_seed: int = RANK_SEED, episodes: int =
 
 
 def main(argv: list[str] | None = None) -> None:
-    from deburr_env.cli import check_counts, run
+    from deburr_env.cli import check_counts, make_parser, run
 
-    parser = argparse.ArgumentParser(prog="deburr-bench-task", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--env", nargs="+", default=["SoleDeburrCellTypical-v1", "SoleDeburrCellSevere-v1"])
+    parser = make_parser("deburr-bench-task", __doc__)
+    parser.add_argument("--env", nargs="+", default=["SoleDeburrCellTypical-v1", "SoleDeburrCellSevere-v1"],
+                        help="the residual tasks to check (Gymnasium ids)")
     parser.add_argument("--rank", type=int, default=0, metavar="EPISODES", help="rank check on this many episodes")
     parser.add_argument("--probe", type=int, nargs=2, default=None, metavar=("FIT", "TEST"),
                         help="probe on FIT episodes, scored on TEST others")
@@ -228,7 +229,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="measure the exploration noise of each entry of these rl-zoo files")
     parser.add_argument("--noise-episodes", type=int, default=0,
                         help="with --noise: also the return with and without the noise on this many episodes")
-    parser.add_argument("--out", type=Path, default=Path("docs/results/task_checks.json"))
+    parser.add_argument("--out", type=Path, default=Path("docs/results/task_checks.json"),
+                        help="JSON file the results are merged into")
 
     def go(args: argparse.Namespace) -> None:
         check_counts(args, rank=0, noise_episodes=0)
