@@ -54,12 +54,12 @@ CELL_TASK_KWARGS = {"uncertainty": "typical", "action_mode": "orientation+offset
                     "max_residual_deg": (2.0, 2.0, 15.0), "reclamp": False}
 
 #: The residual task, version 1 (``SoleDeburrCellTypical-v1``, ``SoleDeburrCellSevere-v1``; the level is in the
-#: id): a set-point residual on ``force-control`` (the agent's normal offset pushes the controller's own offset;
-#: the offset alone, as no observation was found to predict the turn or the height), one decision every 5 control
+#: id): a set-point residual on ``force-control`` (the agent's normal offset pushes the controller's own offset,
+#: its height is a set-point; no turn, which no observation was found to predict), one decision every 5 control
 #: steps (0.1 s), removal
 #: paid when the kerf parts the burr, and an observation that remembers the episode (``history``: 4
 #: decisions, and the running estimate of the cell's miss). Why each: README, "Residual RL that learns".
-CELL_TASK_V1_KWARGS = {"action_mode": "offset", "max_offset_mm": 8.0,
+CELL_TASK_V1_KWARGS = {"action_mode": "offset+height", "max_offset_mm": 8.0,
                        "max_residual_deg": (2.0, 2.0, 15.0), "reclamp": False, "base_policy": "force-control",
                        "residual_on": "setpoint", "action_repeat": 5, "removal_reward": "kerf",
                        "progress_weight": 0.0, "history": 4}

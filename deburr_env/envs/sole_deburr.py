@@ -19,7 +19,7 @@ again elsewhere and a second pass looks, plans and cuts the rest (below).
 ``Box(-1, 1, (3,))`` for ``action_mode="orientation"``, ``(4,)`` for
 ``"orientation+offset"``, ``(5,)`` for ``"orientation+offset+height"``, and ``(3,)`` for
 ``"turn+offset+height"`` (rows 2, 3 and 4 below, in that order: the tilts left out), ``(1,)`` for
-``"offset"`` (row 3 alone). Actions are
+``"offset"`` (row 3 alone) and ``(2,)`` for ``"offset+height"`` (rows 3 and 4). Actions are
 scaled and held for ``action_repeat`` control steps (1 by default; the reward is the sum over
 them, and ``info["control_steps"]`` says how many ran). ``env.unwrapped.action_slot(name)`` gives
 a component's place in the action (:data:`RESIDUAL_COMPONENTS`).
@@ -284,7 +284,7 @@ slices.
 
 ``SoleDeburrCellTypical-v1`` and ``SoleDeburrCellSevere-v1`` (``deburr_env.CELL_TASK_V1_KWARGS``,
 the level in the id) are this env with ``base_policy="force-control"``, ``residual_on="setpoint"``,
-``action_mode="offset"``, ``action_repeat=5`` (a decision every 0.1 s: about 250 a
+``action_mode="offset+height"``, ``action_repeat=5`` (a decision every 0.1 s: about 250 a
 sole), ``removal_reward="kerf"``, ``progress_weight=0``, ``history=4``, ``max_offset_mm=8``,
 ``max_residual_deg=(2, 2, 15)`` and one pass.
 
@@ -374,7 +374,8 @@ _REWARD_TERMS = ("reward_removed", "reward_progress", "reward_gouge", "reward_ac
 RESIDUAL_COMPONENTS = ("tilt_tangent", "tilt_normal", "turn", "offset", "height")
 #: The components each action mode's action holds, in its order (indices into :data:`RESIDUAL_COMPONENTS`).
 ACTION_COMPONENTS = {"orientation": (0, 1, 2), "orientation+offset": (0, 1, 2, 3),
-                     "orientation+offset+height": (0, 1, 2, 3, 4), "turn+offset+height": (2, 3, 4), "offset": (3,)}
+                     "orientation+offset+height": (0, 1, 2, 3, 4), "turn+offset+height": (2, 3, 4), "offset": (3,),
+                     "offset+height": (3, 4)}
 _ACTION_SIZES = {mode: len(c) for mode, c in ACTION_COMPONENTS.items()}
 #: Ways the reward pays the removed burr (see Rewards).
 REMOVAL_REWARDS = ("fall", "kerf")

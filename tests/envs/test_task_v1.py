@@ -36,8 +36,8 @@ def test_v1_ids_name_their_level():
         env = gym.make(env_id)
         core = env.unwrapped
         assert core.uncertainty == deburr_env.sim.cell_errors.cell_error_config(level)
-        assert env.action_space.shape == (1,)
-        assert core.action_slot("offset") == 0 and core.action_slot("turn") is None
+        assert env.action_space.shape == (2,)
+        assert core.action_slot("offset") == 0 and core.action_slot("height") == 1 and core.action_slot("turn") is None
         assert core.action_slot("tilt_tangent") is None
         assert "estimate_mm" in core.observation_structure and "history" in core.observation_structure
         env.close()
@@ -48,8 +48,8 @@ def test_action_repeat_is_the_same_control_run():
     kwargs = dict(CELL_TASK_V1_KWARGS, uncertainty="typical", max_steps=400)
     one = gym.make("SoleDeburr-v0", **dict(kwargs, action_repeat=1))
     five = gym.make("SoleDeburr-v0", **dict(kwargs, action_repeat=5))
-    r1, i1 = _episode(one, np.zeros(1, np.float32))
-    r5, i5 = _episode(five, np.zeros(1, np.float32))
+    r1, i1 = _episode(one, np.zeros(2, np.float32))
+    r5, i5 = _episode(five, np.zeros(2, np.float32))
     assert len(r5) == -(-len(r1) // 5)
     assert i5[-1]["removed_burr_mm2"] == i1[-1]["removed_burr_mm2"]
     assert i5[-1]["gouge_mm2"] == i1[-1]["gouge_mm2"]
@@ -60,7 +60,7 @@ def test_action_repeat_is_the_same_control_run():
 def test_kerf_reward_pays_the_score_by_the_end():
     """Removal is paid as the kerf parts the burr; the settlement makes the episode's pay the removed area."""
     env = gym.make("SoleDeburrCellSevere-v1")
-    _, infos = _episode(env, np.zeros(1, np.float32))
+    _, infos = _episode(env, np.zeros(2, np.float32))
     core = env.unwrapped
     paid = sum(i["reward_removed"] + i["reward_settle"] for i in infos)
     assert paid == pytest.approx(core.reward_scale * infos[-1]["removed_burr_mm2"], rel=1e-9, abs=1e-12)
@@ -76,7 +76,7 @@ def test_zero_setpoint_residual_is_force_control():
     v1 = gym.make("SoleDeburr-v0", **dict(CELL_TASK_V1_KWARGS, uncertainty="typical", action_repeat=1, history=0))
     plain_kwargs = {k: v for k, v in CELL_TASK_V1_KWARGS.items() if k not in ("base_policy", "residual_on")}
     plain = gym.make("SoleDeburr-v0", **dict(plain_kwargs, uncertainty="typical", action_repeat=1, history=0))
-    _, a = _episode(v1, np.zeros(1, np.float32))
+    _, a = _episode(v1, np.zeros(2, np.float32))
     _, b = _episode(plain, None, policy=ForceControl())
     assert a[-1]["removed_burr_mm2"] == b[-1]["removed_burr_mm2"]
     assert a[-1]["gouge_mm2"] == b[-1]["gouge_mm2"]
@@ -85,8 +85,8 @@ def test_zero_setpoint_residual_is_force_control():
 def test_setpoint_offset_moves_the_controller():
     """A steady outward push moves force-control's offset outward: less burr cut than with none."""
     env = gym.make("SoleDeburr-v0", **dict(CELL_TASK_V1_KWARGS, uncertainty="typical", max_steps=1500))
-    _, zero = _episode(env, np.zeros(1, np.float32))
-    _, out = _episode(env, np.ones(1, np.float32))
+    _, zero = _episode(env, np.zeros(2, np.float32))
+    _, out = _episode(env, np.array([1.0, 0.0], np.float32))
     assert out[-1]["removed_burr_mm2"] < zero[-1]["removed_burr_mm2"]
 
 
@@ -108,7 +108,7 @@ def test_memory_remembers_the_episode():
     s = core.observation_structure
     assert np.all(obs[s["history"]] == 0.0) and np.all(obs[s["estimate_mm"]] == 0.0)
     for _ in range(150):
-        obs, *_ = env.step(np.zeros(1, np.float32))
+        obs, *_ = env.step(np.zeros(2, np.float32))
     assert obs[s["estimate_mm"]][3] > 0  # on-root samples in the rigid fit
     assert np.any(obs[s["history"]] != 0.0)
     assert len(obs) == s["history"].stop == 48 + 5 * CELL_TASK_V1_KWARGS["history"]
@@ -122,7 +122,7 @@ def test_turn_offset_height_mode_orders_its_components():
 
 
 def test_offset_mode_holds_the_offset_alone():
-    env = gym.make("SoleDeburrCellSevere-v1")
+    env = gym.make("SoleDeburrCellSevere-v1", action_mode="offset")
     core = env.unwrapped
     assert env.action_space.shape == (1,) and core.action_slot("offset") == 0 and core.action_slot("turn") is None
     env.reset(seed=SEED)
