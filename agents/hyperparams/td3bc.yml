@@ -18,7 +18,7 @@ SoleDeburrCellSevere-v1: &td3bc
   gradient_steps: 1
   policy_delay: 2
   noise_type: 'normal'
-  noise_std: 0.1
+  noise_std: [0.1, 0.02]
   bc_alpha: 0.5
   policy_kwargs: "dict(net_arch=[256, 256])"
 

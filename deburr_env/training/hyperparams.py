@@ -172,9 +172,17 @@ def build_algo_kwargs(hp: Hyperparams, n_actions: int) -> dict[str, Any]:
             if kind != "lin":
                 raise ConfigError(f"{key}: schedule {v!r}; only lin_<value> is known")
             kw[key] = _linear(float(start))
-    noise_type, noise_std = kw.pop("noise_type", None), float(kw.pop("noise_std", 0.0))
+    noise_type, noise_std = kw.pop("noise_type", None), kw.pop("noise_std", 0.0)
     if noise_type is not None:
-        mean, sigma = np.zeros(n_actions), noise_std * np.ones(n_actions)
+        # One std for every component (rl-zoo), or one per component (a list of n_actions numbers).
+        try:
+            sigma = np.asarray(noise_std, np.float64) * np.ones(n_actions) if np.ndim(noise_std) == 0 else \
+                np.asarray(noise_std, np.float64)
+        except (TypeError, ValueError):
+            sigma = np.full(0, np.nan)
+        if sigma.shape != (n_actions,) or not np.all(np.isfinite(sigma)) or np.any(sigma < 0):
+            raise ConfigError(f"noise_std must be a non-negative number or {n_actions} of them, got {noise_std!r}")
+        mean = np.zeros(n_actions)
         if noise_type == "normal":
             kw["action_noise"] = NormalActionNoise(mean, sigma)
         elif noise_type == "ornstein-uhlenbeck":

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from deburr_env.envs.sole_deburr import ACTION_COMPONENTS
 from deburr_env.exceptions import ConfigError
 from deburr_env.paths import AGENTS_DIR
 from deburr_env.training.hyperparams import ALGOS, build_algo_kwargs, load_hyperparams, parse_call_dict
+from deburr_env.training.train import effective_env_kwargs
 
 import pytest
 import yaml
@@ -19,7 +21,8 @@ def test_every_shipped_file_names_an_algorithm_and_every_entry_loads():
         for env_id in yaml.safe_load(path.read_text()):
             hp = load_hyperparams(path, env_id, path.stem)
             assert hp.n_timesteps > 0 and hp.policy == "MlpPolicy"
-            kwargs = build_algo_kwargs(hp, 5)
+            mode = effective_env_kwargs(env_id, hp.env_kwargs).get("action_mode", "orientation")
+            kwargs = build_algo_kwargs(hp, len(ACTION_COMPONENTS[mode]))
             assert isinstance(kwargs.get("policy_kwargs", {}), dict)
 
 
@@ -60,3 +63,18 @@ def test_bad_files_get_a_clear_error(tmp_path):
     f.write_text("SoleDeburr-v0: [unclosed\n")
     with pytest.raises(ConfigError, match="YAML"):
         load_hyperparams(f, "SoleDeburr-v0", "sac")
+
+
+def test_noise_std_may_be_one_per_component():
+    from dataclasses import replace
+
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.paths import AGENTS_DIR
+    from deburr_env.training.hyperparams import build_algo_kwargs, load_hyperparams
+
+    hp = load_hyperparams(AGENTS_DIR / "hyperparams" / "td3bc.yml", "SoleDeburrCellSevere-v1", "td3bc")
+    noise = build_algo_kwargs(hp, 2)["action_noise"]
+    assert noise._sigma.tolist() == [0.1, 0.02]  # the height explores less: 1 mm too low cuts nothing
+    for bad in ([0.1], [0.1, -0.1], "x"):
+        with pytest.raises(ConfigError, match="noise_std"):
+            build_algo_kwargs(replace(hp, algo_kwargs={**hp.algo_kwargs, "noise_std": bad}), 2)
