@@ -367,9 +367,6 @@ _MAX_RETIMES = 3
 _UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
-#: The reward's terms in ``info`` (see Rewards), summed over the control steps of one action.
-_REWARD_TERMS = ("reward_removed", "reward_progress", "reward_gouge", "reward_action", "reward_failure",
-                 "reward_settle")
 #: The residual's components, in the order the arm applies them (:meth:`SoleDeburrEnv._target_pose`).
 RESIDUAL_COMPONENTS = ("tilt_tangent", "tilt_normal", "turn", "offset", "height")
 #: The components each action mode's action holds, in its order (indices into :data:`RESIDUAL_COMPONENTS`).
@@ -612,6 +609,12 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self._state_obs = StateObservation(offsets=offsets, history=self.history)
         self._memory = EpisodeMemory(self.history) if self.history else None
         self._full_action = np.zeros(len(RESIDUAL_COMPONENTS))
+        self._offset_slot = self.action_slot("offset")
+        # With a set-point residual, every component but the offset adds to the controller's output.
+        self._setpoint_add = np.ones(n_act)
+        if self._offset_slot is not None:
+            self._setpoint_add[self._offset_slot] = 0.0
+        self._add = np.zeros(n_act)
         #: Name -> slice of the state vector (see the Observation Space table).
         self.observation_structure = self._state_obs.structure
         self.image_obs, self.image_size = image_obs, tuple(image_size)
@@ -980,8 +983,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         for i in range(self.action_repeat):
             obs, reward, terminated, truncated, info = self._control_step(a, i == self.action_repeat - 1)
             total += reward
-            for name in _REWARD_TERMS:
-                terms[name] = terms.get(name, 0.0) + info[name]
+            for name, value in info.items():
+                if name.startswith("reward_"):  # the terms of _get_rew and the settlement
+                    terms[name] = terms.get(name, 0.0) + value
             if terminated or truncated or info.get("new_pass"):
                 break
         info.update(terms)
@@ -994,17 +998,15 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if self.base_policy is not None:
             add = a
             if self.residual_on == "setpoint":
-                slot = self.action_slot("offset")
-                self.base_policy.nudge(float(a[slot]) * SETPOINT_RATE)
-                add = a.copy()
-                add[slot] = 0.0
+                self.base_policy.nudge(float(a[self._offset_slot]) * SETPOINT_RATE)
+                add = np.multiply(a, self._setpoint_add, out=self._add)  # the offset goes to the set-point alone
             applied = np.clip(add + self.base_policy(self._base_state), -1.0, 1.0)
         k = min(self._k, len(self.path) - 1)
         full = self._full_action
         full[self._components] = applied
         self._residual += self._filter_gain * (full - self._residual)  # in place: the residual the arm applies
         target = self._target_pose(k, self._residual) if len(self.path) else self._target
-        info: dict = {"failure": ""}
+        info: dict = {"failure": "", "control_steps": 1}
         message = self.driver.step(target)
         if message:
             info["failure_message"] = message
