@@ -21,6 +21,18 @@ force was on target are fitted, by ridge least squares, with a planar rigid moti
 ``u(p, n) = n · (t + ω ẑ × (p - c))`` of the believed path (``t`` the shift [m], ``ω`` the
 rotation [rad], ``c`` the path's centre: :class:`~deburr_env.residual.rigid_miss.RigidMissFit`),
 and every cut starts from that prediction.
+
+Height search, where the action has a height: a blade that sits above or below the flash
+meets no force at any normal offset (the flash is a slab about as thick as the blade's reach
+in height; under severe cell errors the height miss reaches 2.5 mm). When the loop has pushed
+the blade all the way in (``u ≤ -0.9 u_max``) and still reads under ``found_force_n``, the
+height is lost: the offset goes back to the rigid fit's prediction and the height sweeps
+``±search_span_mm`` at ``search_rate_mm_s``, first upward, turning at the ends,
+
+    ḣ = d v_s,   d ← -d at |h| = h_max,
+
+until the force comes back; the height found is then held for the rest of the sole (the miss
+is rigid).
 """
 
 from __future__ import annotations
@@ -57,6 +69,9 @@ class ForceControlConfig:
         on_target_n: A sample counts as on the root (for the rigid fit) within this of ``F*`` [N].
         ridge_mm: Expected size of the cell's shift, the prior of the rigid fit [mm].
         ridge_deg: Expected size of its rotation [deg].
+        search_rate_mm_s: Height sweep speed while the blade is lost [mm/s]; 0 turns the search off.
+        search_span_mm: How far the sweep goes either way from the planned height [mm].
+        found_force_n: A force above this ends the search [N]: flash alone reads 1-2 N.
     """
 
     target_force_n: float = 2.5
@@ -66,11 +81,15 @@ class ForceControlConfig:
     on_target_n: float = 0.5
     ridge_mm: float = 2.0
     ridge_deg: float = 1.0
+    search_rate_mm_s: float = 2.0
+    search_span_mm: float = 2.5
+    found_force_n: float = 1.0
 
     def __post_init__(self) -> None:
         check_ranges(self, {"target_force_n": (0.01, 100.0), "gain_mm_s_per_n": (0.0, 1e3),
                             "max_rate_mm_s": (0.0, 1e3), "travel_rate_mm_s": (0.0, 1e3), "on_target_n": (0.0, 100.0),
-                            "ridge_mm": (1e-3, 1e3), "ridge_deg": (1e-3, 90.0)})
+                            "ridge_mm": (1e-3, 1e3), "ridge_deg": (1e-3, 90.0), "search_rate_mm_s": (0.0, 1e3),
+                            "search_span_mm": (0.0, 100.0), "found_force_n": (0.0, 100.0)})
 
 
 class ForceControl:
@@ -78,7 +97,8 @@ class ForceControl:
 
     It reads the env's plan (``env.unwrapped.path``) and its documented action scaling and
     filter, which a cell's own controller knows; the observation gives the force and the
-    segment. It needs an offset in the action (``"orientation+offset"`` or more).
+    segment. It needs an offset in the action (``"orientation+offset"`` or more); with a
+    height in the action too it searches the height where the blade meets no flash.
     """
 
     def __init__(self, config: ForceControlConfig | None = None) -> None:
@@ -105,6 +125,15 @@ class ForceControl:
         self._force = core.observation_structure["force_n"]
         self._segment = core.observation_structure["segment"]
         self._applied = core.observation_structure["offset"]
+        self._height_slot = core.action_slot("height")
+        self._search = self._height_slot is not None and cfg.search_rate_mm_s > 0
+        self._height, self._sweep, self._searching = 0.0, 1.0, False  # [m], direction, lost
+        self._cut_here = False  # the force was on target at this height: it is the flash's
+        self._height_own = 0.0  # its own share of the applied height, through the env's filter [action units]
+        # The sweep turns at the span, and never beyond what the action can apply.
+        self._span = min(cfg.search_span_mm * 1e-3, core.max_offset)
+        # Lost and found read the force through 0.1 s: the arm's own jerks spike it for a step.
+        self._force_lp, self._force_gain = 0.0, 1.0 - math.exp(-core.dt / 0.1)
 
     def nudge(self, rate_m_s: float) -> None:
         """Add ``rate_m_s`` [m/s] to the offset's rate from the next call on (a residual on the set-point).
@@ -131,16 +160,45 @@ class ForceControl:
             self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
         else:
             force = float(np.linalg.norm(state[self._force]))
-            error = force - cfg.target_force_n
-            rate = float(np.clip(cfg.gain_mm_s_per_n * error, -cfg.max_rate_mm_s, cfg.max_rate_mm_s)) * 1e-3
-            # Anti-windup: the offset stays within what the action can apply.
-            self._offset = float(np.clip(self._offset + (rate + self._nudge) * core.dt,
-                                         -core.max_offset, core.max_offset))
-            if abs(error) < cfg.on_target_n:
-                self._fit.add(k, self._offset)
+            if self._searching:
+                self._search_height(k, force)
+            else:
+                error = force - cfg.target_force_n
+                rate = float(np.clip(cfg.gain_mm_s_per_n * error, -cfg.max_rate_mm_s, cfg.max_rate_mm_s)) * 1e-3
+                # Anti-windup: the offset stays within what the action can apply.
+                self._offset = float(np.clip(self._offset + (rate + self._nudge) * core.dt,
+                                             -core.max_offset, core.max_offset))
+                if abs(error) < cfg.on_target_n:
+                    self._fit.add(k, self._offset)
+                    self._cut_here = True
+                if self._search and not self._cut_here:
+                    self._force_lp += self._force_gain * (force - self._force_lp)
+                    # All the way in and nothing: the blade is not at the flash's height.
+                    self._searching = self._offset <= -0.9 * core.max_offset and self._force_lp < cfg.found_force_n
         action = np.zeros(core.action_space.shape, np.float64)
         desired = np.clip(self._offset / core.max_offset, -1.0, 1.0)
         applied = float(state[self._applied][0])
         # Ahead of the residual filter, so that the applied offset is the controller's.
         action[self._slot] = applied + (desired - applied) / self._gain
+        if self._height_slot is not None:
+            # Led through a model of the filter on its own share alone, so that an agent's height adds to it
+            # instead of being undone (the applied height holds both).
+            desired = self._height / core.max_offset
+            command = float(np.clip(self._height_own + (desired - self._height_own) / self._gain, -1.0, 1.0))
+            self._height_own += self._gain * (command - self._height_own)
+            action[self._height_slot] = command
         return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    def _search_height(self, k: int, force_n: float) -> None:
+        """One control step of the lost blade (module docstring): back to the fit, sweep the height."""
+        core, cfg = self._env, self.config
+        self._force_lp += self._force_gain * (force_n - self._force_lp)
+        if self._force_lp > cfg.found_force_n:  # flash: the force loop takes over at this height
+            self._searching = False
+            return
+        step = cfg.travel_rate_mm_s * 1e-3 * core.dt
+        predicted = self._fit.normal_miss(k) if self._fit.samples else 0.0
+        self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
+        self._height += self._sweep * cfg.search_rate_mm_s * 1e-3 * core.dt
+        if abs(self._height) >= self._span:
+            self._height, self._sweep = math.copysign(self._span, self._height), -self._sweep

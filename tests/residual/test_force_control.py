@@ -64,3 +64,27 @@ def test_with_nothing_planned_it_holds_still():
     policy.on_reset(env)
     assert not policy(obs).any()
     env.close()
+
+
+def _score(env, episode, config):
+    env.unwrapped.base_policy.config = config
+    obs, _ = env.reset(seed=episode.seed, options=episode.options)
+    zero = np.zeros(env.action_space.shape, np.float32)
+    while True:
+        obs, _, terminated, truncated, info = env.step(zero)
+        if terminated or truncated:
+            return info
+
+
+def test_a_blade_off_the_flash_height_finds_it_by_the_height_search():
+    from deburr_env.benchmark.suites import seed_range
+
+    # Severe errors put the blade of this sole outside the flash's height: no force at any offset.
+    episode = seed_range(871000, 871012)[11]
+    env = gym.make("SoleDeburrCellSevere-v1")
+    without = _score(env, episode, ForceControlConfig(search_rate_mm_s=0.0))
+    searched = _score(env, episode, ForceControlConfig())
+    env.close()
+    assert without["removed_burr_fraction"] < 0.01
+    assert searched["removed_burr_fraction"] > 0.5 and searched["gouge_mm2"] < 20.0
+    assert searched["failure"] == ""
