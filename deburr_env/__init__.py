@@ -72,16 +72,16 @@ def _register() -> None:
 
     # No time limit: an episode ends with its planned path (or a failure), whatever its length.
     if "SoleDeburr-v0" not in gym.registry:  # the thesis reproduction: an exact cell
-        gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv")
+        gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.factory:make_sole_deburr_env")
     if "SoleDeburrCell-v0" not in gym.registry:  # the residual task: a cell with typical errors
-        gym.register(id="SoleDeburrCell-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
+        gym.register(id="SoleDeburrCell-v0", entry_point="deburr_env.envs.factory:make_sole_deburr_env",
                      kwargs=dict(CELL_TASK_KWARGS))
     if "SoleDeburrCellForce-v0" not in gym.registry:  # the same task, the agent's action added to force-control's
-        gym.register(id="SoleDeburrCellForce-v0", entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
+        gym.register(id="SoleDeburrCellForce-v0", entry_point="deburr_env.envs.factory:make_sole_deburr_env",
                      kwargs=dict(CELL_TASK_KWARGS, base_policy="force-control"))
     for env_id, level in CELL_TASK_V1_LEVELS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="deburr_env.envs.sole_deburr:SoleDeburrEnv",
+            gym.register(id=env_id, entry_point="deburr_env.envs.factory:make_sole_deburr_env",
                          kwargs=dict(CELL_TASK_V1_KWARGS, uncertainty=level))
 
 

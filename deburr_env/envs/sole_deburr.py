@@ -509,6 +509,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                 and all(isinstance(v, int) and not isinstance(v, bool) and v >= 16 for v in image_size)
                 and image_size[0] <= 640 and image_size[1] <= 480):
             raise ConfigError(f"image_size must be (width, height) within 640 x 480 px and >= 16, got {image_size!r}")
+        if render_mode == "human":
+            raise ConfigError("render_mode 'human' is not offered: the env opens no window (it renders headless, "
+                              "MUJOCO_GL=egl); use render_mode='rgb_array' and show env.render()'s frames, or wrap "
+                              "that env in gymnasium.wrappers.HumanRendering (needs pygame and a display)")
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         lighting = _lighting("lighting", lighting)

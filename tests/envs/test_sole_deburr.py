@@ -139,6 +139,13 @@ def test_bad_actions_and_arguments(env):
             SoleDeburrEnv(**bad)
 
 
+def test_human_rendering_is_refused_through_gym_make_too():
+    # Gymnasium would wrap an rgb_array env in HumanRendering and fail at reset on a missing pygame.
+    for env_id in ("SoleDeburr-v0", "SoleDeburrCellSevere-v1"):
+        with pytest.raises(ConfigError, match="rgb_array"):
+            gym.make(env_id, render_mode="human")
+
+
 def test_user_outline_and_render():
     t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
     outline = np.c_[45 * np.cos(t) * (1 + 0.25 * np.sin(t)), 130 * np.sin(t)]
