@@ -1,6 +1,6 @@
 # PPO hyperparameters in rl-baselines3-zoo's format, one entry per env id. Trains with
 #   deburr-train --algo ppo --env SoleDeburrCell-v0 --conf agents/hyperparams/ppo.yml --out runs/ppo
-#   python -m rl_zoo3.train --algo ppo --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/ppo.yml
+#   python -m rl_zoo3.train --algo ppo --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/ppo.yml --num-threads 1
 # Why these values: agents/README.md.
 SoleDeburrCell-v0:
   n_timesteps: !!float 3e5

@@ -1,6 +1,6 @@
 # SAC hyperparameters in rl-baselines3-zoo's format, one entry per env id. Trains with
 #   deburr-train --algo sac --env SoleDeburrCell-v0 --conf agents/hyperparams/sac.yml --out runs/sac
-#   python -m rl_zoo3.train --algo sac --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/sac.yml
+#   python -m rl_zoo3.train --algo sac --env SoleDeburrCell-v0 --gym-packages deburr_env --conf-file agents/hyperparams/sac.yml --num-threads 1
 # Why these values: agents/README.md.
 SoleDeburrCell-v0:
   n_timesteps: !!float 1e5

@@ -1,6 +1,7 @@
 """``deburr-train``: train a residual agent from an rl-zoo hyperparameter file, resumably, into the safe format.
 
     deburr-train --algo sac --env SoleDeburrCell-v0 --conf agents/hyperparams/sac.yml --out runs/sac-typical
+    deburr-train --algo sac --out runs/sac   # the shipped sac.yml, from any directory
 
 Logs the training episodes (Monitor CSVs), evaluates the deterministic policy on held-out
 episodes of the ``val`` suite every ``--eval-every`` steps (``eval.csv``), checkpoints every
@@ -14,12 +15,62 @@ there, where ``deburr-bench --planner residual:NAME`` finds it.
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import shutil
 import sys
 from pathlib import Path
 
 from deburr_env.cli import make_parser, run
+
+#: The options whose value is a path: the manifest records them relative to where the command ran.
+_PATH_OPTIONS = ("--out", "--conf", "--ship")
+
+
+def portable_command(argv: list[str]) -> str:
+    """The command line for a manifest: path options relative to the working directory, never absolute.
+
+    An absolute ``--out /home/me/runs/x`` names the machine that trained, not the run; run from the
+    same folder, the relative form reproduces it anywhere.
+    """
+    out, after = [], None
+    for token in argv:
+        if after is not None:
+            token, after = os.path.relpath(token), None
+        elif token in _PATH_OPTIONS:
+            after = token
+        elif token.split("=", 1)[0] in _PATH_OPTIONS and "=" in token:
+            name, value = token.split("=", 1)
+            token = f"{name}={os.path.relpath(value)}"
+        out.append(token)
+    return shlex.join(["deburr-train", *out])
+
+
+def resolve_conf(conf: str | None, algo: str) -> Path:
+    """The hyperparameter file: a path as given, else a shipped one by name (``sac``, ``sac.yml``), else ``<algo>.yml``.
+
+    Shipped files live in the package's ``agents/hyperparams`` (:data:`deburr_env.paths.AGENTS_DIR`), so a
+    name works from any directory and from an installed wheel.
+
+    Raises:
+        ConfigError: neither a file nor a shipped name, with the shipped names.
+    """
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.paths import AGENTS_DIR
+
+    shipped = AGENTS_DIR / "hyperparams"
+    if conf is None:
+        conf = algo
+    path = Path(conf)
+    if path.exists():
+        return path
+    if path.name == conf:  # a bare name, no folder in it
+        candidate = shipped / (conf if conf.endswith((".yml", ".yaml")) else f"{conf}.yml")
+        if candidate.is_file():
+            return candidate
+    names = sorted(p.stem for p in shipped.glob("*.yml")) if shipped.is_dir() else []
+    raise ConfigError(f"--conf {conf!r} is neither a file nor a shipped hyperparameter file "
+                      f"(shipped: {', '.join(names) or 'none'}): give a path to a YAML file or one of those names")
 
 
 def _train(args: argparse.Namespace) -> None:
@@ -32,10 +83,11 @@ def _train(args: argparse.Namespace) -> None:
         v = getattr(args, name)
         if v is not None and v < (0 if name in ("eval_every", "critic_warmup") else 1):
             raise ConfigError(f"--{name.replace('_', '-')} must be positive, got {v}")
+    args.conf = resolve_conf(args.conf, args.algo)
     hp = load_hyperparams(args.conf, args.env, args.algo)
     settings = TrainSettings(seed=args.seed, timesteps=args.steps, eval_every=args.eval_every,
                              eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
-                             resume=not args.fresh, command=shlex.join(["deburr-train", *sys.argv[1:]]),
+                             resume=not args.fresh, command=portable_command(sys.argv[1:]),
                              pretrain=args.pretrain, pretrain_episodes=args.pretrain_episodes,
                              critic_warmup=args.critic_warmup)
     if args.fresh and args.out.exists():
@@ -64,7 +116,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3", "td3bc"),
                         help="algorithm (td3bc: TD3 held near the base controller, deburr_env.training.td3_bc)")
     parser.add_argument("--env", default="SoleDeburrCell-v0", help="Gymnasium id (its entry in --conf)")
-    parser.add_argument("--conf", type=Path, required=True, help="rl-zoo hyperparameter YAML (agents/hyperparams)")
+    parser.add_argument("--conf", default=None,
+                        help="rl-zoo hyperparameter YAML: a path, or the name of a shipped one (sac, ppo, td3bc: "
+                             "agents/hyperparams, inside the package when installed); default: the --algo's own")
     parser.add_argument("--out", type=Path, required=True,
                         help="run folder, resumed when it holds a checkpoint; resuming unpickles the checkpoint "
                              "(SB3 zip, replay buffer, VecNormalize), so resume only run folders you wrote")

@@ -1,7 +1,8 @@
 """Hyperparameters in rl-baselines3-zoo's format: ``agents/hyperparams/<algo>.yml``, keyed by env id.
 
 The same file trains with ``python -m rl_zoo3.train --algo sac --env SoleDeburrCell-v0
---gym-packages deburr_env --conf-file agents/hyperparams/sac.yml`` and with ``deburr-train``.
+--gym-packages deburr_env --conf-file agents/hyperparams/sac.yml --num-threads 1`` and with
+``deburr-train``.
 rl_zoo3 evaluates strings such as ``policy_kwargs: "dict(net_arch=[256, 256])"`` as Python;
 :func:`load_hyperparams` reads the same strings without running them (literal values and the
 activation names of ``torch.nn`` only), so that a hyperparameter file cannot execute code here.
