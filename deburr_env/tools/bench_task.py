@@ -17,6 +17,9 @@
   deterministic) action per component, plus the entry's action noise (TD3). gSDE's noise
   scales with the policy's latent features, so its ``log_std_init`` alone does not tell it.
 
+* ``--search``: what ``force-control``'s height search wins: the task with a zero agent, the
+  controller with the search and without it (``search_rate_mm_s=0``) on the same episodes.
+
 Results go to ``--out`` as JSON (and are printed as Markdown tables).
 """
 
@@ -28,10 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["exploration_noise", "main", "probe", "rank"]
+__all__ = ["exploration_noise", "height_search", "main", "probe", "rank"]
 
 #: First seeds of the checks' episodes: outside every suite (700 000-730 049) and every training range.
-PROBE_FIT_SEED, PROBE_TEST_SEED, RANK_SEED = 800_000, 810_000, 820_000
+PROBE_FIT_SEED, PROBE_TEST_SEED, RANK_SEED, SEARCH_SEED = 800_000, 810_000, 820_000, 871_000
 
 
 def _task_kwargs(env_id: str) -> dict:
@@ -52,6 +55,7 @@ def _run(env, policy, episode) -> dict:
         if terminated or truncated:
             break
     return {"return": total, "removed_mm2": info["removed_burr_mm2"], "gouge_mm2": info["gouge_mm2"],
+            "removed_fraction": info["removed_burr_fraction"],
             "net_mm2": info["removed_burr_mm2"] - info["gouge_mm2"], "failure": info["failure"]}
 
 
@@ -85,6 +89,35 @@ def rank(env_id: str, episodes: int, seed: int = RANK_SEED) -> dict:
         means[name]["failures"] = sum(bool(r["failure"]) for r in rs)
     return {"env_id": env_id, "episodes": episodes, "first_seed": seed, "means": means, "paired_return": pairs,
             "spearman_return_net": rho}
+
+
+def height_search(env_id: str, episodes: int, seed: int = SEARCH_SEED) -> dict:
+    """Scores of the task's ``force-control`` with and without its height search, and their paired differences."""
+    from deburr_env.benchmark.compare import paired_difference
+    from deburr_env.benchmark.suites import seed_range
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.residual.force_control import ForceControl, ForceControlConfig
+
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    if not isinstance(env.unwrapped.base_policy, ForceControl):
+        raise ConfigError(f"{env_id} has no force-control under its agent: the search check needs one")
+    rows = {}
+    for name, config in (("without", ForceControlConfig(search_rate_mm_s=0.0)), ("with", ForceControlConfig())):
+        env.unwrapped.base_policy.config = config
+        rows[name] = [_run(env, None, ep) for ep in seed_range(seed, seed + episodes)]
+    env.close()
+    keys = ("removed_fraction", "gouge_mm2", "net_mm2")
+    out = {"env_id": env_id, "episodes": episodes, "first_seed": seed,
+           "means": {n: {k: float(np.mean([r[k] for r in rs])) for k in keys} for n, rs in rows.items()},
+           "changed": sum(abs(a["removed_fraction"] - b["removed_fraction"]) > 0.005
+                          for a, b in zip(rows["with"], rows["without"]))}
+    out["paired"] = {k: paired_difference(np.array([r[k] for r in rows["with"]]),
+                                          np.array([r[k] for r in rows["without"]])) for k in keys}
+    for name, rs in rows.items():
+        out["means"][name]["failures"] = sum(bool(r["failure"]) for r in rs)
+    return out
 
 
 def _probe_samples(env_id: str, episodes, history: int | None) -> tuple[np.ndarray, np.ndarray]:
@@ -225,6 +258,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="probe on FIT episodes, scored on TEST others")
     parser.add_argument("--probe-history", type=int, nargs="+", default=None,
                         help="also probe with these history lengths (0: the observation without memory)")
+    parser.add_argument("--search", type=int, default=0, metavar="EPISODES",
+                        help="force-control with and without its height search on this many episodes")
     parser.add_argument("--noise", type=Path, nargs="+", default=None, metavar="FILE",
                         help="measure the exploration noise of each entry of these rl-zoo files")
     parser.add_argument("--noise-episodes", type=int, default=0,
@@ -233,7 +268,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="JSON file the results are merged into")
 
     def go(args: argparse.Namespace) -> None:
-        check_counts(args, rank=0, noise_episodes=0)
+        check_counts(args, rank=0, noise_episodes=0, search=0)
         results = json.loads(args.out.read_text()) if args.out.is_file() else {}
         for env_id in args.env:
             if args.rank:
@@ -243,6 +278,14 @@ def main(argv: list[str] | None = None) -> None:
                     print(f"  {name}: return {m['return']:.2f}, net {m['net_mm2']:.0f} mm², failures {m['failures']}")
                 for name, d in r["paired_return"].items():
                     print(f"  {name}: {d['mean']:+.3f} ± {d['ci95']:.3f}")
+            if args.search:
+                r = results.setdefault(env_id, {})["height_search"] = height_search(env_id, args.search)
+                for name, m in r["means"].items():
+                    print(f"  {name} the search: removed {100 * m['removed_fraction']:.1f} %, "
+                          f"gouge {m['gouge_mm2']:.1f} mm², failures {m['failures']}")
+                d = r["paired"]["removed_fraction"]
+                print(f"  removed, with - without: {100 * d['mean']:+.1f} ± {100 * d['ci95']:.1f} points, "
+                      f"{d['wins']}/{d['losses']}, p {d['p_signed_rank']:.2g}; {r['changed']} soles changed")
             if args.probe:
                 for history in [None] + list(args.probe_history or []):
                     p = probe(env_id, *args.probe, history=history)
