@@ -53,6 +53,8 @@ __all__ = ["ForceControl", "ForceControlConfig"]
 #: How far apart the offsets are where the force is on target, along one cut [mm] (the kerf's
 #: dither about the root): the noise of the rigid fit's samples.
 _ON_ROOT_SCATTER_MM = 0.2
+#: Control steps on target at one height that make it the flash's (0.5 s at 50 Hz): no search after.
+_CONFIRM_STEPS = 25
 
 
 @dataclass(frozen=True)
@@ -128,7 +130,7 @@ class ForceControl:
         self._height_slot = core.action_slot("height")
         self._search = self._height_slot is not None and cfg.search_rate_mm_s > 0
         self._height, self._sweep, self._searching = 0.0, 1.0, False  # [m], direction, lost
-        self._cut_here = False  # the force was on target at this height: it is the flash's
+        self._on_target_here = 0  # control steps on target at this height: enough of them and it is the flash's
         self._height_own = 0.0  # its own share of the applied height, through the env's filter [action units]
         # The sweep turns at the span, and never beyond what the action can apply.
         self._span = min(cfg.search_span_mm * 1e-3, core.max_offset)
@@ -170,8 +172,8 @@ class ForceControl:
                                              -core.max_offset, core.max_offset))
                 if abs(error) < cfg.on_target_n:
                     self._fit.add(k, self._offset)
-                    self._cut_here = True
-                if self._search and not self._cut_here:
+                    self._on_target_here += 1
+                if self._search and self._on_target_here < _CONFIRM_STEPS:
                     self._force_lp += self._force_gain * (force - self._force_lp)
                     # All the way in and nothing: the blade is not at the flash's height.
                     self._searching = self._offset <= -0.9 * core.max_offset and self._force_lp < cfg.found_force_n
@@ -200,5 +202,6 @@ class ForceControl:
         predicted = self._fit.normal_miss(k) if self._fit.samples else 0.0
         self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
         self._height += self._sweep * cfg.search_rate_mm_s * 1e-3 * core.dt
+        self._on_target_here = 0
         if abs(self._height) >= self._span:
             self._height, self._sweep = math.copysign(self._span, self._height), -self._sweep
