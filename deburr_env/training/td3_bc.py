@@ -18,6 +18,17 @@ Two departures from SB3's TD3, both for a residual on a working controller:
   policy near the controller will see.
 * ``bc_alpha`` sets ``α`` (2.5 in the paper).
 
+``actor_update="awr"`` replaces that actor loss by advantage-weighted regression toward the
+replayed actions (AWR, Peng et al. 2019; the actor step of AWAC, Nair et al. 2020, for a
+deterministic actor):
+
+    L(π) = E_(s,a)~D [ w(s, a) |π(s) - a|² ],   w = min(exp(β Â), w_max),   Â = (Q(s, a) - Q(s, π(s))) / std
+
+so the actor only moves toward actions that were tried and that the critic ranks above its
+own; it never follows the critic's gradient into actions no episode took (which is where the
+TD3+BC runs left the controller). ``awr_beta`` is ``β`` (on advantages in units of their batch
+standard deviation), ``awr_max_weight`` is ``w_max``.
+
 Why TD3 rather than SAC: its exploration noise is a fixed Gaussian in action units, so what
 the training episodes meet is what was measured (``deburr-bench-task --noise``); SAC's
 entropy target moves it, and gSDE's scales with the policy's features.
@@ -42,12 +53,17 @@ class TD3BC(TD3):
         *args, **kwargs: Those of :class:`stable_baselines3.TD3`.
     """
 
-    def __init__(self, *args, bc_alpha: float = 2.5, **kwargs) -> None:
-        if not (isinstance(bc_alpha, (int, float)) and bc_alpha > 0 and np.isfinite(bc_alpha)):
-            from deburr_env.exceptions import ConfigError
+    def __init__(self, *args, bc_alpha: float = 2.5, actor_update: str = "bc", awr_beta: float = 1.0,
+                 awr_max_weight: float = 20.0, **kwargs) -> None:
+        from deburr_env.exceptions import ConfigError
 
-            raise ConfigError(f"bc_alpha must be a positive number, got {bc_alpha!r}")
-        self.bc_alpha = float(bc_alpha)
+        for name, v in (("bc_alpha", bc_alpha), ("awr_beta", awr_beta), ("awr_max_weight", awr_max_weight)):
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 and np.isfinite(v)):
+                raise ConfigError(f"{name} must be a positive number, got {v!r}")
+        if actor_update not in ("bc", "awr"):
+            raise ConfigError(f"actor_update must be 'bc' (TD3+BC) or 'awr' (advantage-weighted), got {actor_update!r}")
+        self.bc_alpha, self.actor_update = float(bc_alpha), actor_update
+        self.awr_beta, self.awr_max_weight = float(awr_beta), float(awr_max_weight)
         super().__init__(*args, **kwargs)
 
     def _sample_action(self, learning_starts: int, action_noise=None, n_envs: int = 1):
@@ -77,10 +93,13 @@ class TD3BC(TD3):
             self.critic.optimizer.step()
             if self._n_updates % self.policy_delay == 0:
                 pi = self.actor(data.observations)
-                q = self.critic.q1_forward(data.observations, pi)
-                lam = self.bc_alpha / q.abs().mean().detach().clamp_min(1e-6)
-                bc = (pi ** 2).sum(dim=1).mean()
-                actor_loss = -lam * q.mean() + bc
+                if self.actor_update == "awr":
+                    actor_loss, bc = self._awr_loss(data, pi)
+                else:
+                    q = self.critic.q1_forward(data.observations, pi)
+                    lam = self.bc_alpha / q.abs().mean().detach().clamp_min(1e-6)
+                    bc = (pi ** 2).sum(dim=1).mean()
+                    actor_loss = -lam * q.mean() + bc
                 actor_losses.append(float(actor_loss.item()))
                 bc_losses.append(float(bc.item()))
                 self.actor.optimizer.zero_grad()
@@ -95,3 +114,14 @@ class TD3BC(TD3):
             self.logger.record("train/actor_loss", np.mean(actor_losses))
             self.logger.record("train/bc_loss", np.mean(bc_losses))
         self.logger.record("train/critic_loss", np.mean(critic_losses))
+
+    def _awr_loss(self, data, pi: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Advantage-weighted regression toward the replayed actions (module docstring); and the residual's size."""
+        with th.no_grad():
+            q_data = self.critic.q1_forward(data.observations, data.actions)
+            q_pi = self.critic.q1_forward(data.observations, pi)
+            advantage = q_data - q_pi
+            advantage = advantage / advantage.std().clamp_min(1e-6)
+            weight = th.exp(self.awr_beta * advantage).clamp_max(self.awr_max_weight)
+        loss = (weight * ((pi - data.actions) ** 2).sum(dim=1, keepdim=True)).mean()
+        return loss, (pi ** 2).sum(dim=1).mean()

@@ -47,3 +47,31 @@ def test_a_small_alpha_keeps_the_actor_nearer_the_controller():
         with torch.no_grad():
             moved[alpha] = float(model.actor(obs).abs().mean())
     assert moved[0.01] < moved[100.0]
+
+
+@pytest.mark.parametrize("bad", [{"actor_update": "awac"}, {"awr_beta": 0.0}, {"awr_max_weight": float("inf")}])
+def test_bad_awr_settings_are_refused(bad):
+    with pytest.raises(ConfigError, match=next(iter(bad))):
+        _model(1.0, **bad)
+
+
+def test_the_advantage_weighted_actor_moves_toward_replayed_actions_the_critic_ranks_higher():
+    """With a critic that prefers larger actions, the AWR actor moves toward the better replayed actions."""
+    model = _model(1.0, actor_update="awr", awr_beta=2.0)
+    model.learn(200)  # fills the buffer with the policy's noisy actions
+    obs = torch.zeros((256, 3))
+    taken = torch.linspace(-1.0, 1.0, 256).unsqueeze(1)
+
+    class Data:
+        observations, actions = obs, taken
+
+    # A critic whose value grows with the action: the weights favour the replayed actions above pi(s).
+    model.critic.q1_forward = lambda s, a: a.sum(dim=1, keepdim=True)
+    for _ in range(200):
+        pi = model.actor(obs)
+        loss, _ = model._awr_loss(Data, pi)
+        model.actor.optimizer.zero_grad()
+        loss.backward()
+        model.actor.optimizer.step()
+    with torch.no_grad():
+        assert float(model.actor(obs).mean()) > 0.2
