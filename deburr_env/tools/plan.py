@@ -1,6 +1,7 @@
 """Plan the deburring of the sole in a photo of the home view, on a calibrated cell, and export the path.
 
     deburr-plan PHOTO --outline CAD.csv --calibration CELL.yaml --out DIR [--thickness-mm 13 --parting-mm 6.5]
+    deburr-plan --example DIR   # writes an example PHOTO, CAD.csv and CELL.yaml, prints the command above for them
 
 PHOTO is the wrist camera's 640x480 colour image at the home view (PNG or JPEG); CAD.csv the
 sole's nominal outline (x,y rows in mm, a closed simple polygon); CELL.yaml the cell's
@@ -34,9 +35,12 @@ __all__ = ["main"]
 
 def build_parser() -> argparse.ArgumentParser:
     parser = make_parser("deburr-plan", __doc__)
-    parser.add_argument("photo", type=Path, help="the home view photo (640x480 RGB, PNG or JPEG)")
-    parser.add_argument("--outline", type=Path, required=True, help="the sole's CAD outline: CSV of x,y rows [mm]")
-    parser.add_argument("--calibration", type=Path, required=True, help="the cell's calibration (YAML)")
+    parser.add_argument("photo", type=Path, nargs="?", help="the home view photo (640x480 RGB, PNG or JPEG)")
+    parser.add_argument("--outline", type=Path, help="the sole's CAD outline: CSV of x,y rows [mm] (required)")
+    parser.add_argument("--calibration", type=Path, help="the cell's calibration (YAML) (required)")
+    parser.add_argument("--example", type=Path, default=None, metavar="DIR",
+                        help="instead of planning: write an example photo, its calibration and outline (rendered "
+                             "by the simulator) into DIR, and print the command that plans them")
     parser.add_argument("--out", type=Path, default=Path("runs/plan"), help="output folder")
     parser.add_argument("--thickness-mm", type=float, default=13.0, help="the sole's thickness (CAD) [mm]")
     parser.add_argument("--parting-mm", type=float, default=6.5,
@@ -79,6 +83,17 @@ def _markdown(report: dict) -> str:
 
 
 def _plan(args: argparse.Namespace) -> None:
+    from deburr_env.exceptions import ConfigError
+
+    if args.example is not None:
+        from deburr_env.photo.example import write_example
+
+        print(write_example(args.example))
+        return
+    missing = [name for name in ("photo", "outline", "calibration") if getattr(args, name) is None]
+    if missing:
+        raise ConfigError(f"deburr-plan needs {', '.join(missing)}: PHOTO --outline CAD.csv --calibration CELL.yaml "
+                          "(or --example DIR to write an example of all three)")
     from deburr_env.export.files import write_path_exports
     from deburr_env.geometry.polygon import load_outline
     from deburr_env.photo.calibration import load_calibration

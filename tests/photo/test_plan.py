@@ -145,3 +145,19 @@ def test_an_image_too_large_is_refused_from_its_header_before_decoding(tmp_path)
         read_photo(tmp_path / "a.gif")
     with pytest.raises(FileNotFoundError, match="folder"):
         read_photo(tmp_path)
+
+
+def test_the_example_is_written_on_demand_from_any_directory(tmp_path, monkeypatch, capsys):
+    """``deburr-plan --example DIR`` writes the docs' example (an installed wheel has no docs/) and its command."""
+    from deburr_env.tools.plan import main
+
+    monkeypatch.chdir(tmp_path)
+    main(["--example", "example"])
+    command = capsys.readouterr().out.strip()
+    assert command.startswith("deburr-plan example/home.png --outline example/outline.csv")
+    for name in ("outline.csv", "cell.yaml", "sole.json"):
+        assert (tmp_path / "example" / name).read_text() == (EXAMPLE / name).read_text()
+    assert np.array_equal(cv2.imread(str(tmp_path / "example" / "home.png")), cv2.imread(str(EXAMPLE / "home.png")))
+    with pytest.raises(SystemExit) as stop:
+        main(["--outline", "example/outline.csv"])
+    assert stop.value.code == 2 and "calibration" in capsys.readouterr().err
