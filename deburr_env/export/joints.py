@@ -2,7 +2,13 @@
 
 CSV columns: ``t_s`` (time from the start [s]), ``step`` (control step), ``pass`` (the clamping:
 0, or 1 after the second clamping), then one column per joint (``joint_1`` ... ``joint_6``) [rad].
-JSON: ``{"joint_names", "units", "dt_s", "points": [{"t_s", "step", "pass", "positions"}]}``.
+JSON: ``{"joint_names", "units", "dt_s", "points": [{"t_s", "step", "pass", "positions", "velocities",
+"accelerations"}]}``.
+
+Velocities [rad/s] and accelerations [rad/s²] are the samples' own finite differences
+(second-order central inside, one-sided at the ends, ``numpy.gradient``), within each clamping:
+what a controller that interpolates these samples is asked for, and what a check of the
+joint limits reads from them.
 """
 
 from __future__ import annotations
@@ -57,6 +63,25 @@ class JointTrajectory:
         object.__setattr__(self, "passes", p.astype(np.int64))
 
     @property
+    def qd_rad_s(self) -> NDArray[np.float64]:
+        """``(K, 6)`` joint velocities [rad/s]: finite differences of ``q_rad`` within each pass."""
+        return self._derivative(self.q_rad)
+
+    @property
+    def qdd_rad_s2(self) -> NDArray[np.float64]:
+        """``(K, 6)`` joint accelerations [rad/s²]: finite differences of :attr:`qd_rad_s` within each pass."""
+        return self._derivative(self.qd_rad_s)
+
+    def _derivative(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.zeros_like(x)
+        # A new clamping starts the arm again: no difference across it.
+        bounds = np.flatnonzero(np.diff(self.passes)) + 1
+        for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, len(x)]):
+            if hi - lo >= 2:
+                out[lo:hi] = np.gradient(x[lo:hi], self.dt, axis=0, edge_order=2 if hi - lo >= 3 else 1)
+        return out
+
+    @property
     def t_s(self) -> NDArray[np.float64]:
         """Time of each sample from the start [s]."""
         return self.t0_s + np.arange(len(self.q_rad)) * self.dt
@@ -70,8 +95,12 @@ class JointTrajectory:
 
     def to_json(self, path: str | Path) -> None:
         """Write the trajectory as JSON (layout in the module docstring)."""
-        points = [{"t_s": round(float(t), 6), "step": k, "pass": int(p), "positions": [round(float(v), 9) for v in q]}
+        qd, qdd = self.qd_rad_s, self.qdd_rad_s2
+        points = [{"t_s": round(float(t), 6), "step": k, "pass": int(p), "positions": [round(float(v), 9) for v in q],
+                   "velocities": [round(float(v), 9) for v in qd[k]],
+                   "accelerations": [round(float(v), 9) for v in qdd[k]]}
                   for k, (t, p, q) in enumerate(zip(self.t_s, self.passes, self.q_rad))]
         Path(path).write_text(json.dumps({"joint_names": list(self.joint_names),
-                                          "units": {"positions": "rad", "time": "s"}, "dt_s": self.dt,
-                                          "points": points}, indent=1))
+                                          "units": {"positions": "rad", "velocities": "rad/s",
+                                                    "accelerations": "rad/s2", "time": "s"},
+                                          "dt_s": self.dt, "points": points}, indent=1))

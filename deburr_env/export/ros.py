@@ -5,9 +5,11 @@
 * ``path``: a ``nav_msgs/Path`` of the TCP poses (``header.frame_id`` the base frame; each
   ``PoseStamped``'s stamp is the time from the path's start, add your start time);
 * ``segments`` / ``strokes``: per pose, the segment name and the stroke (what ``Path`` cannot hold);
-* ``tf_static``: ``geometry_msgs/TransformStamped`` of the fixture in the base frame and of the
-  TCP in the flange frame (what ``static_transform_publisher`` takes);
-* ``joint_trajectory`` (when given): a ``trajectory_msgs/JointTrajectory``.
+* ``tf_static``: a ``tf2_msgs/TFMessage`` (what ``/tf_static`` carries) of two
+  ``geometry_msgs/TransformStamped``: the fixture in the base frame, the TCP in the flange frame;
+* ``joint_trajectory`` (when given): a ``trajectory_msgs/JointTrajectory`` whose points carry
+  positions, velocities and accelerations (the samples' finite differences:
+  :class:`~deburr_env.export.joints.JointTrajectory`) and an empty effort.
 
 :func:`write_ros_csv` writes the TCP poses as a flat table: ``t_s, frame_id, child_frame_id,
 x_m, y_m, z_m, qx, qy, qz, qw, segment, stroke``.
@@ -60,13 +62,15 @@ def ros_messages(path: ToolPath, cell: RobotCell, joints: JointTrajectory | None
     out = {"path": {"header": {"stamp": _stamp(0.0), "frame_id": base_frame}, "poses": poses},
            "tcp_frame_id": tcp_frame, "dt_s": path.dt,
            "segments": [SEGMENT_NAMES[s] for s in path.segment], "strokes": path.stroke.tolist(),
-           "tf_static": [_transform(cell.T_base_fixture, base_frame, FIXTURE_FRAME),
-                         _transform(cell.T_flange_tcp, FLANGE_FRAME, tcp_frame)]}
+           "tf_static": {"transforms": [_transform(cell.T_base_fixture, base_frame, FIXTURE_FRAME),
+                                        _transform(cell.T_flange_tcp, FLANGE_FRAME, tcp_frame)]}}
     if joints is not None:
+        qd, qdd = joints.qd_rad_s, joints.qdd_rad_s2
         out["joint_trajectory"] = {
             "header": {"stamp": _stamp(0.0), "frame_id": base_frame}, "joint_names": list(joints.joint_names),
-            "points": [{"positions": q.tolist(), "time_from_start": _stamp(float(t))}
-                       for t, q in zip(joints.t_s, joints.q_rad)]}
+            "points": [{"positions": q.tolist(), "velocities": qd[k].tolist(), "accelerations": qdd[k].tolist(),
+                        "effort": [], "time_from_start": _stamp(float(t))}
+                       for k, (t, q) in enumerate(zip(joints.t_s, joints.q_rad))]}
     return out
 
 

@@ -40,7 +40,7 @@ def test_every_export_is_written_and_consistent(planned, tmp_path):
     assert np.allclose([p["position"][a] for a in "xyz"], path.T_base_tcp[k, :3, 3])  # metres
     stamp = poses[k]["header"]["stamp"]
     assert stamp["sec"] + stamp["nanosec"] * 1e-9 == pytest.approx(k * path.dt)
-    fixture, tcp = ros["tf_static"]
+    fixture, tcp = ros["tf_static"]["transforms"]
     assert (fixture["header"]["frame_id"], fixture["child_frame_id"]) == ("base_link", "fixture")
     assert (tcp["header"]["frame_id"], tcp["child_frame_id"]) == ("link_6", "tcp")
     assert tcp["transform"]["translation"]["z"] == pytest.approx(cell.T_flange_tcp[2, 3])
@@ -61,7 +61,7 @@ def test_joint_trajectory_json_and_validation(tmp_path):
     q = np.zeros((3, 6))
     JointTrajectory(q, 0.02, np.array([0, 0, 1]), t0_s=0.02).to_json(tmp_path / "j.json")
     data = json.loads((tmp_path / "j.json").read_text())
-    assert data["units"] == {"positions": "rad", "time": "s"}
+    assert data["units"] == {"positions": "rad", "velocities": "rad/s", "accelerations": "rad/s2", "time": "s"}
     assert [p["t_s"] for p in data["points"]] == [0.02, 0.04, 0.06]
     assert [p["pass"] for p in data["points"]] == [0, 0, 1]
     with pytest.raises(ConfigError, match="finite"):
@@ -70,6 +70,16 @@ def test_joint_trajectory_json_and_validation(tmp_path):
         JointTrajectory(q, 0.02, np.zeros(2))
     with pytest.raises(ConfigError, match="dt"):
         JointTrajectory(q, 0.0, np.zeros(3))
+
+
+def test_velocities_and_accelerations_are_the_samples_differences_within_each_pass():
+    t = np.arange(7) * 0.02
+    q = np.outer(t ** 2, np.ones(6))  # q = t², so q' = 2 t and q'' = 2 within a pass
+    q[4:] += 1.0  # the second clamping starts elsewhere: no jump in the derivatives
+    traj = JointTrajectory(q, 0.02, np.array([0, 0, 0, 0, 1, 1, 1]))
+    assert np.allclose(traj.qd_rad_s[:4, 0], 2 * t[:4]) and np.allclose(traj.qd_rad_s[4:, 0], 2 * t[4:])
+    assert np.allclose(traj.qdd_rad_s2[:4], 2.0) and np.allclose(traj.qdd_rad_s2[4:], 2.0)
+    assert np.all(JointTrajectory(np.zeros((1, 6)), 0.02, np.zeros(1)).qd_rad_s == 0.0)
 
 
 def test_ros_messages_without_joints(planned):
