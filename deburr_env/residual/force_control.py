@@ -25,14 +25,19 @@ and every cut starts from that prediction.
 Height search, where the action has a height: a blade that sits above or below the flash
 meets no force at any normal offset (the flash is a slab about as thick as the blade's reach
 in height; under severe cell errors the height miss reaches 2.5 mm). When the loop has pushed
-the blade all the way in (``u ≤ -0.9 u_max``) and still reads under ``found_force_n``, the
-height is lost: the offset goes back to the rigid fit's prediction and the height sweeps
-``±search_span_mm`` at ``search_rate_mm_s``, first upward, turning at the ends,
+the blade all the way in (``u ≤ -0.9 u_max``) and the force, through a 0.1 s low-pass, is
+still under ``found_force_n``, the height is lost: the offset glides back to the rigid fit's
+prediction and the height sweeps from the planned one up to ``search_span_mm`` and back (down to
+``-search_below_mm``, 0 by default: the blade cuts just above the fixture plate) at
+``search_rate_mm_s``,
 
-    ḣ = d v_s,   d ← -d at |h| = h_max,
+    ḣ = d v_s,   d ← -d at h = h_max or h = -h_below,
 
-until the force comes back; the height found is then held for the rest of the sole (the miss
-is rigid).
+until the force comes back; the force loop then resumes at that height, which is held for the
+rest of the sole (the miss is rigid). Once the force has been on target at a height for 0.5 s
+in all (a passing kerf crosses the target band for a step or two), that height is the flash's
+and no search starts again: a cut that then meets no force misses along the normal, or has no
+burr.
 """
 
 from __future__ import annotations
@@ -72,7 +77,10 @@ class ForceControlConfig:
         ridge_mm: Expected size of the cell's shift, the prior of the rigid fit [mm].
         ridge_deg: Expected size of its rotation [deg].
         search_rate_mm_s: Height sweep speed while the blade is lost [mm/s]; 0 turns the search off.
-        search_span_mm: How far the sweep goes either way from the planned height [mm].
+        search_span_mm: How far the sweep goes above the planned height [mm].
+        search_below_mm: How far it goes below [mm]: 0 by default, as the blade cuts just above the
+            fixture plate (a sweep 2.5 mm down collided in 2 of 40 severe episodes, and no sole it
+            saved needed a lower blade).
         found_force_n: A force above this ends the search [N]: flash alone reads 1-2 N.
     """
 
@@ -85,13 +93,15 @@ class ForceControlConfig:
     ridge_deg: float = 1.0
     search_rate_mm_s: float = 2.0
     search_span_mm: float = 2.5
+    search_below_mm: float = 0.0
     found_force_n: float = 1.0
 
     def __post_init__(self) -> None:
         check_ranges(self, {"target_force_n": (0.01, 100.0), "gain_mm_s_per_n": (0.0, 1e3),
                             "max_rate_mm_s": (0.0, 1e3), "travel_rate_mm_s": (0.0, 1e3), "on_target_n": (0.0, 100.0),
                             "ridge_mm": (1e-3, 1e3), "ridge_deg": (1e-3, 90.0), "search_rate_mm_s": (0.0, 1e3),
-                            "search_span_mm": (0.0, 100.0), "found_force_n": (0.0, 100.0)})
+                            "search_span_mm": (0.0, 100.0), "search_below_mm": (0.0, 100.0),
+                            "found_force_n": (0.0, 100.0)})
 
 
 class ForceControl:
@@ -132,8 +142,9 @@ class ForceControl:
         self._height, self._sweep, self._searching = 0.0, 1.0, False  # [m], direction, lost
         self._on_target_here = 0  # control steps on target at this height: enough of them and it is the flash's
         self._height_own = 0.0  # its own share of the applied height, through the env's filter [action units]
-        # The sweep turns at the span, and never beyond what the action can apply.
-        self._span = min(cfg.search_span_mm * 1e-3, core.max_offset)
+        # The sweep turns at its ends, and never beyond what the action can apply.
+        self._span = (-min(cfg.search_below_mm * 1e-3, core.max_offset),
+                      min(cfg.search_span_mm * 1e-3, core.max_offset))
         # Lost and found read the force through 0.1 s: the arm's own jerks spike it for a step.
         self._force_lp, self._force_gain = 0.0, 1.0 - math.exp(-core.dt / 0.1)
 
@@ -203,5 +214,6 @@ class ForceControl:
         self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
         self._height += self._sweep * cfg.search_rate_mm_s * 1e-3 * core.dt
         self._on_target_here = 0
-        if abs(self._height) >= self._span:
-            self._height, self._sweep = math.copysign(self._span, self._height), -self._sweep
+        low, high = self._span
+        if not low < self._height < high:
+            self._height, self._sweep = min(max(self._height, low), high), -self._sweep
