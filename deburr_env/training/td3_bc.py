@@ -102,9 +102,10 @@ class TD3BC(TD3):
                     actor_loss = -lam * q.mean() + bc
                 actor_losses.append(float(actor_loss.item()))
                 bc_losses.append(float(bc.item()))
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-                self.actor.optimizer.step()
+                if actor_loss.requires_grad:  # not while a critic warm-up holds the actor's parameters
+                    self.actor.optimizer.zero_grad()
+                    actor_loss.backward()
+                    self.actor.optimizer.step()
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
                 polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)

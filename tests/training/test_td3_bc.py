@@ -75,3 +75,12 @@ def test_the_advantage_weighted_actor_moves_toward_replayed_actions_the_critic_r
         model.actor.optimizer.step()
     with torch.no_grad():
         assert float(model.actor(obs).mean()) > 0.2
+
+
+def test_the_awr_actor_trains_under_a_critic_warm_up_that_holds_it():
+    from deburr_env.training.callbacks import CriticWarmUp
+
+    model = _model(1.0, actor_update="awr")
+    before = [p.detach().clone() for p in model.actor.parameters()]
+    model.learn(300, callback=CriticWarmUp(300))  # the actor's parameters are frozen: its loss has no gradient
+    assert all(torch.equal(a, b) for a, b in zip(before, model.actor.parameters()))
