@@ -58,8 +58,8 @@ __all__ = ["ForceControl", "ForceControlConfig"]
 #: How far apart the offsets are where the force is on target, along one cut [mm] (the kerf's
 #: dither about the root): the noise of the rigid fit's samples.
 _ON_ROOT_SCATTER_MM = 0.2
-#: Control steps on target at one height that make it the flash's (0.5 s at 50 Hz): no search after.
-_CONFIRM_STEPS = 25
+#: Time on target at one height that makes it the flash's [s]: no search after.
+_CONFIRM_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -141,6 +141,7 @@ class ForceControl:
         self._search = self._height_slot is not None and cfg.search_rate_mm_s > 0
         self._height, self._sweep, self._searching = 0.0, 1.0, False  # [m], direction, lost
         self._on_target_here = 0  # control steps on target at this height: enough of them and it is the flash's
+        self._confirm_steps = round(_CONFIRM_S / core.dt)
         self._height_own = 0.0  # its own share of the applied height, through the env's filter [action units]
         # The sweep turns at its ends, and never beyond what the action can apply.
         self._span = (-min(cfg.search_below_mm * 1e-3, core.max_offset),
@@ -167,10 +168,7 @@ class ForceControl:
         k = min(core._k, self._n_samples - 1)
         in_cut = int(np.argmax(state[self._segment])) == CUT
         if not in_cut:
-            # Off the burr, glide toward where the rigid fit puts the root, so that the next cut starts there.
-            step = cfg.travel_rate_mm_s * 1e-3 * core.dt
-            predicted = self._fit.normal_miss(k)
-            self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
+            self._glide_to_fit(k)  # off the burr: so that the next cut starts where the rigid fit puts the root
         else:
             force = float(np.linalg.norm(state[self._force]))
             if self._searching:
@@ -184,7 +182,7 @@ class ForceControl:
                 if abs(error) < cfg.on_target_n:
                     self._fit.add(k, self._offset)
                     self._on_target_here += 1
-                if self._search and self._on_target_here < _CONFIRM_STEPS:
+                if self._search and self._on_target_here < self._confirm_steps:
                     self._force_lp += self._force_gain * (force - self._force_lp)
                     # All the way in and nothing: the blade is not at the flash's height.
                     self._searching = self._offset <= -0.9 * core.max_offset and self._force_lp < cfg.found_force_n
@@ -202,6 +200,12 @@ class ForceControl:
             action[self._height_slot] = command
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
+    def _glide_to_fit(self, k: int) -> None:
+        """Move the offset toward the rigid fit's prediction at sample ``k`` (0 with no samples), at the travel rate."""
+        step = self.config.travel_rate_mm_s * 1e-3 * self._env.dt
+        predicted = self._fit.normal_miss(k)
+        self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * self._env.dt
+
     def _search_height(self, k: int, force_n: float) -> None:
         """One control step of the lost blade (module docstring): back to the fit, sweep the height."""
         core, cfg = self._env, self.config
@@ -209,9 +213,7 @@ class ForceControl:
         if self._force_lp > cfg.found_force_n:  # flash: the force loop takes over at this height
             self._searching = False
             return
-        step = cfg.travel_rate_mm_s * 1e-3 * core.dt
-        predicted = self._fit.normal_miss(k) if self._fit.samples else 0.0
-        self._offset += float(np.clip(predicted - self._offset, -step, step)) + self._nudge * core.dt
+        self._glide_to_fit(k)
         self._height += self._sweep * cfg.search_rate_mm_s * 1e-3 * core.dt
         self._on_target_here = 0
         low, high = self._span
