@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from deburr_env.sim.robot import urdf_flange_poses
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -148,3 +150,7 @@ class ArmKinematics:
         q = np.unwrap(q, axis=0)
         q += 2 * np.pi * np.round((q_start[:6] - q[0]) / (2 * np.pi))
         return q, reachable
+
+    def tcp_poses(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(N, 4, 4)`` TCP poses in the world [m] for ``(N, 6)`` joint angles [rad] (forward kinematics)."""
+        return self.T_world_base @ urdf_flange_poses(q) @ self.T_flange_tcp

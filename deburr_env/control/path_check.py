@@ -9,16 +9,19 @@ differential IK started at ``home`` tracks) and asks, in this order:
 * does any joint need more than ``max_speed_fraction`` of its speed limit between two
   samples (``"speed"``)? The servos then lag and the TCP leaves the path: a wrist turning
   fast near its singularity (q5 near zero) is the usual case;
-* does the speed change faster than ``accel_limit_scale`` times the A0509's acceleration
-  limits allow, the arm starting and ending at rest (``"acceleration"``)? A cut that
-  ends with the wrist turning fast, then a stop, made the servos overshoot by 13 mm;
+* does any joint accelerate faster than ``accel_limit_scale`` times the A0509's acceleration
+  limits (1: the DRCF values its controller plans with), read from the samples' second finite
+  differences with the arm at rest before and after (``"acceleration"``)? A path over them is
+  one the real controller refuses or runs slower than the sim; on the simulated servos, a cut
+  that ended with the wrist turning fast, then a stop, overshot by 13 mm;
 * does any robot or tool geom touch the plate, the table or a clamp (``"collision"``:
   MuJoCo's collision detection on every ``stride``-th configuration and at every change of
   segment, with ``clamp_clearance_mm`` of room around the clamps)?
 
 It uses its own ``MjData``: the scene's state is not touched, so any planner, the
 user's own included, can be checked. A path failing ``"speed"`` or ``"acceleration"``
-can be slowed down where it needs to be (:func:`~deburr_env.control.retime.retime_path`).
+is time-parameterised within the limits (:func:`~deburr_env.control.retime.retime_path`, TOPP-RA):
+same curve, slower where it must be.
 """
 
 from __future__ import annotations
@@ -26,9 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from deburr_env.control.arm_driver import _CELL_CONTYPE, _ROBOT_CONTYPE
-from deburr_env.control.ik import A0509_JOINT_ACCEL_RAD_S2, A0509_JOINT_SPEED_RAD_S
 from deburr_env.control.kinematics import ArmKinematics
-from deburr_env.control.retime import speed_fractions
+from deburr_env.control.retime import DRCF_ACCEL_RAD_S2, DRCF_SPEED_RAD_S, joint_rates, speed_fractions
 from deburr_env.exceptions import ConfigError
 from deburr_env.planning.toolpath import ToolPath
 from deburr_env.validation import check_integer, check_number
@@ -37,7 +39,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["REASONS", "PathCheck", "PathChecker", "check_kinematics", "check_path", "max_speed_change_per_s"]
+__all__ = ["REASONS", "PathCheck", "PathChecker", "check_kinematics", "check_path"]
 
 #: Values of :attr:`PathCheck.reason`, in the order they are checked.
 REASONS = ("", "reach", "joint-limits", "speed", "acceleration", "collision")
@@ -85,17 +87,17 @@ class PathChecker:
         limit_margin_rad: Least distance to a joint limit [rad].
         max_speed_fraction: Largest joint speed allowed, as a fraction of the A0509's limits.
         accel_limit_scale: Joint acceleration allowed, as a multiple of the A0509's acceleration limits
-            (DRCF: 360 deg/s² J1-J3, 720 deg/s² J4-J6, what its controller plans with). Measured on the
-            simulated servos: at 4 times those the TCP stays within 0.2 mm in cuts; at 8 times, a cut
-            whose wrist spun up to 0.78 of its speed limit in 6 steps left the path by 9 mm, and a stop
-            at 20 times them overshot by 13 mm.
+            (DRCF: 360 deg/s² J1-J3, 720 deg/s² J4-J6, what its controller plans with; 1 by default).
+            Measured on the simulated servos: at 4 times those the TCP stayed within 0.2 mm in cuts; at
+            8 times, a cut whose wrist spun up to 0.78 of its speed limit in 6 steps left the path by
+            9 mm, and a stop at 20 times them overshot by 13 mm.
         clamp_clearance_mm: Least distance of the arm and tool from a clamp [mm]: the physics arm
             runs a fraction of a millimetre off the path, and contacts are checked every few
             millimetres, so a path that only grazes a clamp here would touch it in the physics.
     """
 
     def __init__(self, model: mujoco.MjModel, *, stride: int = 5, limit_margin_rad: float = 0.02,
-                 max_speed_fraction: float = 0.8, accel_limit_scale: float = 4.0,
+                 max_speed_fraction: float = 0.8, accel_limit_scale: float = 1.0,
                  clamp_clearance_mm: float = 2.0) -> None:
         self.stride = check_integer("stride", stride, 1)
         self.limit_margin = check_number("limit_margin_rad", limit_margin_rad, 0.0, 1.0)
@@ -104,7 +106,9 @@ class PathChecker:
         if self.max_speed_fraction <= 0:
             raise ConfigError("max_speed_fraction must be in (0, 1]: no path moves at zero joint speed")
         self.accel_limit_scale = check_number("accel_limit_scale", accel_limit_scale, 0.1, 100.0)
-        self.max_speed_change_per_s = max_speed_change_per_s(self.accel_limit_scale)
+        #: Joint speeds and accelerations a path may ask for [rad/s, rad/s²].
+        self.speed_limits_rad_s = self.max_speed_fraction * DRCF_SPEED_RAD_S
+        self.accel_limits_rad_s2 = self.accel_limit_scale * DRCF_ACCEL_RAD_S2
         self.model = model
         self.kinematics = ArmKinematics.from_model(model)
         self._data = mujoco.MjData(model)
@@ -119,14 +123,10 @@ class PathChecker:
         """Check ``path`` for an arm starting at ``q_start`` (default: the ``home`` keyframe) [rad]."""
         q_start = self._home[:6] if q_start is None else np.asarray(q_start, np.float64)[:6]
         check = check_kinematics(self.kinematics, path, q_start, (self._lo, self._hi), self.limit_margin,
-                                 self.max_speed_fraction, self.max_speed_change(path.dt))
+                                 self.max_speed_fraction, self.accel_limits_rad_s2)
         if not check.ok or len(path) == 0:
             return check
         return self._contacts(path, check.q, check.peak_speed_fraction, check.min_limit_margin_rad)
-
-    def max_speed_change(self, dt: float) -> float:
-        """Change of the speed fraction allowed from one sample to the next, for samples ``dt`` [s] apart."""
-        return self.max_speed_change_per_s * dt
 
     def _contacts(self, path: ToolPath, q: NDArray[np.float64], peak: float, least: float) -> PathCheck:
         m, d = self.model, self._data
@@ -151,20 +151,15 @@ class PathChecker:
         return PathCheck(True, "", -1, (), peak, least, len(samples), q)
 
 
-def max_speed_change_per_s(accel_limit_scale: float) -> float:
-    """Change of the speed fraction allowed per second [1/s]: ``accel_limit_scale`` times the A0509's
-    acceleration limits over its speed limits (2/s for every joint)."""
-    ratio = np.asarray(A0509_JOINT_ACCEL_RAD_S2) / np.asarray(A0509_JOINT_SPEED_RAD_S)
-    return float(accel_limit_scale * ratio.min())
-
-
 def check_kinematics(kinematics: ArmKinematics, path: ToolPath, q_start: NDArray[np.float64],
                      joint_range: tuple[NDArray[np.float64], NDArray[np.float64]], limit_margin_rad: float,
-                     max_speed_fraction: float, max_speed_change: float) -> PathCheck:
+                     max_speed_fraction: float, accel_limits_rad_s2: NDArray[np.float64]) -> PathCheck:
     """The checks that need no cell model, in order: reach, joint limits, speed, acceleration.
 
-    ``joint_range`` is ``(lo, hi)`` per joint [rad]; ``max_speed_change`` the speed fraction's change allowed
-    from one sample to the next. An ok answer has checked no contacts (``checked`` 0).
+    ``joint_range`` is ``(lo, hi)`` per joint [rad]; ``max_speed_fraction`` of the DRCF speed limits and
+    ``accel_limits_rad_s2`` ``(6,)`` bound the samples' finite differences
+    (:func:`~deburr_env.control.retime.joint_rates`).
+    An ok answer has checked no contacts (``checked`` 0).
     """
     if len(path) == 0:
         return PathCheck(True, "", -1, (), 0.0, float("inf"), 0, np.zeros((0, 6)))
@@ -179,10 +174,11 @@ def check_kinematics(kinematics: ArmKinematics, path: ToolPath, q_start: NDArray
         return PathCheck(False, "joint-limits", int(np.argmax(margin < limit_margin_rad)), (), peak, least, 0, q)
     if peak > max_speed_fraction:
         return PathCheck(False, "speed", int(np.argmax(speed > max_speed_fraction)), (), peak, least, 0, q)
-    change = np.abs(np.diff(np.r_[0.0, speed, 0.0]))  # from rest, to rest
-    too_fast = change > max_speed_change * (1 + 1e-9)
+    _, qdd = joint_rates(q, q_start, path.dt)  # from rest, to rest
+    too_fast = (np.abs(qdd) > np.asarray(accel_limits_rad_s2) * (1 + 1e-9)).any(axis=1)
     if too_fast.any():
-        return PathCheck(False, "acceleration", min(int(np.argmax(too_fast)), len(path) - 1), (), peak, least, 0, q)
+        return PathCheck(False, "acceleration", min(max(int(np.argmax(too_fast)) - 1, 0), len(path) - 1), (), peak,
+                         least, 0, q)
     return PathCheck(True, "", -1, (), peak, least, 0, q)
 
 

@@ -142,13 +142,16 @@ may override ``"workpiece_config"`` and ``"lighting"`` for one episode.
 
 A planned path is checked before it runs (``PathChecker``: reach, joint limits, joint
 speeds and contacts of the arm or tool with the cell, on the closed-form joint path).
-Where a joint would need more than 80 % of its speed limit, or change speed faster than
-4 times its acceleration limit, the path is slowed down there (``retime_path``, up to 3
-passes); when the tool would touch a clamp the path is planned
-again with wider keep-out zones (2, 4, 7, then 10 mm), and when it still fails the sole is
-placed again, from the same generator (5 placements at most; then the last path runs and
-fails in the physics). ``info["path_check"]``, ``info["path_replans"]`` and
-``info["path_retimes"]`` say what happened; ``env.unwrapped.path_check`` holds the verdict.
+Where a joint would need more than 80 % of its speed limit, or accelerate faster than its
+acceleration limit (the DRCF values the A0509's controller plans with), the path is
+time-parameterised within them by TOPP-RA (``retime_path``: the same curve, never faster than
+planned, so cuts keep the cutting speed wherever the joints allow; up to 3 passes); when the
+tool would touch a clamp the path is planned again with wider keep-out zones (2, 4, 7, then
+10 mm), and when it still fails the sole is placed again, from the same generator (5
+placements at most; then the last path runs and fails in the physics). ``info["path_check"]``,
+``info["path_replans"]`` and ``info["path_retimes"]`` say what happened
+(``info["path_planned_steps"]``: the path's steps as planned, before any retiming);
+``env.unwrapped.path_check`` holds the verdict.
 
 ## Second clamping
 
@@ -699,7 +702,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
                 "passes_planned": self._n_passes,
                 "path_check": self.path_check.reason, "path_replans": self.path_replans,
-                "path_retimes": self.path_retimes}
+                "path_retimes": self.path_retimes, "path_planned_steps": self.path_planned_steps}
         state = self._observation()
         if self.base_policy is not None:
             self.base_policy.on_reset(self)
@@ -719,6 +722,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         sc = self.scene
         plans = 0
         self.path_retimes = 0
+        self.path_planned_steps = 0
         for _ in range(_MAX_REDRAWS + 1):
             draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout, look=self.look,
                              intrinsics=sc.config.intrinsics, lighting=lighting)
@@ -767,6 +771,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
             self.path_replans = plans - 1
             if not self.check_paths:
                 self.path_check = _UNCHECKED
+                self.path_planned_steps = len(result.path)
                 return result, True, plans
             result = self._retimed(result)
             if self.path_check.ok:
@@ -780,12 +785,16 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         path = result.path
         self.path_check = check = self.path_checker.check(path)
         self.path_retimes = 0
+        self.path_planned_steps = len(path)
         checker = self.path_checker
         for _ in range(_MAX_RETIMES):
             if check.reason not in ("speed", "acceleration"):
                 break
-            path = retime_path(path, check.q, self.model.key("home").qpos, checker.max_speed_fraction,
-                               checker.max_speed_change(path.dt))
+            slower = retime_path(path, check.q, self.model.key("home").qpos, checker.kinematics,
+                                 checker.speed_limits_rad_s, checker.accel_limits_rad_s2)
+            if slower is path:
+                break  # no parameterisation within the limits: the check's verdict stands
+            path = slower
             self.path_check = check = self.path_checker.check(path)
             self.path_retimes += 1
         return result if path is result.path else replace(result, path=path)

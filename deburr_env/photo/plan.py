@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from deburr_env.control.path_check import check_kinematics, max_speed_change_per_s
-from deburr_env.control.retime import retime_path
+from deburr_env.control.path_check import check_kinematics
+from deburr_env.control.retime import DRCF_ACCEL_RAD_S2, DRCF_SPEED_RAD_S, retime_path
 from deburr_env.exceptions import ConfigError, InputError, ViewError
 from deburr_env.export.robot_cell import A0509_JOINT_LIMITS_RAD
 from deburr_env.geometry.polygon import polygon_area_mm2, validate_outline
@@ -177,18 +177,22 @@ def _burr_regions(mask: NDArray[np.bool_], calibration: CellCalibration, z_top: 
 
 
 def _checked(path: ToolPath, calibration: CellCalibration, max_speed_fraction: float = 0.8,
-             accel_limit_scale: float = 4.0, limit_margin_rad: float = 0.02) -> tuple[ToolPath, dict]:
+             accel_limit_scale: float = 1.0, limit_margin_rad: float = 0.02) -> tuple[ToolPath, dict]:
     """Reach, joint limits, then speed and acceleration on the closed-form kinematics; retimed where needed."""
     robot = calibration.robot
     joint_range = tuple(np.asarray(A0509_JOINT_LIMITS_RAD).T)
-    max_change = max_speed_change_per_s(accel_limit_scale) * path.dt
+    accel = accel_limit_scale * DRCF_ACCEL_RAD_S2
     retimes = 0
     while True:
         check = check_kinematics(robot.kinematics, path, robot.q_home_rad, joint_range, limit_margin_rad,
-                                 max_speed_fraction, max_change)
+                                 max_speed_fraction, accel)
         if check.reason not in ("speed", "acceleration") or retimes >= _MAX_RETIMES:
             break
-        path = retime_path(path, check.q, robot.q_home_rad, max_speed_fraction, max_change)
+        slower = retime_path(path, check.q, robot.q_home_rad, robot.kinematics, max_speed_fraction * DRCF_SPEED_RAD_S,
+                             accel)
+        if slower is path:
+            break
+        path = slower
         retimes += 1
     if check.reason == "reach":
         robot.joint_path(path.T_base_tcp)  # raises ReachError naming the sample

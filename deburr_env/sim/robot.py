@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["JOINT_NAMES", "URDF_JOINT_ORIGINS", "urdf_flange_pose"]
+__all__ = ["JOINT_NAMES", "URDF_JOINT_ORIGINS", "urdf_flange_pose", "urdf_flange_poses"]
 
 JOINT_NAMES = tuple(f"joint_{i}" for i in range(1, 7))
 
@@ -37,5 +37,23 @@ def urdf_flange_pose(q: NDArray[np.float64]) -> NDArray[np.float64]:
         A = np.eye(4)
         A[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix() @ Rotation.from_euler("z", qi).as_matrix()
         A[:3, 3] = xyz
+        T = T @ A
+    return T
+
+
+def urdf_flange_poses(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(N, 4, 4)`` flange poses in the base frame for ``(N, 6)`` joint angles ``q`` [rad] (one product per joint)."""
+    q = np.asarray(q, dtype=np.float64)
+    T = np.broadcast_to(np.eye(4), (len(q), 4, 4)).copy()
+    c, s = np.cos(q), np.sin(q)
+    for i, (xyz, rpy) in enumerate(URDF_JOINT_ORIGINS):
+        A = np.zeros((len(q), 4, 4))
+        R0 = Rotation.from_euler("xyz", rpy).as_matrix()
+        # R0 Rz(q): Rz's columns (c, s, 0), (-s, c, 0), (0, 0, 1) mixed by R0.
+        A[:, :3, 0] = c[:, i, None] * R0[:, 0] + s[:, i, None] * R0[:, 1]
+        A[:, :3, 1] = -s[:, i, None] * R0[:, 0] + c[:, i, None] * R0[:, 1]
+        A[:, :3, 2] = R0[:, 2]
+        A[:, :3, 3] = xyz
+        A[:, 3, 3] = 1.0
         T = T @ A
     return T

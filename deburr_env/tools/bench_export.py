@@ -18,6 +18,10 @@ on the simulated cell), read the program with :func:`~deburr_env.export.drl_chec
 | chord / spline error | planned cut samples off the polyline / a cubic spline through the waypoints [mm] |
 | movej contacts | joint moves whose swept configurations touch the cell (MuJoCo collision check) |
 | movej lowest TCP | lowest TCP height above the fixture while a movej sweeps [mm] |
+| DRCF speed / accel over | joint samples (followed and exported) past the DRCF limits: differences from and to rest |
+| exported speed / accel over | the same, read from the exported ``velocities`` and ``accelerations`` |
+| cycle time planned / run | the path's duration as planned, and as retimed within the DRCF limits [s] |
+| MoveIt profile | fits ``joint_limits.yaml`` of ``dsr_moveit_config_a0509`` once retimed for it; else which limit |
 
 Writes ``summary.json`` and ``rows.json`` (one row per episode) to ``--out`` and prints a Markdown table.
 """
@@ -82,6 +86,29 @@ def _movej_sweeps(u, cell, reading, q_after) -> tuple[int, float]:
     return touching, lowest
 
 
+def _limit_figures(u, path, cell, q_plan) -> dict:
+    """The joint samples against the DRCF limits, the cycle time planned and run, and the MoveIt profile."""
+    from deburr_env.control.retime import joint_rates
+    from deburr_env.export.joints import JointTrajectory
+    from deburr_env.export.limits import DRCF, fit_to_profile
+
+    v_max, a_max = np.asarray(DRCF.speed_rad_s), np.asarray(DRCF.accel_rad_s2)
+    qd, qdd = joint_rates(q_plan, cell.q_home_rad, path.dt)
+    exported = JointTrajectory(q_plan, path.dt, np.zeros(len(q_plan), np.int64))
+    tol = 1 + 1e-9
+    moveit = fit_to_profile(path, cell, "moveit")
+    return {"drcf_speed_over": int((np.abs(qd) > v_max * tol).any(axis=1).sum()),
+            "drcf_accel_over": int((np.abs(qdd) > a_max * tol).any(axis=1).sum()),
+            "exported_speed_over": int((np.abs(exported.qd_rad_s) > v_max * tol).any(axis=1).sum()),
+            "exported_accel_over": int((np.abs(exported.qdd_rad_s2) > a_max * tol).any(axis=1).sum()),
+            "peak_speed_fraction": float((np.abs(qd) / v_max).max()),
+            "peak_accel_fraction": float((np.abs(qdd) / a_max).max()),
+            "planned_cycle_s": u.path_planned_steps * path.dt, "cycle_s": len(path) * path.dt,
+            "retimes": u.path_retimes, "moveit_fits": moveit.fits, "moveit_cycle_s": len(moveit.path) * path.dt,
+            "moveit_violations": [str(v) for v in moveit.violations],
+            "moveit_limits": sorted({f"{v.joint} {v.limit} ({v.segment})" for v in moveit.violations})}
+
+
 def episode_row(env, episode, cell, keep: Path | None = None) -> dict:
     """Reset ``env`` on ``episode``, export its path, read and replay the program; the figures of one episode."""
     from deburr_env.export.drl import drl_program
@@ -119,6 +146,7 @@ def episode_row(env, episode, cell, keep: Path | None = None) -> dict:
             chord, spline = max(chord, c), max(spline, s)
         prev = mv.samples[-1]
     touching, lowest = _movej_sweeps(u, cell, reading, q_after)
+    row.update(_limit_figures(u, path, cell, q_plan))
     edits = sum(any(w in c.lower() for w in _EDIT_WORDS) for c in reading.comments)
     return {**row, "refused": "", "angle_jumps": reading.angle_jumps(), "repeated_targets": reading.repeated_targets(),
             "manual_edits": edits, "replay_joint_error_rad": joint_err, "target_error_mm": target_err,
@@ -144,7 +172,29 @@ def _summary(rows: list[dict]) -> dict:
             "spline_error_mm_p95": float(np.percentile(pick("spline_error_mm"), 95)),
             "movej_contacts": int(pick("movej_contacts").sum()),
             "movej_lowest_tcp_mm": min(low) if low else None,
-            "export_ms_median": float(np.median([r["export_seconds"] for r in rows]) * 1e3)}
+            "export_ms_median": float(np.median([r["export_seconds"] for r in rows]) * 1e3),
+            **_limit_summary(ok)}
+
+
+def _limit_summary(ok: list[dict]) -> dict:
+    from collections import Counter
+
+    pick = lambda k: np.array([r[k] for r in ok], dtype=np.float64)  # noqa: E731
+    planned, run = pick("planned_cycle_s"), pick("cycle_s")
+    limits = Counter(lim for r in ok for lim in r["moveit_limits"])
+    return {"drcf_speed_over_samples": int(pick("drcf_speed_over").sum()),
+            "drcf_accel_over_samples": int(pick("drcf_accel_over").sum()),
+            "exported_speed_over_samples": int(pick("exported_speed_over").sum()),
+            "exported_accel_over_samples": int(pick("exported_accel_over").sum()),
+            "peak_speed_fraction_max": float(pick("peak_speed_fraction").max()),
+            "peak_accel_fraction_max": float(pick("peak_accel_fraction").max()),
+            "paths_retimed": int((pick("retimes") > 0).sum()),
+            "planned_cycle_s_mean": float(planned.mean()), "cycle_s_mean": float(run.mean()),
+            "cycle_increase_pct_mean": float(((run / planned) - 1).mean() * 100),
+            "cycle_increase_pct_max": float(((run / planned) - 1).max() * 100),
+            "moveit_fit_share": float(np.mean([r["moveit_fits"] for r in ok])),
+            "moveit_cycle_s_mean": float(pick("moveit_cycle_s").mean()),
+            "moveit_limits": dict(limits.most_common())}
 
 
 def _bench(args: argparse.Namespace) -> None:

@@ -10,6 +10,10 @@ Counted per mode: episodes, tracking losses (TCP error above 2 mm during a cut),
 contacts of the arm or tool with the fixture (``"collision"``), other failures,
 episodes whose path needed a re-plan (and of those, a new placement), refused
 outlines, the path check's verdicts, and the reset time with and without the check.
+
+``--baseline ROWS.json`` (the ``--out`` of an earlier run, on the same episodes) adds the paired
+differences, this run minus that one, of the removed burr and the cycle time: mean with its
+95 % t-interval, median, wins / losses and the signed-rank test's p.
 """
 
 from __future__ import annotations
@@ -78,6 +82,7 @@ def _episode(args: tuple[str, int, bool]) -> dict:
             "path_check": info["path_check"], "path_replans": info["path_replans"],
             "path_retimes": info["path_retimes"], "peak_speed_fraction": env.path_check.peak_speed_fraction,
             "tracking_error_all_max_mm": max_all, "path_steps": len(env.path),
+            "path_planned_steps": info.get("path_planned_steps", len(env.path)), "cycle_s": len(env.path) * env.dt,
             "reset_ms": 1e3 * info["reset_seconds"]}
 
 
@@ -110,9 +115,34 @@ def _bench(args: argparse.Namespace) -> None:
               f"{sum(r['path_replans'] > 0 for r in ran)} | {sum(r['path_retimes'] > 0 for r in ran)} | "
               f"{100 * np.mean([r['removed_burr_fraction'] for r in ran]):.1f} % | "
               f"{np.median(reset):.0f} / {np.percentile(reset, 95):.0f} |")
+    if args.baseline:
+        print(_paired_with(rows, json.loads(args.baseline.read_text())))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(rows, indent=1))
+
+
+def _paired_with(rows: list[dict], baseline: list[dict]) -> str:
+    """Paired differences (this run - ``baseline``) on the episodes both ran, as a Markdown table."""
+    from deburr_env.benchmark.compare import paired_difference
+    from deburr_env.planning.clockwise import PlannerConfig
+
+    dt = PlannerConfig().dt  # the episodes run the default env
+
+    before = {(r["mode"], r["seed"]): r for r in baseline if not r.get("refused")}
+    lines = ["| mode | figure | episodes | mean ± 95 % | median | wins / losses | signed-rank p |",
+             "|---|---|---|---|---|---|---|"]
+    for mode in ("oracle", "pipeline"):
+        pairs = [(r, before[(mode, r["seed"])]) for r in rows
+                 if r["mode"] == mode and not r["refused"] and (mode, r["seed"]) in before]
+        if not pairs:
+            continue
+        for figure, value in (("removed burr [points]", lambda r: 100.0 * r["removed_burr_fraction"]),
+                              ("cycle time [s]", lambda r: r["path_steps"] * dt)):
+            d = paired_difference([value(a) for a, _ in pairs], [value(b) for _, b in pairs])
+            lines.append(f"| {mode} | {figure} | {len(pairs)} | {d['mean']:+.3f} ± {d['ci95']:.3f} | "
+                         f"{d['median']:+.3f} | {d['wins']} / {d['losses']} | {d['p_signed_rank']:.3g} |")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -121,6 +151,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--pipeline", type=int, default=200, help="pipeline episodes (half on user outlines)")
     parser.add_argument("--workers", type=int, default=2, help="processes")
     parser.add_argument("--out", type=Path, default=None, help="write every episode's row here (JSON)")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="rows (--out) of an earlier run on the same episodes: print the paired differences")
     run(parser, _bench, argv)
 
 

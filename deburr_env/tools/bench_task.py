@@ -260,14 +260,17 @@ def main(argv: list[str] | None = None) -> None:
                         help="also probe with these history lengths (0: the observation without memory)")
     parser.add_argument("--search", type=int, default=0, metavar="EPISODES",
                         help="force-control with and without its height search on this many episodes")
-    parser.add_argument("--noise", type=Path, nargs="+", default=None, metavar="FILE",
-                        help="measure the exploration noise of each entry of these rl-zoo files")
+    parser.add_argument("--noise", nargs="+", default=None, metavar="FILE",
+                        help="measure the exploration noise of each entry of these rl-zoo files (paths, or shipped "
+                        "names: sac ppo td3bc)")
     parser.add_argument("--noise-episodes", type=int, default=0,
                         help="with --noise: also the return with and without the noise on this many episodes")
     parser.add_argument("--out", type=Path, default=Path("docs/results/task_checks.json"),
                         help="JSON file the results are merged into")
 
     def go(args: argparse.Namespace) -> None:
+        from deburr_env.tools.train import resolve_conf
+
         check_counts(args, rank=0, noise_episodes=0, search=0)
         results = json.loads(args.out.read_text()) if args.out.is_file() else {}
         for env_id in args.env:
@@ -293,7 +296,7 @@ def main(argv: list[str] | None = None) -> None:
                     print(f"{env_id} probe, observation {p['observation_size']}: "
                           + ", ".join(f"{k} {v:.2f}" for k, v in p["r2"].items()))
         for conf in args.noise or ():
-            measured = exploration_noise(conf, episodes=args.noise_episodes)
+            measured = exploration_noise(resolve_conf(conf, conf), episodes=args.noise_episodes)
             results.setdefault("exploration_noise", {})[conf.name] = measured
             for env_id, m in measured.items():
                 kept = (f", return {m['return_exploring']:.2f} exploring against {m['return_deterministic']:.2f}"

@@ -42,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="instead of planning: write an example photo, its calibration and outline (rendered "
                              "by the simulator) into DIR, and print the command that plans them")
     parser.add_argument("--out", type=Path, default=Path("runs/plan"), help="output folder")
+    parser.add_argument("--profile", choices=("drcf", "moveit"), default=None,
+                        help="retime the exports within these joint limits and refuse a path that leaves their "
+                        "ranges (deburr_env.export.limits; default: the path as checked, within the DRCF limits)")
     parser.add_argument("--thickness-mm", type=float, default=13.0, help="the sole's thickness (CAD) [mm]")
     parser.add_argument("--parting-mm", type=float, default=6.5,
                         help="the parting line's height above the sole's bottom (CAD) [mm]")
@@ -115,7 +118,8 @@ def _plan(args: argparse.Namespace) -> None:
         {"frame": "fixture", "units": {"polygon": "mm", "area": "mm2"}, "z": "parting line",
          "regions": [{"area_mm2": round(b.area_mm2, 3), "pixels": b.pixels,
                       "polygon_mm": np.round(b.polygon_mm, 3).tolist()} for b in plan.burrs]}, indent=1))
-    write_path_exports(plan.path, calibration.robot, out, "path", title=f"SoleDeburr plan for {args.photo.name}")
+    write_path_exports(plan.path, calibration.robot, out, "path", title=f"SoleDeburr plan for {args.photo.name}",
+                       profile=args.profile)
     report = _report(plan, cad, args)
     (out / "report.json").write_text(json.dumps(report, indent=1))
     (out / "report.md").write_text(_markdown(report))

@@ -55,21 +55,29 @@ def resolve_conf(conf: str | None, algo: str) -> Path:
     Raises:
         ConfigError: neither a file nor a shipped name, with the shipped names.
     """
+    return shipped_file("--conf", algo if conf is None else str(conf), "hyperparams", "hyperparameter")
+
+
+def resolve_sweep(sweep: str | None, algo: str) -> Path:
+    """The sweep file: a path as given, else a shipped one (``agents/sweeps``) by name, else ``<algo>.yml``."""
+    return shipped_file("--sweep", algo if sweep is None else str(sweep), "sweeps", "sweep")
+
+
+def shipped_file(option: str, value: str, folder: str, what: str) -> Path:
+    """``value`` as a path when it exists, else the shipped ``agents/<folder>/<value>.yml`` (a bare name)."""
     from deburr_env.exceptions import ConfigError
     from deburr_env.paths import AGENTS_DIR
 
-    shipped = AGENTS_DIR / "hyperparams"
-    if conf is None:
-        conf = algo
-    path = Path(conf)
+    shipped = AGENTS_DIR / folder
+    path = Path(value)
     if path.exists():
         return path
-    if path.name == conf:  # a bare name, no folder in it
-        candidate = shipped / (conf if conf.endswith((".yml", ".yaml")) else f"{conf}.yml")
+    if path.name == value:  # a bare name, no folder in it
+        candidate = shipped / (value if value.endswith((".yml", ".yaml")) else f"{value}.yml")
         if candidate.is_file():
             return candidate
     names = sorted(p.stem for p in shipped.glob("*.yml")) if shipped.is_dir() else []
-    raise ConfigError(f"--conf {conf!r} is neither a file nor a shipped hyperparameter file "
+    raise ConfigError(f"{option} {value!r} is neither a file nor a shipped {what} file "
                       f"(shipped: {', '.join(names) or 'none'}): give a path to a YAML file or one of those names")
 
 

@@ -69,7 +69,8 @@ def train_segmenter(argv: list[str] | None = None) -> None:
     parser.add_argument("--refiner-steps", type=int, default=3000, help="edge refiner steps (24 crops each)")
     parser.add_argument("--refiner-minutes", type=float, default=15.0, help="edge refiner wall-time budget")
     parser.add_argument("--side-weights", type=Path, default=None, metavar="FILE",
-                        help="keep this side classifier (its shape-only input is the same in every look)")
+                        help="keep this side classifier (its shape-only input is the same in every look); "
+                        "'shipped': the package's own")
     parser.add_argument("--batch", type=int, default=16, help="images a batch")
     parser.add_argument("--max-minutes", type=float, default=30.0, help="U-Net wall-time budget")
     parser.add_argument("--limit", type=int, default=0, help="use only the first N training images (smoke tests)")

@@ -232,6 +232,10 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
         refiner = train_refiner(imgs, masks, probs, stats, args.refiner_steps, args.seed, args.refiner_minutes)
     if args.side_weights is not None:
         side_net = SideClassifier()
+        if str(args.side_weights) == "shipped":
+            from deburr_env.paths import WEIGHTS_DIR
+
+            args.side_weights = WEIGHTS_DIR / "side_classifier.safetensors"
         side_manifest = load_weights(side_net, args.side_weights)
         side_net.eval()
     else:
