@@ -81,7 +81,8 @@ def _pose_rows(estimator, images, T_true, hand=None, depths=None) -> list[dict]:
     for i in range(0, len(images), 32):
         batch_depths = None if depths is None else depths[i:i + 32]
         for j, est in enumerate(estimator.estimate(images[i:i + 32], batch_depths)):
-            rows.append(_pose_row(T_true[i + j], est.T_cam_tool, bool(hand[i + j]) if hand is not None else True))
+            rows.append(dict(_pose_row(T_true[i + j], est.T_cam_tool, bool(hand[i + j]) if hand is not None else True),
+                             flags=list(est.flags)))
     return rows
 
 
@@ -89,7 +90,12 @@ def _summary(rows: list[dict], extra: dict | None = None) -> dict:
     from deburr_env.lfd.metrics import ADD_S_THRESHOLD_M
 
     a = np.array([r["add_s_m"] for r in rows])
+    flagged = np.array([bool(r.get("flags")) for r in rows])
     return {"n": len(rows), "add_s_accuracy": float(np.mean(a <= ADD_S_THRESHOLD_M)),
+            "flagged": int(flagged.sum()),
+            "failures_unflagged": int(((a > ADD_S_THRESHOLD_M) & ~flagged).sum()),
+            "add_s_accuracy_unflagged": float(np.mean(a[~flagged] <= ADD_S_THRESHOLD_M)) if (~flagged).any()
+            else float("nan"),
             "add_accuracy": float(np.mean(np.array([r["add_m"] for r in rows]) <= ADD_S_THRESHOLD_M)),
             "add_s_median_mm": float(1e3 * np.median(a)),
             "rotation_median_deg": float(np.median([r["rotation_deg"] for r in rows])),
@@ -147,12 +153,14 @@ def eval_command(args: argparse.Namespace) -> None:
     K = CameraIntrinsics()
     print(f"ADD-S threshold: {1e3 * ADD_S_THRESHOLD_M:.1f} mm (10 % of the tool's diameter); camera "
           f"{K.width}x{K.height}")
-    print("| set | frames | ADD-S | ADD | ADD-S median [mm] | rotation median [deg] | translation median [mm] |")
-    print("|---|---|---|---|---|---|---|")
-    print(f"| thesis (EfficientPose, its test frames) | | {100 * THESIS_ADD_S:.2f} % | | | | |")
+    print("| set | frames | ADD-S | ADD | ADD-S median [mm] | rotation median [deg] | translation median [mm] "
+          "| flagged | failures unflagged |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    print(f"| thesis (EfficientPose, its test frames) | | {100 * THESIS_ADD_S:.2f} % | | | | | | |")
     for name, s in results.items():
         print(f"| {name} | {s['n']} | {100 * s['add_s_accuracy']:.2f} % | {100 * s['add_accuracy']:.2f} % | "
-              f"{s['add_s_median_mm']:.2f} | {s['rotation_median_deg']:.2f} | {s['translation_median_mm']:.2f} |")
+              f"{s['add_s_median_mm']:.2f} | {s['rotation_median_deg']:.2f} | {s['translation_median_mm']:.2f} | "
+              f"{s['flagged']} | {s['failures_unflagged']} |")
     print(f"inference: {ms['rgb']:.1f} ms a frame (locator, pose and refinement networks, PnP; 2-core CPU)"
           + (f", {ms['rgbd']:.1f} ms with the depth fit" if "rgbd" in ms else ""))
     if args.json:
@@ -167,8 +175,18 @@ def _tip_poses(estimator, video, poses):
     return np.stack([f[0] for f in fits]), np.array([f[1] for f in fits])
 
 
+def _compared(inputs, max_reprojection_px):
+    """T' from another kind of per-frame pose, for comparison: None when a video keeps no frame."""
+    from deburr_env.lfd.orientation import TooFewFramesError, learn_orientation
+
+    try:
+        return learn_orientation(inputs, max_reprojection_px, min_frames=1)
+    except TooFewFramesError:
+        return None
+
+
 def learn_command(args: argparse.Namespace) -> None:
-    check_counts(args, videos=1)
+    check_counts(args, videos=1, min_frames=1)
     import sys
 
     from deburr_env.lfd.metrics import rotation_error_deg
@@ -184,18 +202,19 @@ def learn_command(args: argparse.Namespace) -> None:
     tip_inputs, free_inputs, rgbd_inputs = [], [], []
     for v in videos:
         poses = estimator.estimate(v.images)
+        valid = np.array([p.valid for p in poses])
         T_tip, rms_tip = _tip_poses(estimator, v, poses)
-        tip_inputs.append((v.draw, v.T_world_cam, T_tip, rms_tip))
+        tip_inputs.append((v.draw, v.T_world_cam, T_tip, rms_tip, valid))
         free_inputs.append((v.draw, v.T_world_cam, np.stack([p.T_cam_tool for p in poses]),
-                            np.array([p.reprojection_px for p in poses])))
-    learned = learn_orientation(tip_inputs, args.max_reprojection_px)
+                            np.array([p.reprojection_px for p in poses]), valid))
+    learned = learn_orientation(tip_inputs, args.max_reprojection_px, args.min_frames)
     learn_s = time.perf_counter() - t0
-    free = learn_orientation(free_inputs, args.max_reprojection_px)
+    free = _compared(free_inputs, args.max_reprojection_px)
     for v in videos:  # free 6-D poses from colour and the aligned depth
         poses = estimator.estimate(v.images, v.depths)
         rgbd_inputs.append((v.draw, v.T_world_cam, np.stack([p.T_cam_tool for p in poses]),
-                            np.array([p.reprojection_px for p in poses])))
-    rgbd = learn_orientation(rgbd_inputs, args.max_reprojection_px)
+                            np.array([p.reprojection_px for p in poses]), np.array([p.valid for p in poses])))
+    rgbd = _compared(rgbd_inputs, args.max_reprojection_px)
     R_expert = videos[0].T_prime_expert[:3, :3]
     demonstrated = geodesic_median(np.concatenate([v.T_prime[:, :3, :3] for v in videos]))
     figures = {
@@ -204,9 +223,13 @@ def learn_command(args: argparse.Namespace) -> None:
         "per_video_error_to_expert_deg": [rotation_error_deg(R_expert, R) for R in learned.per_video],
         "error_to_demonstrated_deg": rotation_error_deg(demonstrated, learned.R),
         "demonstrated_to_expert_deg": rotation_error_deg(R_expert, demonstrated),
-        "free_pose_error_to_expert_deg": rotation_error_deg(R_expert, free.R),
-        "rgbd_pose_error_to_expert_deg": rotation_error_deg(R_expert, rgbd.R),
-        "rgbd_per_video_error_to_expert_deg": [rotation_error_deg(R_expert, R) for R in rgbd.per_video],
+        "free_pose_error_to_expert_deg": rotation_error_deg(R_expert, free.R) if free else None,
+        "rgbd_pose_error_to_expert_deg": rotation_error_deg(R_expert, rgbd.R) if rgbd else None,
+        "rgbd_per_video_error_to_expert_deg": [rotation_error_deg(R_expert, R) for R in rgbd.per_video] if rgbd
+        else None,
+        "spread_deg": learned.spread_deg, "spread_p90_deg": learned.spread_p90_deg,
+        "frames_flagged": list(learned.frames_flagged),
+        "frames_tool_in_view": [int(v.in_view.sum()) for v in videos],
         "error_to_R_final_deg": rotation_error_deg(R_FINAL, learned.R),
         "frames_used": list(learned.frames_used), "frames_total": list(learned.frames_total),
         "record_s": round(record_s, 1), "estimate_and_average_s": round(learn_s, 1),
@@ -220,4 +243,5 @@ def learn_command(args: argparse.Namespace) -> None:
     out = LEARNED_ORIENTATION if args.install else Path(args.out)
     save_learned_orientation(out, learned, manifest)
     print(json.dumps(figures, indent=2))
-    print(f"learned T' (Euler XYZ): {np.round(learned.euler_xyz_deg, 2)} deg; wrote {out}")
+    print(f"learned T' (Euler XYZ): {np.round(learned.euler_xyz_deg, 2)} deg, spread {learned.spread_deg:.2f} deg "
+          f"median / {learned.spread_p90_deg:.2f} deg p90 over {sum(learned.frames_used)} frames; wrote {out}")

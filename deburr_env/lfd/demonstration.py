@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DEMO_CAMERA", "Demonstration", "DemonstrationConfig", "demo_scene", "record_demonstration",
+__all__ = ["DEMO_CAMERA", "Demonstration", "DemonstrationConfig", "demo_scene", "record_demonstration", "tool_in_view",
            "tool_pixels"]
 
 #: The fixed camera that films the demonstrations (``sim/cell.py``).
@@ -82,6 +82,10 @@ class Demonstration:
         T_prime_expert: 4x4 the expert's own TCP pose in the burr frame (no variation) [m].
         visible_fraction: ``(F,)`` share of the tool's pixels the hand leaves in view.
         draw: The cell of the video.
+        in_view: ``(F,)`` the whole tool (its keypoints and surface points) projects inside the image,
+            in front of the camera. The expert's motion is drawn for the cut, not for the camera: in
+            about one seed in six it takes the tool out of view for most frames, and the frames it
+            loses are these (:attr:`frames_lost`).
     """
 
     seed: int
@@ -94,6 +98,16 @@ class Demonstration:
     T_prime_expert: NDArray[np.float64]
     visible_fraction: NDArray[np.float64]
     draw: CellDraw
+    in_view: NDArray[np.bool_] = None  # type: ignore[assignment]  (set from the poses when None)
+
+    def __post_init__(self) -> None:
+        if self.in_view is None:
+            self.in_view = tool_in_view(self.K, self.T_cam_tool)
+
+    @property
+    def frames_lost(self) -> NDArray[np.int64]:
+        """Indices of the frames whose tool is not wholly in view."""
+        return np.flatnonzero(~self.in_view)
 
     @property
     def T_cam_tool(self) -> NDArray[np.float64]:
@@ -104,6 +118,22 @@ class Demonstration:
     def T_prime(self) -> NDArray[np.float64]:
         """``(F, 4, 4)`` true per-frame T' = T_burr^-1 T_world_tcp (variation included)."""
         return np.linalg.inv(self.T_world_burr) @ self.T_world_tool @ T_TOOL_TCP
+
+
+def tool_in_view(K: NDArray[np.float64], T_cam_tool: NDArray[np.float64], size: tuple[int, int] = (640, 480)
+                 ) -> NDArray[np.bool_]:
+    """``(F,)`` whether the tool at ``T_cam_tool`` ``(F, 4, 4)`` [m] projects wholly inside a ``size`` image."""
+    from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL, MODEL_POINTS_TOOL
+
+    pts = np.vstack([KEYPOINTS_TOOL, MODEL_POINTS_TOOL])
+    p = np.einsum("fij,nj->fni", T_cam_tool[:, :3, :3], pts) + T_cam_tool[:, None, :3, 3]
+    z = p[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = K[0, 0] * p[..., 0] / z + K[0, 2]
+        v = K[1, 1] * p[..., 1] / z + K[1, 2]
+    w, h = size
+    inside = (z > 0) & (u >= -0.5) & (u <= w - 0.5) & (v >= -0.5) & (v <= h - 0.5)
+    return inside.all(axis=1)
 
 
 def demo_scene() -> Scene:

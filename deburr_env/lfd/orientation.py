@@ -16,8 +16,12 @@ root point under the detected tip. The thesis' T' assumes the same contact.
 
 The orientations of all frames of all videos are averaged by the L1 geodesic median
 (:func:`~deburr_env.lfd.rotation_average.geodesic_median`): robust to the frames where the
-network failed. Frames whose keypoints reproject worse than ``max_reprojection_px`` are
-dropped first.
+network failed. Frames whose keypoints reproject worse than ``max_reprojection_px``, and frames
+whose estimate is flagged (:attr:`~deburr_env.lfd.pose_estimate.ToolPose.flags`: behind the camera,
+off the image), are dropped first: refused, not averaged. T' comes with its spread (the kept
+frames' geodesic distance to it: median and 90th percentile) and the frames it rests on, and a
+video that keeps fewer than ``min_frames`` frames is refused (:class:`TooFewFramesError`), naming
+the frames it lost and why.
 """
 
 from __future__ import annotations
@@ -27,20 +31,21 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from deburr_env.exceptions import WeightsError
+from deburr_env.exceptions import DeburrError, WeightsError
 from deburr_env.geometry.burrs import points_on_outline
 from deburr_env.geometry.frames import burr_frames_sole
 from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL, T_TOOL_TCP
 from deburr_env.lfd.rotation_average import chordal_mean, geodesic_median
 from deburr_env.paths import WEIGHTS_DIR
 from deburr_env.sim.episode import CellDraw
+from deburr_env.validation import check_integer
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-__all__ = ["LEARNED_ORIENTATION", "LearnedOrientation", "frame_orientations", "learn_orientation",
+__all__ = ["LEARNED_ORIENTATION", "LearnedOrientation", "TooFewFramesError", "frame_orientations", "learn_orientation",
            "load_learned_orientation", "nearest_burr_frame", "pose_with_tip_on_root", "save_learned_orientation"]
 
 #: The shipped learned orientation (``assets/weights``).
@@ -140,6 +145,9 @@ class LearnedOrientation:
         per_video: ``(V, 3, 3)`` the median of each video alone.
         frames_used: Frames kept per video.
         frames_total: Frames per video.
+        frames_flagged: Frames per video whose estimate was flagged (dropped whatever their reprojection).
+        spread_deg: Geodesic distance of the kept frames' T' to ``R``: median [deg].
+        spread_p90_deg: The same, 90th percentile [deg].
     """
 
     R: NDArray[np.float64]
@@ -147,6 +155,9 @@ class LearnedOrientation:
     per_video: NDArray[np.float64]
     frames_used: tuple[int, ...]
     frames_total: tuple[int, ...]
+    frames_flagged: tuple[int, ...] = ()
+    spread_deg: float = float("nan")
+    spread_p90_deg: float = float("nan")
 
     @property
     def euler_xyz_deg(self) -> NDArray[np.float64]:
@@ -154,25 +165,39 @@ class LearnedOrientation:
         return Rotation.from_matrix(self.R).as_euler("xyz", degrees=True)
 
 
-def learn_orientation(videos: list[tuple[CellDraw, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]],
-                      max_reprojection_px: float = 3.0) -> LearnedOrientation:
-    """Average T' over ``videos``: each ``(draw, T_world_cam, T_cam_tool (F, 4, 4), reprojection_px (F,))``.
+class TooFewFramesError(DeburrError, ValueError):
+    """A video keeps too few frames to rest T' on (the tool out of view, or its estimates refused)."""
+
+
+def learn_orientation(videos: list[tuple], max_reprojection_px: float = 3.0, min_frames: int = 20
+                      ) -> LearnedOrientation:
+    """Average T' over ``videos``: each ``(draw, T_world_cam, T_cam_tool (F, 4, 4), reprojection_px (F,))``, and
+    optionally a fifth entry, ``(F,)`` bool: the estimate is valid (not flagged).
 
     Raises:
-        ValueError: no frame of some video passes the reprojection test.
+        TooFewFramesError: a video keeps fewer than ``min_frames`` frames.
     """
-    per_video, kept, totals = [], [], []
-    for i, (draw, T_world_cam, T_cam_tool, reproj) in enumerate(videos):
-        ok = np.asarray(reproj) <= max_reprojection_px
-        if not np.any(ok):
-            raise ValueError(f"video {i}: no frame reprojects within {max_reprojection_px} px; the pose network "
-                             f"does not see the tool there")
+    check_integer("min_frames", min_frames, 1)
+    kept, totals, flagged = [], [], []
+    for i, video in enumerate(videos):
+        draw, T_world_cam, T_cam_tool, reproj = video[:4]
+        valid = np.ones(len(reproj), bool) if len(video) < 5 else np.asarray(video[4], bool)
+        ok = (np.asarray(reproj) <= max_reprojection_px) & valid
+        if ok.sum() < min_frames:
+            raise TooFewFramesError(
+                f"video {i}: {int(ok.sum())} of {len(ok)} frames kept, fewer than min_frames={min_frames} "
+                f"({int((~valid).sum())} flagged: the tool behind the camera or off the image; "
+                f"{int((valid & (np.asarray(reproj) > max_reprojection_px)).sum())} reproject worse than "
+                f"{max_reprojection_px} px): record a video that keeps the tool in view, or lower min_frames")
         kept.append(frame_orientations(draw, T_world_cam, np.asarray(T_cam_tool)[ok])[:, :3, :3])
         totals.append(len(ok))
+        flagged.append(int((~valid).sum()))
     per_video = np.stack([geodesic_median(R) for R in kept])
     all_R = np.concatenate(kept)
-    return LearnedOrientation(geodesic_median(all_R), chordal_mean(all_R), per_video,
-                              tuple(len(R) for R in kept), tuple(totals))
+    R = geodesic_median(all_R)
+    spread = np.degrees(Rotation.from_matrix(np.einsum("ji,njk->nik", R, all_R)).magnitude())
+    return LearnedOrientation(R, chordal_mean(all_R), per_video, tuple(len(R) for R in kept), tuple(totals),
+                              tuple(flagged), float(np.median(spread)), float(np.percentile(spread, 90)))
 
 
 def load_learned_orientation(path: str | Path = LEARNED_ORIENTATION) -> tuple[NDArray[np.float64], dict]:

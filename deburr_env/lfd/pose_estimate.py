@@ -18,6 +18,13 @@
    its error and is closer to the network's rotation.
 5. With the aligned depth image (the D435i is an RGB-D camera), both poses are refined along the
    line of sight (:mod:`~deburr_env.lfd.depth_fit`), and the one the depth explains better is kept.
+6. An estimate that cannot be right is flagged, not passed on (:attr:`ToolPose.flags`):
+   ``"behind-camera"`` (the tool less than ``min_depth_m`` in front of the lens),
+   ``"off-image"`` (a detected keypoint, or one reprojected from the pose, more than
+   :data:`OFF_IMAGE_MARGIN_PX` outside the image: the tool ran off it, and its place there is a
+   guess) and ``"far-from-keypoints"`` (rms reprojection over ``max_reprojection_px``). Found on
+   fresh samples: with the handle off the image, the estimator put the tool 9 cm behind the
+   camera at 13.5 px, and nothing said so.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from deburr_env.lfd.pose_dataset import (
 )
 from deburr_env.lfd.pose_training import NETWORKS, make_network
 from deburr_env.perception.weights import load_weights, weights_from
+from deburr_env.validation import check_number
 
 import cv2
 import numpy as np
@@ -47,7 +55,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-__all__ = ["PoseEstimator", "ToolPose"]
+__all__ = ["POSE_FLAGS", "PoseEstimator", "ToolPose", "pose_flags"]
 
 
 @dataclass(frozen=True)
@@ -59,12 +67,46 @@ class ToolPose:
         keypoints_px: ``(7, 2)`` detected keypoints [px, full image].
         reprojection_px: Rms reprojection error of the keypoints under ``T_cam_tool`` [px].
         rotation_net_deg: Angle between the network's coarse rotation and the PnP one [deg].
+        flags: Why the estimate cannot be right (module docstring, step 6); empty when it may be.
     """
 
     T_cam_tool: NDArray[np.float64]
     keypoints_px: NDArray[np.float64]
     reprojection_px: float
     rotation_net_deg: float
+    flags: tuple[str, ...] = ()
+
+    @property
+    def valid(self) -> bool:
+        """No flag: the estimate may be right."""
+        return not self.flags
+
+
+#: Values of :attr:`ToolPose.flags`.
+POSE_FLAGS = ("behind-camera", "off-image", "far-from-keypoints")
+#: How far past the image's edge a keypoint, detected or reprojected, may lie before the tool counts as off it [px].
+OFF_IMAGE_MARGIN_PX = 2.0
+
+
+def pose_flags(T_cam_tool: NDArray[np.float64], keypoints_px: NDArray[np.float64], reprojection_px: float,
+               K: NDArray[np.float64], image_size: tuple[int, int] = (640, 480), min_depth_m: float = 0.05,
+               max_reprojection_px: float = 5.0) -> tuple[str, ...]:
+    """The :data:`POSE_FLAGS` one estimate raises (``image_size`` is ``(width, height)`` [px])."""
+    flags = []
+    p = T_cam_tool[:3, :3] @ KEYPOINTS_TOOL.T + T_cam_tool[:3, 3:4]
+    if T_cam_tool[2, 3] < min_depth_m or (p[2] <= 0).any():
+        flags.append("behind-camera")
+    w, h = image_size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = (K @ p)[:2] / p[2]
+    m = OFF_IMAGE_MARGIN_PX
+    inside = lambda q: np.isfinite(q).all() and (q[..., 0] >= -0.5 - m).all() and (q[..., 0] <= w - 0.5 + m).all() \
+        and (q[..., 1] >= -0.5 - m).all() and (q[..., 1] <= h - 0.5 + m).all()  # noqa: E731
+    if not inside(np.asarray(keypoints_px)) or (not flags and not inside(uv.T)):
+        flags.append("off-image")
+    if not reprojection_px <= max_reprojection_px:
+        flags.append("far-from-keypoints")
+    return tuple(flags)
 
 
 def _angle_deg(Ra: NDArray[np.float64], Rb: NDArray[np.float64]) -> float:
@@ -79,7 +121,8 @@ class PoseEstimator:
     """
 
     def __init__(self, weights_dir: str | Path | None = None, K: NDArray[np.float64] | None = None,
-                 refine: bool = True, ambiguity: float = 1.5) -> None:
+                 refine: bool = True, ambiguity: float = 1.5, min_depth_m: float = 0.05,
+                 max_reprojection_px: float = 5.0) -> None:
         from deburr_env.sim.camera import CameraIntrinsics
 
         folder = Path(weights_dir) if weights_dir is not None else None
@@ -92,6 +135,9 @@ class PoseEstimator:
         self.K = CameraIntrinsics().K if K is None else np.asarray(K, dtype=np.float64)
         #: Ratio of reprojection errors within which the network's rotation picks the planar pose.
         self.ambiguity = float(ambiguity)
+        #: Flag thresholds (:func:`pose_flags`): nearest tool distance [m], largest rms reprojection [px].
+        self.min_depth_m = check_number("min_depth_m", min_depth_m, 0.0, 10.0)
+        self.max_reprojection_px = check_number("max_reprojection_px", max_reprojection_px, 0.0, 1e3)
 
     @torch.no_grad()
     def estimate(self, images: NDArray[np.uint8], depths: NDArray[np.uint16] | None = None) -> list[ToolPose]:
@@ -169,7 +215,9 @@ class PoseEstimator:
                 best = candidates[1]  # both explain the keypoints: the network's rotation decides
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = best[2], best[3]
-        return ToolPose(T, keypoints, best[0], best[1])
+        flags = pose_flags(T, keypoints, best[0], self.K, min_depth_m=self.min_depth_m,
+                           max_reprojection_px=self.max_reprojection_px)
+        return ToolPose(T, keypoints, best[0], best[1], flags)
 
 
 def _point_line_residuals(x: NDArray[np.float64], K: NDArray[np.float64], keypoints: NDArray[np.float64]

@@ -64,6 +64,8 @@ def main(argv: list[str] | None = None) -> None:
     learn.add_argument("--weights", type=Path, default=None, metavar="DIR", help="networks in DIR; none: shipped")
     learn.add_argument("--max-reprojection-px", type=float, default=3.0,
                        help="frames whose keypoints reproject worse are left out")
+    learn.add_argument("--min-frames", type=int, default=20,
+                       help="refuse a video that keeps fewer frames (the tool out of view, or estimates flagged)")
     learn.add_argument("--out", type=Path, default=Path("runs/lfd/lfd_orientation.json"), help="where to write T'")
     learn.add_argument("--install", action="store_true", help="write the shipped file (assets/weights)")
     run(parser, _dispatch, argv)

@@ -6,6 +6,7 @@ from deburr_env.lfd.expert_motion import ExpertMotionConfig
 from deburr_env.lfd.metrics import rotation_error_deg
 from deburr_env.lfd.orientation import (
     LearnedOrientation,
+    TooFewFramesError,
     learn_orientation,
     load_learned_orientation,
     nearest_burr_frame,
@@ -31,11 +32,39 @@ def test_true_tool_poses_give_back_the_experts_orientation(demo):
     for seed in (11, 12):
         d = record_demonstration(seed, STILL, demo, render=False)
         videos.append((d.draw, d.T_world_cam, d.T_cam_tool, np.zeros(len(d.T_cam_tool))))
-    learned = learn_orientation(videos)
+    learned = learn_orientation(videos, min_frames=5)
     assert rotation_error_deg(learned.R, d.T_prime_expert[:3, :3]) < 0.5
-    assert learned.frames_used == (12, 12)
-    with pytest.raises(ValueError, match="no frame"):
-        learn_orientation([(d.draw, d.T_world_cam, d.T_cam_tool, np.full(12, 9.0))])
+    assert learned.frames_used == (12, 12) and learned.frames_flagged == (0, 0)
+    assert learned.spread_deg < 0.5 and learned.spread_p90_deg >= learned.spread_deg
+    with pytest.raises(TooFewFramesError, match="0 of 12 frames kept"):
+        learn_orientation([(d.draw, d.T_world_cam, d.T_cam_tool, np.full(12, 9.0))], min_frames=5)
+    with pytest.raises(TooFewFramesError, match="fewer than min_frames=20"):
+        learn_orientation(videos)  # 12 frames a video: too few to rest T' on by default
+
+
+def test_flagged_frames_are_refused_not_averaged(demo):
+    d = record_demonstration(11, STILL, demo, render=False)
+    wrong = d.T_cam_tool.copy()
+    wrong[:4, :3, :3] = wrong[:4, :3, :3] @ np.diag([1.0, -1.0, -1.0])  # 4 frames turned half a turn
+    valid = np.ones(12, bool)
+    valid[:4] = False  # ... and flagged by the estimator
+    kept = learn_orientation([(d.draw, d.T_world_cam, wrong, np.zeros(12), valid)], min_frames=5)
+    assert kept.frames_used == (8,) and kept.frames_flagged == (4,)
+    assert rotation_error_deg(kept.R, d.T_prime_expert[:3, :3]) < 0.5 and kept.spread_p90_deg < 0.5
+    with pytest.raises(TooFewFramesError, match="4 flagged"):
+        learn_orientation([(d.draw, d.T_world_cam, wrong, np.zeros(12), valid)], min_frames=10)
+
+
+def test_the_recorder_reports_the_frames_whose_tool_leaves_the_view(demo):
+    from deburr_env.lfd.demonstration import tool_in_view
+
+    d = record_demonstration(11, STILL, demo, render=False)
+    assert d.in_view.shape == (12,) and d.in_view.dtype == bool
+    moved = d.T_cam_tool.copy()
+    moved[5:, 0, 3] += 1.0  # a metre to the side from frame 5 on
+    seen = tool_in_view(d.K, moved)
+    assert seen[:5].tolist() == d.in_view[:5].tolist() and not seen[5:].any()
+    assert set(d.frames_lost.tolist()) == set(np.flatnonzero(~d.in_view).tolist())
 
 
 def test_the_learned_file_is_checked(tmp_path):

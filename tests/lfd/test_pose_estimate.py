@@ -72,3 +72,52 @@ def test_missing_or_corrupt_weights_are_named(tmp_path):
     (tmp_path / NETWORKS["locator"].replace(".safetensors", ".json")).unlink()
     with pytest.raises(WeightsError, match="manifest"):
         PoseEstimator(tmp_path)
+
+
+def _projected(T, K):
+    from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
+
+    p = T[:3, :3] @ KEYPOINTS_TOOL.T + T[:3, 3:4]
+    return ((K @ p)[:2] / p[2]).T
+
+
+def test_estimates_that_cannot_be_right_are_flagged():
+    from deburr_env.lfd.pose_estimate import POSE_FLAGS, pose_flags
+    from deburr_env.sim.camera import CameraIntrinsics
+
+    K = CameraIntrinsics().K
+    T = np.eye(4)
+    T[:3, 3] = (0.0, 0.0, 0.4)  # 0.4 m in front of the lens, on the optical axis
+    kp = _projected(T, K)
+    assert pose_flags(T, kp, 0.8, K) == ()
+    behind = T.copy()
+    behind[2, 3] = -0.09  # the silent failure: 9 cm behind the camera
+    assert "behind-camera" in pose_flags(behind, kp, 0.8, K)
+    off = kp.copy()
+    off[0] = (700.0, 200.0)  # a keypoint past the right edge
+    assert pose_flags(T, off, 0.8, K) == ("off-image",)
+    side = T.copy()
+    side[0, 3] = 0.5  # the pose itself puts the tool beside the image
+    assert "off-image" in pose_flags(side, kp, 0.8, K)
+    assert pose_flags(T, kp, 13.5, K) == ("far-from-keypoints",)
+    assert pose_flags(T, kp, float("nan"), K) == ("far-from-keypoints",)
+    assert set(pose_flags(behind, off, 13.5, K)) <= set(POSE_FLAGS)
+
+
+def test_the_shipped_chain_flags_what_its_thresholds_say_and_no_pose_it_got_right(estimator):
+    samples = [_cell_samples((SPLIT_SEEDS["test"] + 920_000 + i, PoseDatasetConfig(poses_per_cell=4), True))
+               for i in range(2)]
+    images = np.concatenate([s["image"] for s in samples])
+    truth = np.concatenate([s["T_cam_tool"] for s in samples])
+    from deburr_env.lfd.demonstration import tool_in_view
+
+    in_view = tool_in_view(estimator.K, truth)  # the dataset's keypoint labels are clipped to the image
+    poses = estimator.estimate(images)
+    for p, T, seen in zip(poses, truth, in_view):
+        assert ("far-from-keypoints" in p.flags) == (p.reprojection_px > estimator.max_reprojection_px)
+        assert ("behind-camera" in p.flags) == (p.T_cam_tool[2, 3] < estimator.min_depth_m)
+        if seen and add_s(T, p.T_cam_tool) <= ADD_S_THRESHOLD_M:
+            assert p.valid, p.flags  # no false alarm on a pose within ADD-S of a tool in view
+    assert sum(p.valid for p in poses) >= len(poses) // 2
+    with pytest.raises(ConfigError, match="max_reprojection_px"):
+        PoseEstimator(max_reprojection_px=-1.0)
