@@ -18,9 +18,12 @@ The curve is a monotone piecewise cubic (PCHIP): it stops where the samples stop
 overshoot. TOPP-RA holds the limits at its grid points, and a curve through a sharp turn
 bends fast between them: the grid is every sample, plus quarter samples around each sample
 whose planned acceleration exceeds 0.3 of the limits, and where the result's second finite
-differences still exceed the limits, a grid 4 times finer there, once or twice more. The limits
-given to it are 0.97 (speed) and 0.9 (acceleration) of those asked for. (On 30 oracle paths a
-grid of samples alone left the finite differences at up to 2.9 times the limits.)
+differences still exceed the limits, a grid 4 times finer there and 10 % less acceleration, up
+to three times more. The limits given to it are 0.97 (speed) and 0.9 (acceleration) of those
+asked for. (On 30 oracle paths a
+grid of samples alone left the finite differences at up to 2.9 times the limits.) Where
+toppra's interpolation scheme reports the instance uncontrollable (a numerical failure, met on
+one path of 200 at MoveIt's limits), its collocation scheme is used.
 
 The new path samples the trajectory every ``dt``: its joints are ``q(s(t))``, its TCP poses
 their forward kinematics (the joints a check solves from them are those joints), its burr
@@ -57,7 +60,7 @@ DRCF_ACCEL_RAD_S2 = np.asarray(A0509_JOINT_ACCEL_RAD_S2)
 _SPEED_MARGIN, _ACCEL_MARGIN = 0.97, 0.9
 _REFINE_ABOVE, _REFINE = 0.3, 4  # refine where the planned acceleration exceeds 0.3 of the limit, to dt / 4
 _NO_LIMIT = 1e3  # acceleration "limit" of the time coordinate [1/s]
-_ATTEMPTS = 3
+_ATTEMPTS = 4
 
 
 def _refined(s: NDArray[np.float64], around: NDArray[np.int64], parts: int) -> NDArray[np.float64]:
@@ -130,13 +133,17 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
     grid = _refined(s, np.flatnonzero(planned > _REFINE_ABOVE), _REFINE)
     curve = _shape_preserving_class()(s, np.c_[qq, s])
     v = np.r_[_SPEED_MARGIN * v_max, 1.0]
-    a = np.r_[_ACCEL_MARGIN * a_max, _NO_LIMIT]
-    constraints = [tc.JointVelocityConstraint(np.c_[-v, v]),
-                   tc.JointAccelerationConstraint(np.c_[-a, a],
-                                                  discretization_scheme=tc.DiscretizationType.Interpolation)]
     for attempt in range(_ATTEMPTS):
-        trajectory = toppra.algorithm.TOPPRA(constraints, curve, gridpoints=grid,
-                                             parametrizer="ParametrizeConstAccel").compute_trajectory(0.0, 0.0)
+        a = np.r_[_ACCEL_MARGIN ** (attempt + 1) * a_max, _NO_LIMIT]
+        # The first-order interpolation scheme is the tighter one; where its LPs report the instance
+        # uncontrollable (a numerical failure: rest is always feasible), collocation.
+        for scheme in (tc.DiscretizationType.Interpolation, tc.DiscretizationType.Collocation):
+            constraints = [tc.JointVelocityConstraint(np.c_[-v, v]),
+                           tc.JointAccelerationConstraint(np.c_[-a, a], discretization_scheme=scheme)]
+            trajectory = toppra.algorithm.TOPPRA(constraints, curve, gridpoints=grid,
+                                                 parametrizer="ParametrizeConstAccel").compute_trajectory(0.0, 0.0)
+            if trajectory is not None:
+                break
         if trajectory is None:
             return path
         t = np.arange(1, int(np.ceil(trajectory.duration / dt - 1e-9)) + 1) * dt
@@ -147,7 +154,8 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
         over = (np.abs(qdd) > a_max).any(axis=1)
         if not over.any():
             break
-        # Where a sharp turn still curves too fast between grid points: a finer grid around it, again.
+        # Where a sharp turn still curves too fast between grid points: a finer grid around it and
+        # a 10 % lower acceleration, again.
         near = np.unique(np.round(y[np.clip(np.flatnonzero(over) - 1, 0, len(y) - 1), 6] / dt).astype(np.int64))
         grid = np.union1d(grid, _refined(s, near, _REFINE * 4 ** (attempt + 1)))
     u = np.clip(y[:, 6] / dt - 1.0, 0.0, len(path) - 1)  # fractional index into the old samples
