@@ -11,6 +11,7 @@ contacts of the arm or tool with the fixture (``"collision"``), other failures,
 episodes whose path needed a re-plan (and of those, a new placement), refused
 outlines, the path check's verdicts, and the reset time with and without the check.
 
+``--rows ROWS.json`` prints the tables of an earlier run from its rows instead of running.
 ``--baseline ROWS.json`` (the ``--out`` of an earlier run, on the same episodes) adds the paired
 differences, this run minus that one, of the removed burr and the cycle time: mean with its
 95 % t-interval, median, wins / losses and the signed-rank test's p.
@@ -93,10 +94,13 @@ def _bench(args: argparse.Namespace) -> None:
     import numpy as np
     from tqdm import tqdm
 
-    tasks = [("oracle", 900_000 + i, bool(i % 2)) for i in range(args.oracle)]
-    tasks += [("pipeline", 950_000 + i, bool(i % 2)) for i in range(args.pipeline)]
-    with mp.get_context("forkserver").Pool(args.workers) as pool:
-        rows = list(tqdm(pool.imap(_episode, tasks), total=len(tasks), desc="episodes"))
+    if args.rows:  # the table of an earlier run, from its rows
+        rows = json.loads(args.rows.read_text())
+    else:
+        tasks = [("oracle", 900_000 + i, bool(i % 2)) for i in range(args.oracle)]
+        tasks += [("pipeline", 950_000 + i, bool(i % 2)) for i in range(args.pipeline)]
+        with mp.get_context("forkserver").Pool(args.workers) as pool:
+            rows = list(tqdm(pool.imap(_episode, tasks), total=len(tasks), desc="episodes"))
     print("| mode | episodes | refused | tracking losses (> 2 mm in cuts) | largest error in cuts / anywhere [mm] "
           "| collisions | other failures | re-planned | slowed down | removed burr mean | reset median / p95 [ms] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -151,6 +155,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--pipeline", type=int, default=200, help="pipeline episodes (half on user outlines)")
     parser.add_argument("--workers", type=int, default=2, help="processes")
     parser.add_argument("--out", type=Path, default=None, help="write every episode's row here (JSON)")
+    parser.add_argument("--rows", type=Path, default=None,
+                        help="print the tables of an earlier run from its rows (--out) instead of running")
     parser.add_argument("--baseline", type=Path, default=None,
                         help="rows (--out) of an earlier run on the same episodes: print the paired differences")
     run(parser, _bench, argv)
