@@ -187,6 +187,12 @@ def _compared(inputs, max_reprojection_px):
 
 def learn_command(args: argparse.Namespace) -> None:
     check_counts(args, videos=1, min_frames=1)
+    first = LEARN_VIDEO_SEEDS if args.first_seed is None else args.first_seed
+    if args.install and first != LEARN_VIDEO_SEEDS:
+        from deburr_env.exceptions import ConfigError
+
+        raise ConfigError("--install writes the shipped T', which is learned from the shipped videos: "
+                          "drop --first-seed, or write elsewhere with --out")
     import sys
 
     from deburr_env.lfd.metrics import rotation_error_deg
@@ -196,7 +202,7 @@ def learn_command(args: argparse.Namespace) -> None:
 
     estimator = _estimator(args.weights)
     t0 = time.perf_counter()
-    videos = _record_videos(LEARN_VIDEO_SEEDS, args.videos)
+    videos = _record_videos(first, args.videos)
     record_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     tip_inputs, free_inputs, rgbd_inputs = [], [], []
@@ -235,7 +241,7 @@ def learn_command(args: argparse.Namespace) -> None:
         "record_s": round(record_s, 1), "estimate_and_average_s": round(learn_s, 1),
     }
     manifest = {"command": "deburr-lfd " + " ".join(sys.argv[1:]),
-                "videos": {"seeds": [LEARN_VIDEO_SEEDS, LEARN_VIDEO_SEEDS + args.videos - 1],
+                "videos": {"seeds": [first, first + args.videos - 1],
                            "frames": list(learned.frames_total)},
                 "estimator": {k: m.get("sha256") for k, m in estimator.manifests.items()},
                 "per_frame": "tool pose with the tip on the burr root (orientation.pose_with_tip_on_root)",

@@ -64,6 +64,9 @@ def main(argv: list[str] | None = None) -> None:
     learn.add_argument("--weights", type=Path, default=None, metavar="DIR", help="networks in DIR; none: shipped")
     learn.add_argument("--max-reprojection-px", type=float, default=3.0,
                        help="frames whose keypoints reproject worse are left out")
+    learn.add_argument("--first-seed", type=int, default=None,
+                       help="seed of the first video (default: the shipped videos' 43 000 000); other seeds "
+                       "test how T' depends on the videos")
     learn.add_argument("--min-frames", type=int, default=20,
                        help="refuse a video that keeps fewer frames (the tool out of view, or estimates flagged)")
     learn.add_argument("--out", type=Path, default=Path("runs/lfd/lfd_orientation.json"), help="where to write T'")
