@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from deburr_env.control.retime import joint_rates, retime_path
+from deburr_env.control.retime import DRCF_ACCEL_RAD_S2, DRCF_SPEED_RAD_S, joint_rates, retime_path
 from deburr_env.exceptions import ConfigError
 from deburr_env.export.joints import A0509_JOINT_NAMES, JointTrajectory
 from deburr_env.export.robot_cell import RobotCell
@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 __all__ = ["DRCF", "MOVEIT", "PROFILES", "JointLimitProfile", "LimitViolation", "ProfileFit", "check_joint_limits",
            "fit_to_profile"]
 
-_PI, _TWO_PI = np.pi, 2 * np.pi
+_TWO_PI = 2 * np.pi
 
 
 @dataclass(frozen=True)
@@ -64,8 +64,8 @@ class JointLimitProfile:
 
 
 DRCF = JointLimitProfile("drcf", ((-_TWO_PI, _TWO_PI),) * 2 + ((-np.radians(150), np.radians(150)),)
-                         + ((-_TWO_PI, _TWO_PI),) * 3, (_PI,) * 3 + (_TWO_PI,) * 3, (_TWO_PI,) * 3 + (2 * _TWO_PI,) * 3,
-                         "DRCF a0509.xml (doosan-robot, common/bin/DRCF/config/MF)")
+                         + ((-_TWO_PI, _TWO_PI),) * 3, tuple(DRCF_SPEED_RAD_S.tolist()),
+                         tuple(DRCF_ACCEL_RAD_S2.tolist()), "DRCF a0509.xml (doosan-robot, common/bin/DRCF/config/MF)")
 MOVEIT = JointLimitProfile("moveit", ((-3.14, 3.14), (-1.6581, 1.6581), (-2.3562, 2.3562), (-3.14, 3.14),
                                       (-2.3562, 2.3562), (-3.14, 3.14)),
                            (3.14, 3.14, 3.14, 6.2832, 6.2832, 6.2832), (3.14, 3.14, 3.14, 6.2832, 6.2832, 6.2832),
