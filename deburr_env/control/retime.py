@@ -14,13 +14,22 @@ cutting speed (``ToolPath.speed_mm_s``), so it never runs faster than that, and 
 wherever the joints allow. (It is a seventh path coordinate equal to ``s``, whose speed limit
 is 1.)
 
+Only the stretches that need it are retimed. TOPP-RA runs in a window around each sample
+whose finite differences pass a limit (10 samples either side, windows that overlap merged),
+from and to the planned speed ``ṡ = 1`` at the window's ends (from or to rest where the
+window reaches an end of the path); between windows the path keeps its planned timing. A
+window too short to slow down in (TOPP-RA finds no timing from ``ṡ = 1``) is widened, twice as
+wide each time, up to the whole path. (Timing whole paths cost 0.1-0.4 s a path, toppra's
+reachability pass looping in Python over 3 000-4 000 grid points; the windows of a path hold
+a few hundred.)
+
 The curve is a monotone piecewise cubic (PCHIP): it stops where the samples stop, with no
 overshoot. TOPP-RA holds the limits at its grid points, and a curve through a sharp turn
 bends fast between them: the grid is every sample, plus quarter samples around each sample
 whose planned acceleration exceeds 0.3 of the limits, and where the result's second finite
-differences still exceed the limits, a grid 4 times finer there and 10 % less acceleration, up
-to three times more. The limits given to it are 0.97 (speed) and 0.9 (acceleration) of those
-asked for. (On 30 oracle paths a
+differences still exceed the limits, a grid 4 times finer there, a window around it and 10 %
+less acceleration, up to three times more. The limits given to it are 0.97 (speed) and 0.9
+(acceleration) of those asked for. (On 30 oracle paths a
 grid of samples alone left the finite differences at up to 2.9 times the limits.) Where
 toppra's interpolation scheme reports the instance uncontrollable (a numerical failure, met on
 one path of 200 at MoveIt's limits), its collocation scheme is used.
@@ -28,7 +37,9 @@ one path of 200 at MoveIt's limits), its collocation scheme is used.
 The new path samples the trajectory every ``dt``: its joints are ``q(s(t))``, its TCP poses
 their forward kinematics (the joints a check solves from them are those joints), its burr
 frames, segments and strokes those of the old path at ``s``. The tool passes through every
-planned pose, on the same curve in joint space. Where a cut was planned to start at full speed
+planned pose, on the same curve in joint space; after a slowed-down window the samples fall
+between the planned ones (a window's duration is no whole number of steps), each planned pose
+within half a step of one. Where a cut was planned to start at full speed
 from a stop, the curve leaves the stop with zero slope and its first step runs at up to 1.5
 times the planned rate (0.45 mm against 0.40 mm a step in the test's oracle path).
 
@@ -37,6 +48,7 @@ times the planned rate (0.45 mm against 0.40 mm a step in the test's oracle path
 
 from __future__ import annotations
 
+import copy
 import functools
 from typing import TYPE_CHECKING
 
@@ -61,6 +73,7 @@ _SPEED_MARGIN, _ACCEL_MARGIN = 0.97, 0.9
 _REFINE_ABOVE, _REFINE = 0.3, 4  # refine where the planned acceleration exceeds 0.3 of the limit, to dt / 4
 _NO_LIMIT = 1e3  # acceleration "limit" of the time coordinate [1/s]
 _ATTEMPTS = 4
+_WINDOW = 10  # half-width of a first window around a sample over a limit [samples]
 
 
 def _refined(s: NDArray[np.float64], around: NDArray[np.int64], parts: int) -> NDArray[np.float64]:
@@ -114,9 +127,6 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
         rest); else the retimed path (module docstring), or ``path`` when TOPP-RA finds no
         parameterisation (the caller's check then fails as before).
     """
-    import toppra.algorithm
-    import toppra.constraint as tc
-
     q = np.asarray(q, np.float64)
     if q.shape != (len(path), 6) or not np.all(np.isfinite(q)):
         raise ConfigError(f"q must be the path's finite joint angles, ({len(path)}, 6) [rad] (PathCheck.q), "
@@ -129,40 +139,154 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
         return path
     qq = np.vstack([q_start, q])
     s = np.arange(len(qq)) * dt
-    planned = np.r_[0.0, (np.abs(np.diff(qq, 2, axis=0)) / dt**2 / a_max).max(axis=1), 0.0]
-    grid = _refined(s, np.flatnonzero(planned > _REFINE_ABOVE), _REFINE)
     curve = _shape_preserving_class()(s, np.c_[qq, s])
-    v = np.r_[_SPEED_MARGIN * v_max, 1.0]
+    planned = np.r_[0.0, (np.abs(np.diff(qq, 2, axis=0)) / dt**2 / a_max).max(axis=1), 0.0]
+    refine = {int(i): _REFINE for i in np.flatnonzero(planned > _REFINE_ABOVE)}
+    centres = _over(q, q_start, dt, v_max, a_max)
+    half = np.full(len(centres), _WINDOW)
+    y = None
     for attempt in range(_ATTEMPTS):
         a = np.r_[_ACCEL_MARGIN ** (attempt + 1) * a_max, _NO_LIMIT]
-        # The first-order interpolation scheme is the tighter one; where its LPs report the instance
-        # uncontrollable (a numerical failure: rest is always feasible), collocation.
-        for scheme in (tc.DiscretizationType.Interpolation, tc.DiscretizationType.Collocation):
-            constraints = [tc.JointVelocityConstraint(np.c_[-v, v]),
-                           tc.JointAccelerationConstraint(np.c_[-a, a], discretization_scheme=scheme)]
-            trajectory = toppra.algorithm.TOPPRA(constraints, curve, gridpoints=grid,
-                                                 parametrizer="ParametrizeConstAccel").compute_trajectory(0.0, 0.0)
-            if trajectory is not None:
-                break
-        if trajectory is None:
+        v = np.r_[_SPEED_MARGIN * v_max, 1.0]
+        timing = _time_windows(curve, s, centres, half, refine, _constraints(v, a))
+        if timing is None:
             return path
-        t = np.arange(1, int(np.ceil(trajectory.duration / dt - 1e-9)) + 1) * dt
-        t[-1] = trajectory.duration  # the last sample stays the last
-        y = trajectory(t)
+        grid, sd = timing
+        duration = float(np.sum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:])))
+        t = np.arange(1, int(np.ceil(duration / dt - 1e-9)) + 1) * dt
+        t[-1] = duration  # the last sample stays the last
+        y = curve(_positions_at(grid, sd, t))
         y[-1] = np.r_[q[-1], s[-1]]
         _, qdd = joint_rates(y[:, :6], q_start, dt)
         over = (np.abs(qdd) > a_max).any(axis=1)
         if not over.any():
             break
-        # Where a sharp turn still curves too fast between grid points: a finer grid around it and
-        # a 10 % lower acceleration, again.
+        # Where a sharp turn still curves too fast between grid points: a finer grid around it, a window
+        # there, and a 10 % lower acceleration, again.
         near = np.unique(np.round(y[np.clip(np.flatnonzero(over) - 1, 0, len(y) - 1), 6] / dt).astype(np.int64))
-        grid = np.union1d(grid, _refined(s, near, _REFINE * 4 ** (attempt + 1)))
+        for i in near:
+            for j in range(max(0, i - 3), min(len(s) - 1, i + 3)):
+                refine[j] = max(refine.get(j, 1), _REFINE * 4 ** (attempt + 1))
+        centres, half = np.r_[centres, near], np.r_[half, np.full(len(near), 2 * _WINDOW)]
     u = np.clip(y[:, 6] / dt - 1.0, 0.0, len(path) - 1)  # fractional index into the old samples
     seg_of = np.minimum(np.ceil(u - 1e-9).astype(np.int64), len(path) - 1)
     T_tcp = kinematics.tcp_poses(y[:, :6])
     return ToolPath(T_tcp, resample_poses(path.T_base_burr, u), path.segment[seg_of].copy(),
                     path.stroke[seg_of].copy(), dt, path.speed_mm_s)
+
+
+def _over(q, q_start, dt, v_max, a_max) -> NDArray[np.int64]:
+    """Indices into ``[q_start, q_0, ...]`` of the samples whose interval in or acceleration passes a limit."""
+    qd, qdd = joint_rates(q, q_start, dt)
+    fast = np.flatnonzero((np.abs(qd[:-1]) > v_max).any(axis=1))  # interval k: q_{k-1} -> q_k
+    return np.unique(np.r_[fast, fast + 1, np.flatnonzero((np.abs(qdd) > a_max).any(axis=1))]).astype(np.int64)
+
+
+def _windows(centres, half, n) -> list[tuple[int, int]]:
+    """Merged index ranges ``[lo, hi]`` of ``centres ± half`` within ``[0, n - 1]``."""
+    order = np.argsort(centres)
+    out: list[list[int]] = []
+    for c, h in zip(centres[order], half[order]):
+        lo, hi = max(0, int(c - h)), min(n - 1, int(c + h))
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return [(lo, hi) for lo, hi in out]
+
+
+def _time_windows(curve, s, centres, half, refine, constraints):
+    """TOPP-RA in windows around ``centres``, the planned timing (``ṡ = 1``) between them.
+
+    A window starts and ends at the planned speed, or at rest where it reaches an end of the path;
+    one that TOPP-RA cannot time from and to the planned speed (too short to slow down in) is
+    widened, twice as wide, until it can or covers the path.
+
+    Returns:
+        ``(grid, sd)``: the path positions [s] and speeds ``ṡ`` of the whole path, or None.
+    """
+    half = half.copy()
+    n = len(s)
+    solved: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+    while True:
+        windows = _windows(centres, half, n)
+        failed = False
+        for lo, hi in windows:
+            if (lo, hi) in solved:
+                continue
+            timed = _topp_window(curve, s, lo, hi, refine, constraints)
+            if timed is None:
+                if lo == 0 and hi == n - 1:
+                    return None
+                inside = (centres >= lo) & (centres <= hi)
+                half[inside] = np.maximum(2 * half[inside], 1)
+                failed = True
+                break
+            solved[lo, hi] = timed
+        if not failed:
+            break
+    grid, sd, last = [], [], 0
+    for lo, hi in windows:
+        grid += [s[last:lo]]
+        sd += [np.ones(lo - last)]
+        g, x = solved[lo, hi]
+        grid += [g]
+        sd += [x]
+        last = hi + 1
+    grid += [s[last:]]
+    sd += [np.ones(n - last)]
+    return np.concatenate(grid), np.concatenate(sd)
+
+
+def _topp_window(curve, s, lo, hi, refine, constraints):
+    """``(grid, ṡ)`` on ``s[lo..hi]`` by TOPP-RA, from and to ``ṡ = 1`` (0 at the path's ends), or None."""
+    import toppra.algorithm
+
+    dt = s[1] - s[0]
+    extra = [s[i] + dt * np.arange(1, parts) / parts for i, parts in refine.items() if lo <= i < hi]
+    grid = np.unique(np.r_[s[lo:hi + 1], *extra]) if extra else s[lo:hi + 1]
+    sub = curve.window(s[lo], s[hi])
+    sd_start, sd_end = (0.0 if lo == 0 else 1.0), (0.0 if hi == len(s) - 1 else 1.0)
+    # The first-order interpolation scheme is the tighter one; where its LPs report the instance
+    # uncontrollable (a numerical failure: rest is always feasible), collocation.
+    for pair in constraints:
+        algorithm = toppra.algorithm.TOPPRA(pair, sub, gridpoints=grid, solver_wrapper="seidel")
+        algorithm.compute_parameterization(sd_start, sd_end)
+        data = algorithm.problem_data
+        if data.return_code == toppra.algorithm.ParameterizationReturnCode.Ok:
+            return grid, np.asarray(data.sd_vec, np.float64)
+    return None
+
+
+def _constraints(v, a) -> tuple[list, list]:
+    """Speed and acceleration constraints for TOPP-RA, with the interpolation scheme, and with collocation."""
+    return _constraints_of(tuple(v), tuple(a))
+
+
+@functools.lru_cache(maxsize=16)
+def _constraints_of(v: tuple[float, ...], a: tuple[float, ...]) -> tuple[list, list]:
+    # Built once per limit: each constraint formats its limits for a log line as it is built.
+    import toppra.constraint as tc
+
+    v, a = np.asarray(v), np.asarray(a)
+
+    return tuple([tc.JointVelocityConstraint(np.c_[-v, v]),
+                  tc.JointAccelerationConstraint(np.c_[-a, a], discretization_scheme=scheme)]
+                 for scheme in (tc.DiscretizationType.Interpolation, tc.DiscretizationType.Collocation))
+
+
+def _positions_at(grid, sd, t) -> NDArray[np.float64]:
+    """Path positions ``s(t)`` of the timing ``ṡ`` at ``grid``, constant acceleration between grid points.
+
+    What ``toppra.parametrizer.ParametrizeConstAccel`` computes, vectorised (its loops over the grid points
+    cost more than the TOPP-RA windows).
+    """
+    ds = np.diff(grid)
+    t_grid = np.r_[0.0, np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))]
+    accel = 0.5 * np.diff(sd**2) / ds
+    i = np.clip(np.searchsorted(t_grid, t, side="right") - 1, 0, len(ds) - 1)
+    tau = t - t_grid[i]
+    return np.minimum(grid[i] + sd[i] * tau + 0.5 * accel[i] * tau**2, grid[-1])
 
 
 @functools.cache
@@ -180,6 +304,12 @@ def _shape_preserving_class() -> type:
             self._f = (f := PchipInterpolator(s, y, axis=0)), f.derivative(), f.derivative(2)
             self._interval = np.array([s[0], s[-1]])
             self._dof = y.shape[1]
+
+        def window(self, s_lo: float, s_hi: float) -> ShapePreservingPath:
+            """The same curve, its interval ``[s_lo, s_hi]`` (TOPP-RA times a path over its whole interval)."""
+            out = copy.copy(self)
+            out._interval = np.array([s_lo, s_hi])
+            return out
 
         def __call__(self, path_positions, order: int = 0) -> NDArray[np.float64]:
             return self._f[order](path_positions)

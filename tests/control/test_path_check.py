@@ -55,11 +55,12 @@ def test_a_clean_oracle_path_passes_its_contacts_and_is_retimed_within_the_drcf_
     # a cut planned to start at full speed from a stop: the curve leaves the stop with zero slope, and
     # its first step from rest runs at up to 1.5 times the planned rate
     assert step_mm.max() <= 1.5 * cut_steps_mm(env.path).max()
-    # every planned cut pose is still on the path (the tool passes through it, samples 0.4 mm apart)
+    # every planned cut pose is still on the path: the tool passes through it, within half a step of a sample
+    # (the samples after a slowed-down stretch fall between the planned ones)
     from scipy.spatial import cKDTree
 
     gap = cKDTree(slow.T_base_tcp[:, :3, 3]).query(env.path.T_base_tcp[env.path.segment == 2, :3, 3])[0]
-    assert gap.max() * 1e3 < 0.5 * planned_mm + 1e-6
+    assert gap.max() * 1e3 < 0.5 * step_mm.max() + 1e-3
 
 
 def test_the_oracle_path_that_grazes_a_clamp_is_caught_where_the_physics_collides(env):
