@@ -3,7 +3,8 @@
 Importing the package sets ``MUJOCO_GL=egl`` when it is unset, before MuJoCo
 is imported anywhere (the variable is read once, at MuJoCo's import), bounds
 oneDNN's primitive cache (``ONEDNN_PRIMITIVE_CACHE_CAPACITY``, when unset: see
-:data:`ONEDNN_CACHE_CAPACITY`), and registers ``SoleDeburr-v0`` with Gymnasium. The subpackages follow the data
+:data:`ONEDNN_CACHE_CAPACITY`), and registers ``SoleDeburr-v0``, ``SoleDeburr-v1`` and the residual tasks
+(:data:`ENV_IDS`) with Gymnasium. The subpackages follow the data
 flow and load on first use (``deburr_env.envs.SoleDeburrEnv`` works right
 after ``import deburr_env``):
 
@@ -67,22 +68,34 @@ CELL_TASK_V1_KWARGS = {"action_mode": "offset+height", "max_offset_mm": 8.0,
 CELL_TASK_V1_LEVELS = {"SoleDeburrCellTypical-v1": "typical", "SoleDeburrCellSevere-v1": "severe"}
 
 
+#: The look of every version-1 scene task and version-2 residual task: the workshop's soles, light, clutter
+#: and sensor (:mod:`deburr_env.sim.look`), drawn per episode, so that perception is scored on pictures a
+#: threshold does not solve. The earlier versions keep the plain look, bit for bit.
+WORKSHOP_LOOK_KWARGS = {"look": "workshop"}
+
+#: Every registered id and the ``SoleDeburrEnv`` arguments it stands for (Gymnasium's convention: a change
+#: that changes results is a new version; the old id keeps its arguments).
+ENV_IDS: dict[str, dict] = {
+    "SoleDeburr-v0": {},  # the thesis reproduction: an exact cell, the plain look
+    "SoleDeburr-v1": dict(WORKSHOP_LOOK_KWARGS),  # the same, in the workshop look
+    "SoleDeburrCell-v0": dict(CELL_TASK_KWARGS),  # the residual task: a cell with typical errors
+    "SoleDeburrCell-v1": dict(CELL_TASK_KWARGS, **WORKSHOP_LOOK_KWARGS),
+    # the same task, the agent's action added to force-control's
+    "SoleDeburrCellForce-v0": dict(CELL_TASK_KWARGS, base_policy="force-control"),
+    "SoleDeburrCellForce-v1": dict(CELL_TASK_KWARGS, base_policy="force-control", **WORKSHOP_LOOK_KWARGS),
+    **{env_id: dict(CELL_TASK_V1_KWARGS, uncertainty=level) for env_id, level in CELL_TASK_V1_LEVELS.items()},
+    **{env_id.replace("-v1", "-v2"): dict(CELL_TASK_V1_KWARGS, uncertainty=level, **WORKSHOP_LOOK_KWARGS)
+       for env_id, level in CELL_TASK_V1_LEVELS.items()},
+}
+
+
 def _register() -> None:
     import gymnasium as gym
 
     # No time limit: an episode ends with its planned path (or a failure), whatever its length.
-    if "SoleDeburr-v0" not in gym.registry:  # the thesis reproduction: an exact cell
-        gym.register(id="SoleDeburr-v0", entry_point="deburr_env.envs.factory:make_sole_deburr_env")
-    if "SoleDeburrCell-v0" not in gym.registry:  # the residual task: a cell with typical errors
-        gym.register(id="SoleDeburrCell-v0", entry_point="deburr_env.envs.factory:make_sole_deburr_env",
-                     kwargs=dict(CELL_TASK_KWARGS))
-    if "SoleDeburrCellForce-v0" not in gym.registry:  # the same task, the agent's action added to force-control's
-        gym.register(id="SoleDeburrCellForce-v0", entry_point="deburr_env.envs.factory:make_sole_deburr_env",
-                     kwargs=dict(CELL_TASK_KWARGS, base_policy="force-control"))
-    for env_id, level in CELL_TASK_V1_LEVELS.items():
+    for env_id, kwargs in ENV_IDS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="deburr_env.envs.factory:make_sole_deburr_env",
-                         kwargs=dict(CELL_TASK_V1_KWARGS, uncertainty=level))
+            gym.register(id=env_id, entry_point="deburr_env.envs.factory:make_sole_deburr_env", kwargs=dict(kwargs))
 
 
 _register()

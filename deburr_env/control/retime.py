@@ -145,10 +145,11 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
     centres = _over(q, q_start, dt, v_max, a_max)
     half = np.full(len(centres), _WINDOW)
     y = None
+    solved: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
     for attempt in range(_ATTEMPTS):
         a = np.r_[_ACCEL_MARGIN ** (attempt + 1) * a_max, _NO_LIMIT]
         v = np.r_[_SPEED_MARGIN * v_max, 1.0]
-        timing = _time_windows(curve, s, centres, half, refine, _constraints(v, a))
+        timing = _time_windows(curve, s, centres, half, refine, _constraints(v, a), solved)
         if timing is None:
             return path
         grid, sd = timing
@@ -167,6 +168,8 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
         for i in near:
             for j in range(max(0, i - 3), min(len(s) - 1, i + 3)):
                 refine[j] = max(refine.get(j, 1), _REFINE * 4 ** (attempt + 1))
+        # The windows that held are kept as timed; those around the samples still over are timed again.
+        solved = {(lo, hi): t for (lo, hi), t in solved.items() if not ((near >= lo - 3) & (near <= hi + 3)).any()}
         centres, half = np.r_[centres, near], np.r_[half, np.full(len(near), 2 * _WINDOW)]
     u = np.clip(y[:, 6] / dt - 1.0, 0.0, len(path) - 1)  # fractional index into the old samples
     seg_of = np.minimum(np.ceil(u - 1e-9).astype(np.int64), len(path) - 1)
@@ -195,19 +198,19 @@ def _windows(centres, half, n) -> list[tuple[int, int]]:
     return [(lo, hi) for lo, hi in out]
 
 
-def _time_windows(curve, s, centres, half, refine, constraints):
+def _time_windows(curve, s, centres, half, refine, constraints, solved):
     """TOPP-RA in windows around ``centres``, the planned timing (``ṡ = 1``) between them.
 
     A window starts and ends at the planned speed, or at rest where it reaches an end of the path;
     one that TOPP-RA cannot time from and to the planned speed (too short to slow down in) is
-    widened, twice as wide, until it can or covers the path.
+    widened, twice as wide, until it can or covers the path. ``solved`` holds the windows timed
+    already, ``(lo, hi)``: ``(grid, ṡ)``; the new ones are added to it.
 
     Returns:
         ``(grid, sd)``: the path positions [s] and speeds ``ṡ`` of the whole path, or None.
     """
     half = half.copy()
     n = len(s)
-    solved: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
     while True:
         windows = _windows(centres, half, n)
         failed = False

@@ -47,6 +47,22 @@ def refiner_input(rgb: NDArray[np.uint8], mean: NDArray[np.float32], std: NDArra
     return np.concatenate([crop.transpose(2, 0, 1), np.stack([p[y0:y1, x0:x1] for p in prob])], axis=0)
 
 
+def _reach(coarse: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Pixels within :data:`REFINE_REACH_PX` of ``coarse`` (a disc's dilation), dilated on the box around it only."""
+    region = np.zeros_like(coarse)
+    if not coarse.any():
+        return region
+    r = REFINE_REACH_PX
+    x, y, w, h = cv2.boundingRect(coarse.view(np.uint8))
+    H, W = coarse.shape
+    x0, y0, x1, y1 = max(x - r, 0), max(y - r, 0), min(x + w + r, W), min(y + h + r, H)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    # Zeros beyond the image's border, as cv2.dilate's default border (the image's own, no larger) reads them.
+    region[y0:y1, x0:x1] = cv2.dilate(coarse[y0:y1, x0:x1].view(np.uint8), disc, borderType=cv2.BORDER_CONSTANT,
+                                      borderValue=0) > 0
+    return region
+
+
 def _band_box(region: NDArray[np.bool_]) -> tuple[int, int, int, int] | None:
     """``(x0, y0, x1, y1)`` [px] around ``region``, widened to multiples of 4 inside the image; None if empty."""
     if not region.any():
@@ -68,10 +84,9 @@ def refine_edge(refiner: UNet, rgb: NDArray[np.uint8], mean: NDArray[np.float32]
         rgb, mean, std, prob: As :func:`refiner_input` takes them (``prob`` over the whole image).
         coarse: ``(480, 640)`` bool, the coarse stage's sole.
     """
-    size = 2 * REFINE_REACH_PX + 1
-    region = cv2.dilate(coarse.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))) > 0
-    box = _band_box(region)
     mask = np.zeros_like(coarse)
+    region = _reach(coarse)
+    box = _band_box(region)
     if box is None:
         return mask
     x0, y0, x1, y1 = box

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Literal
 
 from deburr_env.exceptions import ConfigError, InputError
-from deburr_env.perception.models.unet import UNet
+from deburr_env.perception.models.unet import UNet, fused_for_inference
 from deburr_env.perception.weights import load_weights, shipped_weights
 
 import cv2
@@ -67,7 +67,7 @@ class Reconstructor:
         self.variant = variant
         self.net = UNet(2 if variant == "aware" else 1, 1, GENERATOR_WIDTHS, dropout=0.5)
         self.manifest = load_weights(self.net, weights or shipped_weights(f"reconstruct_{variant}.safetensors"))
-        self.net.eval()
+        self.net = fused_for_inference(self.net)
         self.dilation = occluder_dilation_px
 
     @classmethod

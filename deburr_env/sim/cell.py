@@ -154,9 +154,11 @@ def _add_cell(spec: mujoco.MjSpec, layout: CellLayout, intr: CameraIntrinsics) -
     # 16 samples per pixel: edge pixels take 17 grey levels, so a mid-grey
     # threshold recovers the pixel-centre silhouette to a fraction of a pixel.
     spec.visual.quality.offsamples = 16
-    # The workshop lamp's shadow map: 2048 px renders a frame in two thirds of the time of the default 4096
-    # on Mesa's software renderer, and differs from it only along shadow edges (0.01 grey levels on average).
-    spec.visual.quality.shadowsize = 2048
+    # The workshop lamp's shadow map (the only light that casts one; plain renders are the same at any size).
+    # On Mesa's software renderer 2048 px renders a frame in two thirds of the time of the default 4096, and
+    # 1024 px in 0.79 of the time of 2048 (74 against 94 ms, 12 workshop frames, 2-core CPU); 1024 differs from
+    # 2048 only along shadow edges (0.035 grey levels on average, 0.14 % of the pixels by more than 8).
+    spec.visual.quality.shadowsize = 1024
     spec.visual.global_.offwidth = max(intr.width, 1280)
     spec.visual.global_.offheight = max(intr.height, 960)
 

@@ -1,0 +1,54 @@
+"""Registered versions: each new id is its predecessor in the workshop look; the old ids keep their arguments."""
+
+from __future__ import annotations
+
+import deburr_env
+from deburr_env import CELL_TASK_KWARGS, CELL_TASK_V1_KWARGS, ENV_IDS, WORKSHOP_LOOK_KWARGS
+from deburr_env.sim.look import LookConfig
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+# Each id with the id it is a new version of.
+SUCCESSORS = {"SoleDeburr-v1": "SoleDeburr-v0", "SoleDeburrCell-v1": "SoleDeburrCell-v0",
+              "SoleDeburrCellForce-v1": "SoleDeburrCellForce-v0",
+              "SoleDeburrCellTypical-v2": "SoleDeburrCellTypical-v1",
+              "SoleDeburrCellSevere-v2": "SoleDeburrCellSevere-v1"}
+
+
+def test_every_id_is_registered_with_its_arguments():
+    for env_id, kwargs in ENV_IDS.items():
+        assert gym.spec(env_id).kwargs == kwargs
+        assert gym.spec(env_id).entry_point == "deburr_env.envs.factory:make_sole_deburr_env"
+        assert gym.spec(env_id).max_episode_steps is None
+
+
+@pytest.mark.parametrize("new, old", sorted(SUCCESSORS.items()))
+def test_a_new_version_is_its_predecessor_in_the_workshop_look(new, old):
+    assert ENV_IDS[new] == {**ENV_IDS[old], **WORKSHOP_LOOK_KWARGS}
+    assert "look" not in ENV_IDS[old]
+
+
+def test_the_old_ids_keep_the_arguments_their_results_were_measured_with():
+    assert ENV_IDS["SoleDeburr-v0"] == {}
+    assert ENV_IDS["SoleDeburrCell-v0"] == CELL_TASK_KWARGS
+    assert ENV_IDS["SoleDeburrCellForce-v0"] == {**CELL_TASK_KWARGS, "base_policy": "force-control"}
+    for env_id, level in deburr_env.CELL_TASK_V1_LEVELS.items():
+        assert ENV_IDS[env_id] == {**CELL_TASK_V1_KWARGS, "uncertainty": level}
+    assert set(ENV_IDS) == set(SUCCESSORS) | set(SUCCESSORS.values())
+
+
+def test_v1_renders_the_workshop_look_and_v0_the_plain_one():
+    v0, v1 = gym.make("SoleDeburr-v0", render_mode="rgb_array"), gym.make("SoleDeburr-v1", render_mode="rgb_array")
+    try:
+        assert v0.unwrapped.look is None and isinstance(v1.unwrapped.look, LookConfig)
+        v0.reset(seed=710_000)
+        v1.reset(seed=710_000)
+        a, b = v0.render(), v1.render()
+        assert a.shape == b.shape
+        # the same cell, another picture: sole colour, light and clutter change most pixels
+        assert np.mean(np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=2) > 8) > 0.3
+    finally:
+        v0.close()
+        v1.close()
