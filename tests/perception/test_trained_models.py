@@ -116,3 +116,49 @@ def test_the_training_command_pools_folders_and_writes_three_weight_files(tmp_pa
         str(tmp_path / "plain"), str(tmp_path / "workshop")]
     LearnedSegmenter(out / "segmenter.safetensors", out / "side_classifier.safetensors",
                      out / "edge_refiner.safetensors")  # the three load together
+
+
+def test_refiner_only_keeps_the_coarse_net_and_trains_the_refiner_on_from_the_kept_one(tmp_path, workshop_scene):
+    import json
+
+    from deburr_env.perception.offline.cli import train_segmenter
+    from deburr_env.perception.offline.dataset import write_split
+    from deburr_env.perception.weights import shipped_weights
+    from deburr_env.sim.look import LookConfig
+
+    from safetensors.numpy import load_file
+
+    write_split(tmp_path / "workshop", "train", 3, workshop_scene, progress=False, look=LookConfig())
+    out = tmp_path / "out"
+    train_segmenter(["--data", str(tmp_path / "workshop"), "--refiner-only", "--refiner-steps", "1",
+                     "--refiner-lr", "1e-9", "--side-weights", "shipped", "--out", str(out)])
+    coarse_new = load_file(out / "segmenter.safetensors")
+    coarse_old = load_file(shipped_weights("segmenter.safetensors"))
+    assert all(np.array_equal(coarse_new[k], coarse_old[k]) for k in coarse_old)
+    ref_new = load_file(out / "edge_refiner.safetensors")
+    ref_old = load_file(shipped_weights("edge_refiner.safetensors"))
+    # one step at a vanishing learning rate: the kept refiner's weights, moved by at most AdamW's first step
+    # (the batch norms' running statistics move with the batch, as in any training step)
+    learned = [k for k in ref_old if "running" not in k and "num_batches" not in k]
+    assert len(learned) > 10 and max(float(np.abs(ref_new[k] - ref_old[k]).max()) for k in learned) < 1e-6
+    manifest = json.loads((out / "edge_refiner.json").read_text())
+    assert manifest["started_from"]["sha256"] == json.loads(shipped_weights("edge_refiner.json").read_text())["sha256"]
+    assert manifest["hard_fraction"] == 0.5
+
+
+def test_hard_pixels_are_where_the_segmenter_is_wrong():
+    from deburr_env.perception.offline.train_segmenter import hard_pixels
+
+    class Half:  # says "sole" on the left half of every image
+        def segment(self, im):
+            m = np.zeros(im.shape[:2], bool)
+            m[:, :320] = True
+            return type("R", (), {"mask": m})()
+
+    imgs = np.zeros((2, 480, 640, 3), np.uint8)
+    masks = np.zeros((2, 480, 640), np.uint8)
+    masks[0, :, :320] = 1  # right on the first image
+    masks[1, :, :300] = 1  # 20 columns wrong on the second
+    hard = hard_pixels(Half(), imgs, masks, 0.5)
+    assert list(hard.image_p) == [0.0, 1.0]
+    assert len(hard.pixels[1]) == 480 * 20 and set(hard.pixels[1][:, 0]) == set(range(300, 320))

@@ -78,9 +78,16 @@ def train_segmenter(argv: list[str] | None = None) -> None:
                         help="extra procedural masks for the side classifier (geometry only, no rendering)")
     parser.add_argument("--side-only", action="store_true",
                         help="keep the segmenter and edge refiner of --segmenter, retrain the side classifier only")
+    parser.add_argument("--refiner-only", action="store_true",
+                        help="keep the coarse U-Net of --segmenter and train its edge refiner on (fine-tuning), "
+                             "a share of the crops on the pixels it gets wrong")
+    parser.add_argument("--hard-fraction", type=float, default=0.5,
+                        help="with --refiner-only: share of the crops centred on the refiner's mistakes")
+    parser.add_argument("--refiner-lr", type=float, default=3e-3,
+                        help="the edge refiner's peak learning rate (one-cycle)")
     parser.add_argument("--segmenter", type=Path, default=None, metavar="DIR",
-                        help="with --side-only: the folder of the segmenter and refiner to keep "
-                             "(none: the shipped ones)")
+                        help="with --side-only or --refiner-only: the folder of the segmenter and refiner to "
+                             "keep (none: the shipped ones)")
     _training_options(parser, "train-segmenter")
     run(parser, _body("train_segmenter", "train_segmenter_command"), argv)
 

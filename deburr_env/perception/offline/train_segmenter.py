@@ -13,6 +13,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import dataclass
 
 from deburr_env.perception.edge_refine import REFINER_WIDTHS, refiner_input
 from deburr_env.perception.models.unet import UNet
@@ -107,15 +108,22 @@ def coarse_priors(net: UNet, imgs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _refiner_batch(imgs: np.ndarray, masks: np.ndarray, probs: np.ndarray, stats: np.ndarray,
-                   edges: list[np.ndarray], rng: np.random.Generator, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+                   edges: list[np.ndarray], rng: np.random.Generator, batch: int,
+                   hard: HardPixels | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """Crops centred near the true sole's edge (nine in ten) or anywhere near the sole, with the coarse
-    probabilities shifted by up to :data:`PRIOR_SHIFT_PX` and random flips."""
+    probabilities shifted by up to :data:`PRIOR_SHIFT_PX` and random flips. With ``hard``, a fraction
+    ``hard.fraction`` of the crops is centred on a pixel the starting refiner got wrong instead, its image
+    drawn in proportion to those pixels."""
     c, half = REFINER_CROP, REFINER_CROP // 2
     xs, ys = np.empty((batch, 5, c, c), np.float32), np.empty((batch, 1, c, c), np.float32)
     for b in range(batch):
-        i = int(rng.integers(len(imgs)))
-        pts = edges[i]
-        cx, cy = pts[rng.integers(len(pts))] + rng.integers(-half // 2, half // 2 + 1, 2) * (rng.uniform() < 0.9)
+        if hard is not None and rng.uniform() < hard.fraction:
+            i = int(rng.choice(len(imgs), p=hard.image_p))
+            cx, cy = hard.pixels[i][rng.integers(len(hard.pixels[i]))] + rng.integers(-half // 2, half // 2 + 1, 2)
+        else:
+            i = int(rng.integers(len(imgs)))
+            pts = edges[i]
+            cx, cy = pts[rng.integers(len(pts))] + rng.integers(-half // 2, half // 2 + 1, 2) * (rng.uniform() < 0.9)
         x0 = int(np.clip(cx - half, 0, imgs.shape[2] - c))
         y0 = int(np.clip(cy - half, 0, imgs.shape[1] - c))
         dx, dy = rng.integers(-PRIOR_SHIFT_PX, PRIOR_SHIFT_PX + 1, 2)
@@ -131,9 +139,44 @@ def _refiner_batch(imgs: np.ndarray, masks: np.ndarray, probs: np.ndarray, stats
     return torch.from_numpy(xs), torch.from_numpy(ys)
 
 
+@dataclass(frozen=True)
+class HardPixels:
+    """Where a refiner is wrong on the training images, for hard-example crops.
+
+    Attributes:
+        pixels: Per image, ``(n_i, 2)`` ``(x, y)`` [px] of the pixels its mask gets wrong (at least one: the
+            image's centre when none is wrong, drawn with probability 0).
+        image_p: ``(N,)`` probability of each image, in proportion to its wrong pixels.
+        fraction: Share of the crops centred on them.
+    """
+
+    pixels: list[np.ndarray]
+    image_p: np.ndarray
+    fraction: float
+
+
+def hard_pixels(segmenter, imgs: np.ndarray, masks: np.ndarray, fraction: float) -> HardPixels:
+    """The pixels ``segmenter`` (a :class:`~deburr_env.perception.segment.LearnedSegmenter`) gets wrong on
+    each training image, against the visible sole ``masks & 1``."""
+    pixels, counts = [], []
+    for im, m in zip(imgs, masks):
+        wrong = segmenter.segment(im).mask != (m & 1).astype(bool)
+        yx = np.argwhere(wrong)
+        counts.append(len(yx))
+        pixels.append(yx[:, ::-1] if len(yx) else np.array([[im.shape[1] // 2, im.shape[0] // 2]]))
+    counts = np.asarray(counts, np.float64)
+    p = counts / counts.sum() if counts.sum() > 0 else np.full(len(counts), 1.0 / len(counts))
+    return HardPixels(pixels, p, fraction)
+
+
 def train_refiner(imgs: np.ndarray, masks: np.ndarray, probs: np.ndarray, stats: np.ndarray, steps: int, seed: int,
-                  max_minutes: float, batch: int = 24, log=print) -> UNet:
-    """The edge refiner (:mod:`~deburr_env.perception.edge_refine`) on crops along the true edges."""
+                  max_minutes: float, batch: int = 24, log=print, start: UNet | None = None,
+                  hard: HardPixels | None = None, max_lr: float = 3e-3) -> UNet:
+    """The edge refiner (:mod:`~deburr_env.perception.edge_refine`) on crops along the true edges.
+
+    ``start``: a refiner to go on training (fine-tuning; None: a new one); ``hard``: its mistakes, where a
+    share of the crops is centred (:func:`hard_pixels`).
+    """
     torch.manual_seed(seed)
     rng = np.random.default_rng([seed, 0xED6E])
     edges = []
@@ -142,12 +185,14 @@ def train_refiner(imgs: np.ndarray, masks: np.ndarray, probs: np.ndarray, stats:
         pts = np.concatenate([c[:, 0] for c in contours]) if contours else np.array([[320, 240]])
         edges.append(pts)
     net = UNet(5, 1, REFINER_WIDTHS)
-    opt = torch.optim.AdamW(net.parameters(), lr=3e-3, weight_decay=1e-4)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=max(steps, 1))
+    if start is not None:
+        net.load_state_dict(start.state_dict())
+    opt = torch.optim.AdamW(net.parameters(), lr=max_lr, weight_decay=1e-4)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=max_lr, total_steps=max(steps, 1))
     t0, total = time.perf_counter(), 0.0
     for step in range(steps):
         net.train()
-        xb, yb = _refiner_batch(imgs, masks, probs, stats, edges, rng, batch)
+        xb, yb = _refiner_batch(imgs, masks, probs, stats, edges, rng, batch, hard)
         loss = nn.functional.binary_cross_entropy_with_logits(net(xb), yb)
         opt.zero_grad()
         loss.backward()
@@ -200,6 +245,8 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
     """Train the coarse U-Net, the edge refiner and the side classifier (each may be kept instead); save all three.
 
     ``--side-only`` keeps the segmenter and refiner of ``--segmenter DIR`` (none: the shipped ones);
+    ``--refiner-only`` keeps its coarse U-Net and trains its refiner on, ``--hard-fraction`` of the crops
+    centred on the pixels it gets wrong on the training images (hard examples);
     ``--side-weights FILE`` keeps that side classifier.
     """
     from deburr_env.exceptions import ConfigError
@@ -211,19 +258,37 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
     for name in ("max_minutes", "refiner_minutes"):
         if not getattr(args, name) > 0:
             raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(args, name)}")
-    if args.segmenter is not None and not args.side_only:
-        raise ConfigError("--segmenter names the segmenter to keep: it needs --side-only")
+    if args.segmenter is not None and not (args.side_only or args.refiner_only):
+        raise ConfigError("--segmenter names the segmenter to keep: it needs --side-only or --refiner-only")
+    if args.side_only and args.refiner_only:
+        raise ConfigError("--side-only and --refiner-only each keep what the other trains: give one")
+    if not 0.0 <= args.hard_fraction <= 1.0:
+        raise ConfigError(f"--hard-fraction must be in [0, 1], got {args.hard_fraction}")
+    if not 0.0 < args.refiner_lr <= 0.1:
+        raise ConfigError(f"--refiner-lr must be in (0, 0.1], got {args.refiner_lr}")
     out = training_out_dir(args.out, args.install, "train-segmenter")
     torch.set_num_threads(max(torch.get_num_threads(), 1))
     t0 = time.perf_counter()
     dirs = list(args.data)
     meta, imgs, masks = _load_train(dirs, args.limit)
     net, refiner = UNet(3, 3, SEGMENTER_WIDTHS), UNet(5, 1, REFINER_WIDTHS)
-    if args.side_only:
+    if args.side_only or args.refiner_only:
         seg_manifest = load_weights(net, weights_from(args.segmenter, "segmenter.safetensors"))
         ref_manifest = load_weights(refiner, weights_from(args.segmenter, "edge_refiner.safetensors"))
         net.eval(), refiner.eval()
-    else:
+    if args.refiner_only:  # the coarse U-Net kept; its refiner trained on, a share of the crops on its mistakes
+        from deburr_env.perception.segment import LearnedSegmenter
+
+        kept_side = SideClassifier()
+        load_weights(kept_side, weights_from(args.segmenter, "side_classifier.safetensors"))
+        hard = hard_pixels(LearnedSegmenter.from_modules(net, kept_side.eval(), refiner), imgs, masks,
+                           args.hard_fraction)
+        log_hard = f"hard pixels: {sum(len(p) for p in hard.pixels)} on {int((hard.image_p > 0).sum())} images"
+        print(log_hard, f"({time.perf_counter() - t0:.0f} s)")
+        probs, stats = coarse_priors(net, imgs)
+        refiner = train_refiner(imgs, masks, probs, stats, args.refiner_steps, args.seed, args.refiner_minutes,
+                                start=refiner, hard=hard, max_lr=args.refiner_lr)
+    elif not args.side_only:
         x = np.stack([network_input(im) for im in imgs]).astype(np.float32)
         y = np.stack([coarse_labels(m) for m in masks])
         net = train_unet(x, y, args.epochs, args.batch, args.seed, args.max_minutes)
@@ -274,6 +339,13 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
     if args.side_only:
         save_weights(out / "segmenter.safetensors", net, kept(seg_manifest))
         save_weights(out / "edge_refiner.safetensors", refiner, kept(ref_manifest))
+    elif args.refiner_only:
+        save_weights(out / "segmenter.safetensors", net, kept(seg_manifest))
+        save_weights(out / "edge_refiner.safetensors", refiner,
+                     dict(common, model=f"UNet(5, 1, widths={REFINER_WIDTHS}) at 640x480 on the sole's box",
+                          crop_px=REFINER_CROP, prior_shift_px=PRIOR_SHIFT_PX, steps=args.refiner_steps,
+                          started_from={k: v for k, v in ref_manifest.items() if k in ("command", "sha256")},
+                          hard_fraction=args.hard_fraction, max_lr=args.refiner_lr, metrics_val=metrics))
     else:
         save_weights(out / "segmenter.safetensors", net,
                      dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
