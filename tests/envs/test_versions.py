@@ -52,3 +52,25 @@ def test_v1_renders_the_workshop_look_and_v0_the_plain_one():
     finally:
         v0.close()
         v1.close()
+
+
+@pytest.mark.parametrize("old, new", [("SoleDeburr-v0", "SoleDeburr-v1"),
+                                      ("SoleDeburrCellTypical-v1", "SoleDeburrCellTypical-v2")])
+def test_with_oracle_perception_and_the_state_observation_the_look_changes_no_score(old, new):
+    a, b = gym.make(old, max_steps=120), gym.make(new, max_steps=120)
+    try:
+        oa, _ = a.reset(seed=720_003)
+        ob, _ = b.reset(seed=720_003)
+        assert np.array_equal(oa, ob)
+        assert np.array_equal(a.unwrapped.path.T_base_tcp, b.unwrapped.path.T_base_tcp)
+        zero = np.zeros(a.action_space.shape, np.float32)
+        for _ in range(120):
+            oa, ra, ta, ua, ia = a.step(zero)
+            ob, rb, tb, ub, ib = b.step(zero)
+            assert np.array_equal(oa, ob) and ra == rb and (ta, ua) == (tb, ub)
+            if ta or ua:
+                break
+        assert ia["removed_burr_mm2"] == ib["removed_burr_mm2"] and ia["gouge_mm2"] == ib["gouge_mm2"]
+    finally:
+        a.close()
+        b.close()
