@@ -6,8 +6,8 @@ For each look it draws the cells of seeds ``0..n-1`` (as the env draws its episo
 times the home view's render (the first render of a scene, which builds the renderer, is left
 out) and the shipped learned segmenter on that frame. Then it resets ``SoleDeburrEnv``
 (pipeline planner, one pass) on the same seeds and times the reset (segmentation,
-reconstruction, matching, planning, path check). Medians and 90th
-percentiles, in ms. Prints a Markdown table (the README's is pasted from it).
+reconstruction, matching, planning, path check), and each perception stage within it. Medians
+and 90th percentiles, in ms. Prints a Markdown table (the README's is pasted from it).
 
 | look | meaning |
 |---|---|
@@ -70,19 +70,24 @@ def time_renders(look, seeds: int) -> tuple[list[float], list[float]]:
     return out, seg
 
 
-def time_resets(look, seeds: int) -> list[float]:
-    """Seconds of each ``SoleDeburrEnv.reset`` (pipeline planner, one pass) on seeds ``0..n-1``, after a warm-up."""
+def time_resets(look, seeds: int) -> tuple[list[float], dict[str, list[float]]]:
+    """Seconds of each ``SoleDeburrEnv.reset`` (pipeline planner, one pass) on seeds ``0..n-1``, after a warm-up,
+    and of its perception stages (:attr:`~deburr_env.perception.pipeline.PerceptionResult.seconds`, the last
+    plan's: a re-plan runs them again) per stage name."""
     from deburr_env.envs.sole_deburr import SoleDeburrEnv
 
     env = SoleDeburrEnv(look=look, perception="pipeline", reclamp=False)
     env.reset(seed=seeds)  # loads the networks, builds the renderer
-    out = []
+    out, stages = [], {}
     for seed in range(seeds):
         t0 = time.perf_counter()
         env.reset(seed=seed)
         out.append(time.perf_counter() - t0)
+        for name, sec in (env.perception.seconds or {}).items():
+            stages.setdefault(name, []).append(sec)
+        stages.setdefault("plans", []).append(float(env.path_replans + 1))
     env.close()
-    return out
+    return out, stages
 
 
 def _bench(args: argparse.Namespace) -> None:
@@ -94,9 +99,10 @@ def _bench(args: argparse.Namespace) -> None:
     rows = {}
     for name in LOOKS:
         renders, segments = time_renders(looks[name], args.seeds)
-        resets = time_resets(looks[name], args.seeds) if name in ("plain", "workshop") else []
+        resets, stages = time_resets(looks[name], args.seeds) if name in ("plain", "workshop") else ([], {})
         rows[name] = {"render_ms": [1e3 * t for t in renders], "segment_ms": [1e3 * t for t in segments],
-                      "reset_ms": [1e3 * t for t in resets]}
+                      "reset_ms": [1e3 * t for t in resets],
+                      "reset_stages_ms": {k: [1e3 * t if k != "plans" else t for t in v] for k, v in stages.items()}}
     print(f"{args.seeds} cells a look; {platform.machine()} CPU, {os.cpu_count()} cores\n")
     print("| look | render median / p90 [ms] | learned segmenter median / p90 [ms] | reset median / p90 [ms] |\n"
           "|---|---|---|---|")
@@ -106,6 +112,14 @@ def _bench(args: argparse.Namespace) -> None:
     for name, r in rows.items():
         cells = " | ".join(median_p90(r[k]) for k in ("render_ms", "segment_ms", "reset_ms"))
         print(f"| {name} | {cells} |")
+    print("\nThe reset's perception stages (the last plan's), median [ms], and the plans a reset made (mean):\n")
+    names = ("segment", "reconstruct", "match", "burrs")
+    print("| look | " + " | ".join(names) + " | plans |\n|---|" + "---|" * (len(names) + 1))
+    for name, r in rows.items():
+        st = r["reset_stages_ms"]
+        if st:
+            print(f"| {name} | " + " | ".join(f"{np.median(st[k]):.0f}" for k in names)
+                  + f" | {np.mean(st['plans']):.2f} |")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(rows, indent=1))
