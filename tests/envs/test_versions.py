@@ -74,3 +74,28 @@ def test_with_oracle_perception_and_the_state_observation_the_look_changes_no_sc
     finally:
         a.close()
         b.close()
+
+
+# One SoleDeburr-v0 episode (oracle perception, both passes, zero residual) as measured when v1 came in
+# (2026-12-19): a change to v0's results fails here. Floats to 1e-9 relative (the float rounding of another
+# CPU's vector units, not a change of behaviour); counts exactly.
+V0_EPISODE_710000 = {"path_samples": 2570, "steps": 2957, "return": 11.093561113793411,
+                     "removed_burr_mm2": 891.7104957985496, "gouge_mm2": 0.1032382137273089}
+
+
+def test_a_v0_episode_scores_what_it_scored_when_v1_came_in():
+    env = gym.make("SoleDeburr-v0")
+    try:
+        env.reset(seed=710_000)
+        got = {"path_samples": len(env.unwrapped.path), "steps": 0, "return": 0.0}
+        zero = np.zeros(env.action_space.shape, np.float32)
+        while True:
+            _, r, terminated, truncated, info = env.step(zero)
+            got["steps"] += 1
+            got["return"] += r
+            if terminated or truncated:
+                break
+        got.update(removed_burr_mm2=info["removed_burr_mm2"], gouge_mm2=info["gouge_mm2"])
+    finally:
+        env.close()
+    assert got == pytest.approx(V0_EPISODE_710000, rel=1e-9, abs=1e-12)
