@@ -68,23 +68,24 @@ CELL_TASK_V1_KWARGS = {"action_mode": "offset+height", "max_offset_mm": 8.0,
 CELL_TASK_V1_LEVELS = {"SoleDeburrCellTypical-v1": "typical", "SoleDeburrCellSevere-v1": "severe"}
 
 
-#: The look of every version-1 scene task and version-2 residual task: the workshop's soles, light, clutter
-#: and sensor (:mod:`deburr_env.sim.look`), drawn per episode, so that perception is scored on pictures a
-#: threshold does not solve. The earlier versions keep the plain look, bit for bit.
-WORKSHOP_LOOK_KWARGS = {"look": "workshop"}
+#: What the version-1 scene tasks and version-2 residual tasks add to their predecessors: the workshop's soles,
+#: light, clutter and sensor (:mod:`deburr_env.sim.look`), drawn per episode, so that perception is scored on
+#: pictures a threshold does not solve; and a re-plan with wider keep-out zones reuses the home image it planned
+#: on (a cell takes no second picture of a cell that did not move). The earlier versions keep theirs, bit for bit.
+NEXT_VERSION_KWARGS = {"look": "workshop", "replan_looks_again": False}
 
 #: Every registered id and the ``SoleDeburrEnv`` arguments it stands for (Gymnasium's convention: a change
 #: that changes results is a new version; the old id keeps its arguments).
 ENV_IDS: dict[str, dict] = {
     "SoleDeburr-v0": {},  # the thesis reproduction: an exact cell, the plain look
-    "SoleDeburr-v1": dict(WORKSHOP_LOOK_KWARGS),  # the same, in the workshop look
+    "SoleDeburr-v1": dict(NEXT_VERSION_KWARGS),  # the same, in the workshop look
     "SoleDeburrCell-v0": dict(CELL_TASK_KWARGS),  # the residual task: a cell with typical errors
-    "SoleDeburrCell-v1": dict(CELL_TASK_KWARGS, **WORKSHOP_LOOK_KWARGS),
+    "SoleDeburrCell-v1": dict(CELL_TASK_KWARGS, **NEXT_VERSION_KWARGS),
     # the same task, the agent's action added to force-control's
     "SoleDeburrCellForce-v0": dict(CELL_TASK_KWARGS, base_policy="force-control"),
-    "SoleDeburrCellForce-v1": dict(CELL_TASK_KWARGS, base_policy="force-control", **WORKSHOP_LOOK_KWARGS),
+    "SoleDeburrCellForce-v1": dict(CELL_TASK_KWARGS, base_policy="force-control", **NEXT_VERSION_KWARGS),
     **{env_id: dict(CELL_TASK_V1_KWARGS, uncertainty=level) for env_id, level in CELL_TASK_V1_LEVELS.items()},
-    **{env_id.replace("-v1", "-v2"): dict(CELL_TASK_V1_KWARGS, uncertainty=level, **WORKSHOP_LOOK_KWARGS)
+    **{env_id.replace("-v1", "-v2"): dict(CELL_TASK_V1_KWARGS, uncertainty=level, **NEXT_VERSION_KWARGS)
        for env_id, level in CELL_TASK_V1_LEVELS.items()},
 }
 

@@ -36,31 +36,35 @@ __all__ = ["ROWS_FILE", "SCORE_KEYS", "error_row", "leaderboard", "main", "run_b
 _ENVS: dict[tuple[str, str, bool], tuple] = {}  # per process: (planner spec, uncertainty, reclamp) -> (env, policy)
 
 
-def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True, look: str = "plain"):
-    if (spec, uncertainty, reclamp, look) not in _ENVS:
+def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True, look: str = "plain", version: int = 0):
+    if (spec, uncertainty, reclamp, look, version) not in _ENVS:
+        from deburr_env import NEXT_VERSION_KWARGS
         from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
         from deburr_env.exceptions import ConfigError
 
         bench = make_planner(spec)
         env = SoleDeburrEnv(planner=bench.planner, **{**bench.env_kwargs, "uncertainty": uncertainty,
-                                                      "reclamp": reclamp, "look": None if look == "plain" else look})
+                                                      "reclamp": reclamp, "look": None if look == "plain" else look,
+                                                      **(NEXT_VERSION_KWARGS if version == 1 else {})})
         if bench.policy is not None and getattr(bench.policy, "action_space", env.action_space).shape != \
                 env.action_space.shape:
             raise ConfigError(f"planner {spec!r}: its agent acts in {bench.policy.action_space.shape}, the env in "
                               f"{env.action_space.shape}")
-        _ENVS[spec, uncertainty, reclamp, look] = (env, bench.policy)
-    return _ENVS[spec, uncertainty, reclamp, look]
+        _ENVS[spec, uncertainty, reclamp, look, version] = (env, bench.policy)
+    return _ENVS[spec, uncertainty, reclamp, look, version]
 
 
-def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool = True, look: str = "plain") -> dict:
+def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool = True, look: str = "plain",
+                version: int = 0) -> dict:
     """Run one episode of ``ep`` with planner ``spec`` in a cell with errors ``uncertainty``; its row of scores.
 
     ``reclamp``: the second clamping and pass (the env's default); False keeps one pass. ``look``: ``"plain"``
-    or ``"workshop"`` (:mod:`~deburr_env.sim.look`). A policy with an
+    or ``"workshop"`` (:mod:`~deburr_env.sim.look`). ``version`` 1: the arguments of ``SoleDeburr-v1``
+    (:data:`~deburr_env.NEXT_VERSION_KWARGS`, its look among them). A policy with an
     ``on_reset(env)`` method (the privileged ``oracle-correction``) is told of each reset and each new pass.
     """
-    env, policy = _env_for(spec, uncertainty, reclamp, look)
+    env, policy = _env_for(spec, uncertainty, reclamp, look, version)
     t0 = time.perf_counter()
     obs, _ = env.reset(seed=ep.seed, options=ep.options)
     if callable(getattr(policy, "on_reset", None)):
@@ -81,7 +85,7 @@ def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool
     row = {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
            "steps": steps, "seconds": time.perf_counter() - t0, "failure": info["failure"],
            "path_check": check.reason, "uncertainty": uncertainty, "reclamp": reclamp, "look": look,
-           "return": total}
+           "env_version": version, "return": total}
     row.update({k: float(info[k]) for k in SCORE_KEYS if k != "net_removed_mm2"})
     row["seconds_reclamp"] = float(info["reclamp_seconds"])
     row["net_removed_mm2"] = row["removed_burr_mm2"] - row["gouge_mm2"]
@@ -94,22 +98,22 @@ def _worker_init() -> None:
     torch.set_num_threads(1)  # one process per core
 
 
-def error_row(task: tuple[str, Episode, tuple[str, ...], str, str, bool, str], exc: BaseException) -> dict:
+def error_row(task: tuple[str, Episode, tuple[str, ...], str, str, bool, str, int], exc: BaseException) -> dict:
     """The row of a task that raised ``exc``: its episode, and ``failure`` = ``"error: ..."``."""
-    spec, ep, _, suite_name, uncertainty, reclamp, look = task
+    spec, ep, _, suite_name, uncertainty, reclamp, look, version = task
     return {"planner": spec, "seed": ep.seed, "family": ep.family, "side": ep.side, "lighting": ep.lighting,
             "steps": 0, "seconds": 0.0, "failure": f"error: {type(exc).__name__}: {exc}",
-            "uncertainty": uncertainty, "reclamp": reclamp, "look": look, "suite": suite_name}
+            "uncertainty": uncertainty, "reclamp": reclamp, "look": look, "env_version": version, "suite": suite_name}
 
 
-def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool, str]) -> dict:
-    spec, ep, plugins, suite_name, uncertainty, reclamp, look = args
+def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool, str, int]) -> dict:
+    spec, ep, plugins, suite_name, uncertainty, reclamp, look, version = args
     try:
         for module in plugins:
             importlib.import_module(module)
-        row = run_episode(spec, ep, uncertainty, reclamp, look)
+        row = run_episode(spec, ep, uncertainty, reclamp, look, version)
     except Exception as exc:  # noqa: BLE001  (one broken episode must not discard the others)
-        _ENVS.pop((spec, uncertainty, reclamp, look), None)  # the env may be left half reset
+        _ENVS.pop((spec, uncertainty, reclamp, look, version), None)  # the env may be left half reset
         return error_row(args, exc)
     row["suite"] = suite_name
     return row
@@ -118,10 +122,11 @@ def _task(args: tuple[str, Episode, tuple[str, ...], str, str, bool, str]) -> di
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
                   progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none",
                   reclamp: bool = True, look: str = "plain", backend: str = "local",
-                  address: str | None = None, fresh: bool = False) -> list[dict]:
+                  address: str | None = None, fresh: bool = False, version: int = 0) -> list[dict]:
     """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
     :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
-    ``reclamp`` False keeps one pass (no second clamping); ``look`` ``"workshop"`` draws the workshop look.
+    ``reclamp`` False keeps one pass (no second clamping); ``look`` ``"workshop"`` draws the workshop look;
+    ``version`` 1 runs ``SoleDeburr-v1``'s arguments (its look is the workshop one).
 
     ``backend`` ``"local"`` runs ``workers`` processes here; ``"ray"`` runs each episode as a Ray task
     (:mod:`~deburr_env.benchmark.ray_backend`) on the cluster at ``address``, or on a local Ray of
@@ -151,28 +156,34 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     cell_error_config(uncertainty)  # a level name, checked before any episode runs
     if look not in ("plain", "workshop"):
         raise ConfigError(f"look {look!r} is not 'plain' or 'workshop'")
+    if version not in (0, 1):
+        raise ConfigError(f"version {version!r} is not 0 or 1 (SoleDeburr-v0 or -v1)")
+    if version == 1:
+        look = "workshop"  # v1's own
     if rows_path is None:
         return _run_tasks(planners, suite_name, workers, plugins, progress, None, uncertainty, reclamp, look,
-                          backend, address)
-    expect = {"suite": suite_name, "uncertainty": uncertainty, "reclamp": reclamp, "look": look}
-    # Rows without a key come from earlier versions: no errors, one pass, the plain look.
-    with RowsFile(rows_path, expect, defaults={"uncertainty": "none", "reclamp": False, "look": "plain"}) as file:
+                          backend, address, version)
+    expect = {"suite": suite_name, "uncertainty": uncertainty, "reclamp": reclamp, "look": look,
+              "env_version": version}
+    # Rows without a key come from earlier versions: no errors, one pass, the plain look, v0.
+    with RowsFile(rows_path, expect, defaults={"uncertainty": "none", "reclamp": False, "look": "plain",
+                                               "env_version": 0}) as file:
         if fresh:
             file.drop()
         return _run_tasks(planners, suite_name, workers, plugins, progress, file, uncertainty, reclamp, look,
-                          backend, address)
+                          backend, address, version)
 
 
 def _run_tasks(planners: list[str], suite_name: str, workers: int, plugins: tuple[str, ...], progress: bool,
                file: RowsFile | None, uncertainty: str, reclamp: bool, look: str, backend: str,
-               address: str | None) -> list[dict]:
+               address: str | None, version: int = 0) -> list[dict]:
     from tqdm import tqdm
 
     done: dict[tuple[str, int], dict] = {}
     for row in file.read() if file is not None else ():
         if not row["failure"].startswith("error"):  # errors run again
             done[(row["planner"], row["seed"])] = row
-    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look) for spec in planners
+    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look, version) for spec in planners
              for ep in suite(suite_name) if (spec, ep.seed) not in done]
     bar = tqdm(total=len(tasks), desc=f"{suite_name}", disable=not progress)
     rows = [r for r in done.values() if r["planner"] in planners]
@@ -233,7 +244,7 @@ def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) 
     fig, axes = plt.subplots(1, len(bad), figsize=(5 * len(bad), 4), squeeze=False)
     for ax, r in zip(axes[0], bad):
         env, _ = _env_for(r["planner"], r.get("uncertainty", "none"), bool(r.get("reclamp", False)),
-                          r.get("look", "plain"))
+                          r.get("look", "plain"), int(r.get("env_version", 0)))
         ep = Episode(r["seed"], r["family"], r["side"], r["lighting"])
         env.reset(seed=ep.seed, options=ep.options)
         stages_axes(env, ax)
@@ -259,9 +270,12 @@ def build_parser():
                         help="errors of the cell, drawn per episode (none: the thesis reproduction)")
     parser.add_argument("--single-pass", action="store_true",
                         help="no second clamping: one pass, the burr under the clamps stays (the scores before it)")
-    parser.add_argument("--look", default="plain", choices=["plain", "workshop"],
-                        help="plain: the thesis reproduction's renders; workshop: sole colours, shadows, clutter, "
-                             "sensor effects (deburr_env.sim.look)")
+    parser.add_argument("--look", default=None, choices=["plain", "workshop"],
+                        help="plain: the thesis reproduction's renders (v0's default); workshop: sole colours, "
+                             "shadows, clutter, sensor effects (deburr_env.sim.look; v1's)")
+    parser.add_argument("--env-version", type=int, default=0, choices=[0, 1],
+                        help="0: SoleDeburr-v0's arguments (with --look); 1: SoleDeburr-v1's (the workshop look, "
+                             "one home image per placement: deburr_env.NEXT_VERSION_KWARGS)")
     parser.add_argument("--out", type=Path, default=Path("runs/bench"), help="output folder")
     parser.add_argument("--workers", type=int, default=1,
                         help=f"processes (this machine: {os.cpu_count()} cores); with --backend ray and no "
@@ -313,18 +327,22 @@ def _bench(args) -> None:
     if args.baseline is not None and args.baseline not in planners:
         raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
     _check_writable(args.out)  # before the first episode, not after the last
+    if args.env_version == 1 and args.look == "plain":
+        raise ConfigError("--env-version 1 is SoleDeburr-v1, whose look is the workshop one: drop --look plain")
+    args.look = args.look or ("workshop" if args.env_version == 1 else "plain")
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
                          uncertainty=args.uncertainty, reclamp=not args.single_pass, look=args.look,
-                         backend=args.backend, address=args.address, fresh=args.fresh)
+                         backend=args.backend, address=args.address, fresh=args.fresh, version=args.env_version)
     summary = summarise(rows)
     paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
     _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,
                                                          "reclamp": not args.single_pass, "look": args.look,
-                                                         "rows": rows, "summary": summary, "paired": paired},
+                                                         "env_version": args.env_version, "rows": rows,
+                                                         "summary": summary, "paired": paired},
                                                         indent=1))
     name = f"seeds {args.seeds}" if args.seeds is not None else args.suite
     label = name if args.uncertainty == "none" else f"{name}, uncertainty {args.uncertainty}"
-    label += ", workshop look" if args.look == "workshop" else ""
+    label += ", SoleDeburr-v1" if args.env_version == 1 else ", workshop look" if args.look == "workshop" else ""
     board = leaderboard(summary, label + (", one pass" if args.single_pass else ""))
     if paired:
         board += "\n" + paired_table(paired)

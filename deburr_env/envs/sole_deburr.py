@@ -234,6 +234,7 @@ refused it with one of the package's errors; the episode then ends after one pas
 | removal_reward | str | ``"fall"`` | ``"fall"``: paid when a piece falls; ``"kerf"``: when the kerf parts it |
 | history | int | 0 | past decisions the observation remembers (0-64), with the running estimate (Memory) |
 | residual_on | str | ``"output"`` | with a base policy: added to its ``"output"``, or to its ``"setpoint"`` (below) |
+| replan_looks_again | bool | True | a re-plan with wider keep-outs perceives a new home image (v0); False: reuses it |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -499,6 +500,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         removal_reward: str = "fall",
         history: int = 0,
         residual_on: str = "output",
+        replan_looks_again: bool = True,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -557,6 +559,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if residual_on == "setpoint" and base_policy is None:
             raise ConfigError("residual_on='setpoint' acts on a base policy's set-point: give base_policy too")
         self.residual_on = residual_on
+        if not isinstance(replan_looks_again, bool):
+            raise ConfigError(f"replan_looks_again must be True or False, got {replan_looks_again!r}")
+        self.replan_looks_again = replan_looks_again
         if isinstance(reclamp, bool):
             reclamp = ReclampConfig() if reclamp else None
         elif not isinstance(reclamp, ReclampConfig):
@@ -757,9 +762,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         sc = self.scene
         belief = self._belief(wp)
         self._believed_z_cut = belief["z_cut"]
-        for margin in _KEEP_OUT_STEPS_M:
+        for i, margin in enumerate(_KEEP_OUT_STEPS_M):
             context = PlanningContext(sc, wp, self._T_world_sole, self._true_keep_out, T_base_tcp_start=T_tcp,
-                                      config=self.planner_config, rng=rng, keep_out_margin_m=margin, **belief)
+                                      config=self.planner_config, rng=rng, keep_out_margin_m=margin,
+                                      same_view=i > 0 and not self.replan_looks_again, **belief)
             result = self.planner.plan(context)
             plans += 1
             if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):

@@ -60,6 +60,8 @@ class PlanningContext:
         cad_mm: The sole's CAD outline [mm]; None: ``workpiece.nominal_mm`` (the moulded sole is its CAD).
         seen: For oracles under calibration errors: ``seen(points, z)`` maps true points ``(N, 3)`` [m] to
             where a perfect reading of the home image puts them on the plane ``z``; None: no errors.
+        same_view: The cell and the camera are as they were at this planner's previous plan (a re-plan
+            with wider keep-out zones): a planner may reuse what it saw then instead of looking again.
     """
 
     scene: Scene
@@ -77,6 +79,7 @@ class PlanningContext:
     plate_z: float | None = None
     cad_mm: NDArray[np.float64] | None = None
     seen: Callable[[NDArray[np.float64], float], NDArray[np.float64]] | None = None
+    same_view: bool = False
 
     def camera(self) -> tuple[NDArray[np.float64], CameraIntrinsics, float]:
         """The calibration the cell believes: home camera pose [m], intrinsics, fixture top [m]."""
@@ -158,11 +161,17 @@ def targets_from_image(pipeline, rgb: NDArray[np.uint8], cad_mm: NDArray[np.floa
     result = pipeline.run(rgb, template, depth_ratio=depth_ratio(T_world_cam, z_top, plate_z),
                           scale_px=template.scale_px_at(intrinsics.fx, T_world_cam[2, 3] - z_top),
                           principal_point=(intrinsics.cx, intrinsics.cy), sole_check=sole_check)
+    return result, targets_from_perception(result, T_world_cam, intrinsics, z_top, z_cut, clamp_ring_height_m,
+                                           keep_out_margin_m)
+
+
+def targets_from_perception(result, T_world_cam: NDArray[np.float64], intrinsics: CameraIntrinsics, z_top: float,
+                            z_cut: float, clamp_ring_height_m: float, keep_out_margin_m: float = 0.0) -> CutTargets:
+    """The cut targets of what the perception stages found (``result``), as :func:`targets_from_image` makes them."""
     keep_out = keep_out_from_mask(result.clamps_mask, intrinsics, T_world_cam, z_top + clamp_ring_height_m,
                                   clearance=CLAMP_CLEARANCE_M + keep_out_margin_m)
-    targets = targets_from_detection(result.match.contour_px, result.detection, intrinsics, T_world_cam, z_top,
-                                     z_cut, keep_out)
-    return result, targets
+    return targets_from_detection(result.match.contour_px, result.detection, intrinsics, T_world_cam, z_top,
+                                  z_cut, keep_out)
 
 
 class PipelinePlanner:
@@ -184,6 +193,7 @@ class PipelinePlanner:
         self._pipeline = None  # the networks load on first use (not in forked parents)
         self.T_burr_tcp = T_burr_tcp
         self.noise_std = noise_std
+        self._last_view = None  # (home image, perception result) of the last plan, for a re-plan of the same view
 
     @property
     def pipeline(self):
@@ -196,17 +206,24 @@ class PipelinePlanner:
 
     def plan(self, context: PlanningContext) -> PlanResult:
         sc = context.scene
-        if sc.look is not None:  # a workshop look brings its own sensor model
-            from deburr_env.sim.look import sensor_effects
-
-            rgb = sensor_effects(sc.render(), sc.look, context.rng)
-        else:
-            rgb = sc.render().astype(np.float32)
-            rgb += context.rng.normal(0.0, self.noise_std, rgb.shape).astype(np.float32)
-            rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
-        cad = context.workpiece.nominal_mm if context.cad_mm is None else context.cad_mm
         cam, intr, plate_z = context.camera()
-        result, targets = targets_from_image(self.pipeline, rgb, cad, cam, intr, plate_z, context.z_top, context.z_cut,
-                                             2 * sc.config.layout.clamp_minor_radius, context.keep_out_margin_m)
+        ring_m = 2 * sc.config.layout.clamp_minor_radius
+        if context.same_view and self._last_view is not None:  # a re-plan of the same view: no new picture
+            rgb, result = self._last_view
+            targets = targets_from_perception(result, cam, intr, context.z_top, context.z_cut, ring_m,
+                                              context.keep_out_margin_m)
+        else:
+            if sc.look is not None:  # a workshop look brings its own sensor model
+                from deburr_env.sim.look import sensor_effects
+
+                rgb = sensor_effects(sc.render(), sc.look, context.rng)
+            else:
+                rgb = sc.render().astype(np.float32)
+                rgb += context.rng.normal(0.0, self.noise_std, rgb.shape).astype(np.float32)
+                rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
+            cad = context.workpiece.nominal_mm if context.cad_mm is None else context.cad_mm
+            result, targets = targets_from_image(self.pipeline, rgb, cad, cam, intr, plate_z, context.z_top,
+                                                 context.z_cut, ring_m, context.keep_out_margin_m)
+            self._last_view = rgb, result
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
         return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg), result, rgb)

@@ -159,6 +159,23 @@ def test_the_workshop_look_is_kept_in_the_rows_and_a_resume_in_the_plain_look_is
         run_benchmark(["none"], "smoke", progress=False, look="studio")
 
 
+def test_version_1_runs_v1s_arguments_and_a_resume_at_version_0_is_refused(tmp_path):
+    from deburr_env import NEXT_VERSION_KWARGS
+    from deburr_env.benchmark.run import ROWS_FILE, _env_for
+
+    rows_path = tmp_path / ROWS_FILE
+    rows = run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path, version=1)
+    assert rows and all(r["env_version"] == 1 and r["look"] == "workshop" and not r["failure"] for r in rows)
+    env, _ = _env_for("none", "none", True, "workshop", 1)
+    assert env.unwrapped.replan_looks_again is NEXT_VERSION_KWARGS["replan_looks_again"] is False
+    with pytest.raises(ConfigError, match="env_version"):
+        run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path, look="workshop")
+    with pytest.raises(ConfigError, match="version"):
+        run_benchmark(["none"], "smoke", progress=False, version=2)
+    with pytest.raises(SystemExit):  # the CLI says why (drop --look plain) and exits 2
+        main(["--planner", "none", "--env-version", "1", "--look", "plain", "--out", str(tmp_path / "b")])
+
+
 def test_paired_differences_pair_seeds_and_leave_errors_out():
     from deburr_env.benchmark.compare import paired_differences, paired_table
 

@@ -1,9 +1,9 @@
-"""Registered versions: each new id is its predecessor in the workshop look; the old ids keep their arguments."""
+"""Registered versions: each new id is its predecessor with ``NEXT_VERSION_KWARGS``; the old ids keep theirs."""
 
 from __future__ import annotations
 
 import deburr_env
-from deburr_env import CELL_TASK_KWARGS, CELL_TASK_V1_KWARGS, ENV_IDS, WORKSHOP_LOOK_KWARGS
+from deburr_env import CELL_TASK_KWARGS, CELL_TASK_V1_KWARGS, ENV_IDS, NEXT_VERSION_KWARGS
 from deburr_env.sim.look import LookConfig
 
 import gymnasium as gym
@@ -25,8 +25,8 @@ def test_every_id_is_registered_with_its_arguments():
 
 
 @pytest.mark.parametrize("new, old", sorted(SUCCESSORS.items()))
-def test_a_new_version_is_its_predecessor_in_the_workshop_look(new, old):
-    assert ENV_IDS[new] == {**ENV_IDS[old], **WORKSHOP_LOOK_KWARGS}
+def test_a_new_version_is_its_predecessor_in_the_workshop_look_with_one_view_per_placement(new, old):
+    assert ENV_IDS[new] == {**ENV_IDS[old], **NEXT_VERSION_KWARGS}
     assert "look" not in ENV_IDS[old]
 
 
@@ -99,3 +99,26 @@ def test_a_v0_episode_scores_what_it_scored_when_v1_came_in():
     finally:
         env.close()
     assert got == pytest.approx(V0_EPISODE_710000, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("looks_again, renders", [(True, 2), (False, 1)])
+def test_a_replan_looks_again_in_v0_and_reuses_its_view_in_v1(looks_again, renders):
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+
+    env = SoleDeburrEnv(perception="pipeline", reclamp=False, look="workshop", replan_looks_again=looks_again)
+    calls = []
+    render = env.scene.render
+    env.scene.render = lambda *a, **k: calls.append(1) or render(*a, **k)
+    try:
+        env.reset(seed=1)  # its first path grazes a clamp: planned again with wider keep-out zones
+        assert env.path_replans == 1 and env.path_check.ok and len(calls) == renders
+    finally:
+        env.close()
+
+
+def test_replan_looks_again_must_be_a_bool():
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+    from deburr_env.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match="replan_looks_again"):
+        SoleDeburrEnv(replan_looks_again="no")
