@@ -15,6 +15,7 @@ and 90th percentiles, in ms. Prints a Markdown table (the README's is pasted fro
 | workshop, no shadows | the workshop look with its lamp off |
 | workshop, shadows | the lamp on in every cell (its shadow map: ``visual.quality.shadowsize``) |
 | workshop | the default draw (lamp on in 70 % of the cells) |
+| SoleDeburr-v1 | its arguments (the workshop look; a re-plan reuses its home image): the reset only |
 """
 
 from __future__ import annotations
@@ -70,13 +71,13 @@ def time_renders(look, seeds: int) -> tuple[list[float], list[float]]:
     return out, seg
 
 
-def time_resets(look, seeds: int) -> tuple[list[float], dict[str, list[float]]]:
+def time_resets(look, seeds: int, **env_kwargs) -> tuple[list[float], dict[str, list[float]]]:
     """Seconds of each ``SoleDeburrEnv.reset`` (pipeline planner, one pass) on seeds ``0..n-1``, after a warm-up,
     and of its perception stages (:attr:`~deburr_env.perception.pipeline.PerceptionResult.seconds`, the last
-    plan's: a re-plan runs them again) per stage name."""
+    plan's: a re-plan runs them again) per stage name. ``env_kwargs``: more ``SoleDeburrEnv`` arguments."""
     from deburr_env.envs.sole_deburr import SoleDeburrEnv
 
-    env = SoleDeburrEnv(look=look, perception="pipeline", reclamp=False)
+    env = SoleDeburrEnv(**{"look": look, **env_kwargs}, perception="pipeline", reclamp=False)
     env.reset(seed=seeds)  # loads the networks, builds the renderer
     out, stages = [], {}
     for seed in range(seeds):
@@ -97,12 +98,19 @@ def _bench(args: argparse.Namespace) -> None:
         raise ConfigError(f"--seeds must be >= 1, got {args.seeds}")
     looks = _looks()
     rows = {}
+    from deburr_env import NEXT_VERSION_KWARGS
+
+    def timed(renders, segments, resets, stages) -> dict:
+        return {"render_ms": [1e3 * t for t in renders], "segment_ms": [1e3 * t for t in segments],
+                "reset_ms": [1e3 * t for t in resets],
+                "reset_stages_ms": {k: [1e3 * t if k != "plans" else t for t in v] for k, v in stages.items()}}
+
     for name in LOOKS:
         renders, segments = time_renders(looks[name], args.seeds)
         resets, stages = time_resets(looks[name], args.seeds) if name in ("plain", "workshop") else ([], {})
-        rows[name] = {"render_ms": [1e3 * t for t in renders], "segment_ms": [1e3 * t for t in segments],
-                      "reset_ms": [1e3 * t for t in resets],
-                      "reset_stages_ms": {k: [1e3 * t if k != "plans" else t for t in v] for k, v in stages.items()}}
+        rows[name] = timed(renders, segments, resets, stages)
+    # SoleDeburr-v1: the workshop look, a re-plan on the same home image (the renders are the workshop row's)
+    rows["SoleDeburr-v1"] = timed([], [], *time_resets(None, args.seeds, **NEXT_VERSION_KWARGS))
     print(f"{args.seeds} cells a look; {platform.machine()} CPU, {os.cpu_count()} cores\n")
     print("| look | render median / p90 [ms] | learned segmenter median / p90 [ms] | reset median / p90 [ms] |\n"
           "|---|---|---|---|")
