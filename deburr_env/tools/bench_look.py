@@ -77,7 +77,7 @@ def time_resets(look, seeds: int, **env_kwargs) -> tuple[list[float], dict[str, 
     plan's: a re-plan runs them again) per stage name. ``env_kwargs``: more ``SoleDeburrEnv`` arguments."""
     from deburr_env.envs.sole_deburr import SoleDeburrEnv
 
-    env = SoleDeburrEnv(**{"look": look, **env_kwargs}, perception="pipeline", reclamp=False)
+    env = SoleDeburrEnv(look=look, perception="pipeline", reclamp=False, **env_kwargs)
     env.reset(seed=seeds)  # loads the networks, builds the renderer
     out, stages = [], {}
     for seed in range(seeds):
@@ -110,7 +110,8 @@ def _bench(args: argparse.Namespace) -> None:
         resets, stages = time_resets(looks[name], args.seeds) if name in ("plain", "workshop") else ([], {})
         rows[name] = timed(renders, segments, resets, stages)
     # SoleDeburr-v1: the workshop look, a re-plan on the same home image (the renders are the workshop row's)
-    rows["SoleDeburr-v1"] = timed([], [], *time_resets(None, args.seeds, **NEXT_VERSION_KWARGS))
+    v1 = dict(NEXT_VERSION_KWARGS)
+    rows["SoleDeburr-v1"] = timed([], [], *time_resets(v1.pop("look"), args.seeds, **v1))
     print(f"{args.seeds} cells a look; {platform.machine()} CPU, {os.cpu_count()} cores\n")
     print("| look | render median / p90 [ms] | learned segmenter median / p90 [ms] | reset median / p90 [ms] |\n"
           "|---|---|---|---|")
