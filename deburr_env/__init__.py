@@ -91,12 +91,18 @@ ENV_IDS: dict[str, dict] = {
 
 
 def _register() -> None:
+    import warnings
+
     import gymnasium as gym
 
     # No time limit: an episode ends with its planned path (or a failure), whatever its length.
     for env_id, kwargs in ENV_IDS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point="deburr_env.envs.factory:make_sole_deburr_env", kwargs=dict(kwargs))
+    # Gymnasium calls every id with a newer version "out of date"; these are kept on purpose (v0 is the thesis
+    # reproduction), so its warning, for these ids only, is not shown (it printed on every deburr-episode).
+    warnings.filterwarnings("ignore", message=r".*The environment SoleDeburr\w*-v\d+ is out of date",
+                            category=DeprecationWarning)
 
 
 _register()

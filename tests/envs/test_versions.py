@@ -122,3 +122,15 @@ def test_replan_looks_again_must_be_a_bool():
 
     with pytest.raises(ConfigError, match="replan_looks_again"):
         SoleDeburrEnv(replan_looks_again="no")
+
+
+def test_the_kept_ids_make_without_gymnasiums_out_of_date_warning():
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        import deburr_env  # noqa: F401  (its filter, as on import)
+
+        deburr_env._register()
+        gym.make("SoleDeburr-v0").close()
+    assert not [w for w in caught if "out of date" in str(w.message)]
