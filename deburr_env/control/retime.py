@@ -76,13 +76,6 @@ _ATTEMPTS = 4
 _WINDOW = 10  # half-width of a first window around a sample over a limit [samples]
 
 
-def _refined(s: NDArray[np.float64], around: NDArray[np.int64], parts: int) -> NDArray[np.float64]:
-    """Grid points: every ``s``, and ``parts`` per interval within 3 intervals of the samples ``around``."""
-    dt = s[1] - s[0]
-    near = np.unique(np.clip((np.asarray(around)[:, None] + np.arange(-3, 3)).ravel(), 0, len(s) - 2))
-    return np.unique(np.r_[s, (s[near, None] + dt * np.arange(1, parts) / parts).ravel()])
-
-
 def speed_fractions(q: NDArray[np.float64], q_start: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
     """``(K,)`` speed fraction ``s_k = max_j |Δq_kj| / (v_max,j dt)`` of each interval into sample k (interval 0
     from ``q_start``), against the DRCF speed limits."""
@@ -146,17 +139,17 @@ def retime_path(path: ToolPath, q: NDArray[np.float64], q_start: NDArray[np.floa
     half = np.full(len(centres), _WINDOW)
     y = None
     solved: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+    v = np.r_[_SPEED_MARGIN * v_max, 1.0]
     for attempt in range(_ATTEMPTS):
         a = np.r_[_ACCEL_MARGIN ** (attempt + 1) * a_max, _NO_LIMIT]
-        v = np.r_[_SPEED_MARGIN * v_max, 1.0]
         timing = _time_windows(curve, s, centres, half, refine, _constraints(v, a), solved)
         if timing is None:
             return path
         grid, sd = timing
-        duration = float(np.sum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:])))
-        t = np.arange(1, int(np.ceil(duration / dt - 1e-9)) + 1) * dt
-        t[-1] = duration  # the last sample stays the last
-        y = curve(_positions_at(grid, sd, t))
+        t_grid = _grid_times(grid, sd)
+        t = np.arange(1, int(np.ceil(t_grid[-1] / dt - 1e-9)) + 1) * dt
+        t[-1] = t_grid[-1]  # the last sample stays the last
+        y = curve(_positions_at(grid, sd, t_grid, t))
         y[-1] = np.r_[q[-1], s[-1]]
         _, qdd = joint_rates(y[:, :6], q_start, dt)
         over = (np.abs(qdd) > a_max).any(axis=1)
@@ -278,14 +271,19 @@ def _constraints_of(v: tuple[float, ...], a: tuple[float, ...]) -> tuple[list, l
                  for scheme in (tc.DiscretizationType.Interpolation, tc.DiscretizationType.Collocation))
 
 
-def _positions_at(grid, sd, t) -> NDArray[np.float64]:
-    """Path positions ``s(t)`` of the timing ``ṡ`` at ``grid``, constant acceleration between grid points.
+def _grid_times(grid, sd) -> NDArray[np.float64]:
+    """The time [s] at each grid point of the timing ``ṡ`` at ``grid`` (constant acceleration between them)."""
+    return np.r_[0.0, np.cumsum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:]))]
+
+
+def _positions_at(grid, sd, t_grid, t) -> NDArray[np.float64]:
+    """Path positions ``s(t)`` of the timing ``ṡ`` at ``grid`` (reached at ``t_grid``), constant acceleration between
+    grid points.
 
     What ``toppra.parametrizer.ParametrizeConstAccel`` computes, vectorised (its loops over the grid points
     cost more than the TOPP-RA windows).
     """
     ds = np.diff(grid)
-    t_grid = np.r_[0.0, np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))]
     accel = 0.5 * np.diff(sd**2) / ds
     i = np.clip(np.searchsorted(t_grid, t, side="right") - 1, 0, len(ds) - 1)
     tau = t - t_grid[i]

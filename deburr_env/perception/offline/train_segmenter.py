@@ -283,8 +283,8 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
         load_weights(kept_side, weights_from(args.segmenter, "side_classifier.safetensors"))
         hard = hard_pixels(LearnedSegmenter.from_modules(net, kept_side.eval(), refiner), imgs, masks,
                            args.hard_fraction)
-        log_hard = f"hard pixels: {sum(len(p) for p in hard.pixels)} on {int((hard.image_p > 0).sum())} images"
-        print(log_hard, f"({time.perf_counter() - t0:.0f} s)")
+        print(f"hard pixels: {sum(len(p) for p in hard.pixels)} on {int((hard.image_p > 0).sum())} images "
+              f"({time.perf_counter() - t0:.0f} s)")
         probs, stats = coarse_priors(net, imgs)
         refiner = train_refiner(imgs, masks, probs, stats, args.refiner_steps, args.seed, args.refiner_minutes,
                                 start=refiner, hard=hard, max_lr=args.refiner_lr)
@@ -336,23 +336,21 @@ def train_segmenter_command(args: argparse.Namespace) -> None:
     def kept(manifest: dict) -> dict:  # a kept network's own training record, with fresh val metrics
         return dict({k: v for k, v in manifest.items() if k not in ("file", "sha256")}, metrics_val=metrics)
 
+    trained_refiner = dict(common, model=f"UNet(5, 1, widths={REFINER_WIDTHS}) at 640x480 on the sole's box",
+                           crop_px=REFINER_CROP, prior_shift_px=PRIOR_SHIFT_PX, steps=args.refiner_steps,
+                           metrics_val=metrics)
     if args.side_only:
         save_weights(out / "segmenter.safetensors", net, kept(seg_manifest))
         save_weights(out / "edge_refiner.safetensors", refiner, kept(ref_manifest))
     elif args.refiner_only:
         save_weights(out / "segmenter.safetensors", net, kept(seg_manifest))
-        save_weights(out / "edge_refiner.safetensors", refiner,
-                     dict(common, model=f"UNet(5, 1, widths={REFINER_WIDTHS}) at 640x480 on the sole's box",
-                          crop_px=REFINER_CROP, prior_shift_px=PRIOR_SHIFT_PX, steps=args.refiner_steps,
-                          started_from={k: v for k, v in ref_manifest.items() if k in ("command", "sha256")},
-                          hard_fraction=args.hard_fraction, max_lr=args.refiner_lr, metrics_val=metrics))
+        save_weights(out / "edge_refiner.safetensors", refiner, dict(
+            trained_refiner, started_from={k: v for k, v in ref_manifest.items() if k in ("command", "sha256")},
+            hard_fraction=args.hard_fraction, max_lr=args.refiner_lr))
     else:
         save_weights(out / "segmenter.safetensors", net,
                      dict(common, model=f"UNet(3, 3, widths={SEGMENTER_WIDTHS}) at 160x120", metrics_val=metrics))
-        save_weights(out / "edge_refiner.safetensors", refiner,
-                     dict(common, model=f"UNet(5, 1, widths={REFINER_WIDTHS}) at 640x480 on the sole's box",
-                          crop_px=REFINER_CROP, prior_shift_px=PRIOR_SHIFT_PX, steps=args.refiner_steps,
-                          metrics_val=metrics))
+        save_weights(out / "edge_refiner.safetensors", refiner, trained_refiner)
     side_metrics = {k: v for k, v in metrics.items() if "side" in k}
     if args.side_weights is not None:
         save_weights(out / "side_classifier.safetensors", side_net, dict(kept(side_manifest), metrics_val=side_metrics))
