@@ -71,8 +71,10 @@ CELL_TASK_V1_LEVELS = {"SoleDeburrCellTypical-v1": "typical", "SoleDeburrCellSev
 #: What the version-1 scene tasks and version-2 residual tasks add to their predecessors: the workshop's soles,
 #: light, clutter and sensor (:mod:`deburr_env.sim.look`), drawn per episode, so that perception is scored on
 #: pictures a threshold does not solve; and a re-plan with wider keep-out zones reuses the home image it planned
-#: on (a cell takes no second picture of a cell that did not move). The earlier versions keep theirs, bit for bit.
-NEXT_VERSION_KWARGS = {"look": "workshop", "replan_looks_again": False}
+#: on (a cell takes no second picture of a cell that did not move); and a template fit that lets the mask's edge
+#: lie on either face where the sole's side wall shows (``side_wall``: the workshop's dark walls are often missed
+#: by the segmenter). The earlier versions keep theirs, bit for bit.
+NEXT_VERSION_KWARGS = {"look": "workshop", "replan_looks_again": False, "side_wall": "either"}
 
 #: Every registered id and the ``SoleDeburrEnv`` arguments it stands for (Gymnasium's convention: a change
 #: that changes results is a new version; the old id keeps its arguments).

@@ -235,6 +235,7 @@ refused it with one of the package's errors; the episode then ends after one pas
 | history | int | 0 | past decisions the observation remembers (0-64), with the running estimate (Memory) |
 | residual_on | str | ``"output"`` | with a base policy: added to its ``"output"``, or to its ``"setpoint"`` (below) |
 | replan_looks_again | bool | True | a re-plan with wider keep-outs perceives a new home image (v0); False: reuses it |
+| side_wall | str | ``"seen"`` | the template fit's mask edge where the side wall shows: the bottom face's (v0), or ``"either"`` face's |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -501,6 +502,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         history: int = 0,
         residual_on: str = "output",
         replan_looks_again: bool = True,
+        side_wall: str = "seen",
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
@@ -562,6 +564,9 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         if not isinstance(replan_looks_again, bool):
             raise ConfigError(f"replan_looks_again must be True or False, got {replan_looks_again!r}")
         self.replan_looks_again = replan_looks_again
+        if side_wall not in ("seen", "either"):
+            raise ConfigError(f"side_wall must be 'seen' (v0) or 'either', got {side_wall!r}")
+        self.side_wall = side_wall
         if isinstance(reclamp, bool):
             reclamp = ReclampConfig() if reclamp else None
         elif not isinstance(reclamp, ReclampConfig):
@@ -765,7 +770,8 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         for i, margin in enumerate(_KEEP_OUT_STEPS_M):
             context = PlanningContext(sc, wp, self._T_world_sole, self._true_keep_out, T_base_tcp_start=T_tcp,
                                       config=self.planner_config, rng=rng, keep_out_margin_m=margin,
-                                      same_view=i > 0 and not self.replan_looks_again, **belief)
+                                      same_view=i > 0 and not self.replan_looks_again, side_wall=self.side_wall,
+                                      **belief)
             result = self.planner.plan(context)
             plans += 1
             if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):

@@ -51,7 +51,8 @@ def data_command(args: argparse.Namespace) -> None:
         n = getattr(args, split)
         if n:
             t0 = time.perf_counter()
-            path = generate_pose_dataset(split, n, args.out, config, workers=args.workers)
+            first = args.test_first_seed if split == "test" else None
+            path = generate_pose_dataset(split, n, args.out, config, workers=args.workers, first_seed=first)
             print(f"{split}: {n} samples -> {path} ({time.perf_counter() - t0:.0f} s)", flush=True)
 
 

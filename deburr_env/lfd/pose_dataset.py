@@ -200,8 +200,11 @@ _SCENE: dict = {}  # one scene per worker process
 
 
 def generate_pose_dataset(split: str, n_samples: int, out: str | Path, config: PoseDatasetConfig | None = None,
-                          workers: int = 2) -> Path:
+                          workers: int = 2, first_seed: int | None = None) -> Path:
     """Render ``n_samples`` samples of ``split`` into ``out/<split>.npz``; the same arguments give the same file.
+
+    ``first_seed``: the first cell's seed instead of the split's (:data:`SPLIT_SEEDS`), for fresh samples
+    drawn outside every split.
 
     Raises:
         ConfigError: an unknown split or a bad count.
@@ -209,10 +212,11 @@ def generate_pose_dataset(split: str, n_samples: int, out: str | Path, config: P
     if split not in SPLIT_SEEDS:
         raise ConfigError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     check_integer("n_samples", n_samples, 1, 10_000_000)
+    first = SPLIT_SEEDS[split] if first_seed is None else check_integer("first_seed", first_seed, 0, 2**31 - 1)
     cfg = config or PoseDatasetConfig()
     cells = -(-n_samples // cfg.poses_per_cell)
     # The test split keeps the full frames too: its evaluation runs the whole chain (locator first).
-    tasks = [(SPLIT_SEEDS[split] + i, cfg, split == "test") for i in range(cells)]
+    tasks = [(first + i, cfg, split == "test") for i in range(cells)]
     if workers > 1:
         with mp.get_context("forkserver").Pool(workers) as pool:
             parts = pool.map(_cell_samples, tasks, chunksize=4)

@@ -24,7 +24,12 @@ A sole is a prism, not a flat outline: seen from above, its silhouette is its
 top face, except where the bottom face, which the perspective shrinks toward
 the principal point by ``depth_ratio = z_top / z_bottom``, peeks out. The
 ``"sdf"`` fit models both faces when ``depth_ratio < 1``; the fitted pose is
-that of the top face.
+that of the top face. Where the bottom face peeks out, the strip between the
+two is the sole's side wall, which a dark or shadowed wall can hide from the
+segmenter: ``side_wall="either"`` then lets the mask's edge lie on either
+face's edge there, whichever is nearer, once the coarse stages have brought
+the fit within :data:`FINE_CUTOFF_PX` (a missed wall otherwise pushes the
+whole outline inward by the wall's width).
 """
 
 from __future__ import annotations
@@ -41,9 +46,13 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MatchConfig", "MatchResult", "fit_nominal_template", "initial_poses", "overlap_poa"]
+__all__ = ["FINE_CUTOFF_PX", "MatchConfig", "MatchResult", "fit_nominal_template", "initial_poses", "overlap_poa"]
 
 Method = Literal["sdf", "thesis"]
+SideWall = Literal["seen", "either"]
+
+FINE_CUTOFF_PX = 3.0
+"""Gauss-Newton stages with a cut-off at most this [px] are the fine ones (``side_wall="either"``)."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +73,9 @@ class MatchConfig:
             (a CAD template at a known depth: long side [mm] x fx / depth [mm]);
             the ``"sdf"`` fit then keeps it. Burrs over the toe or heel otherwise
             leave the scale loosely held. None: fitted.
+        side_wall: Where the bottom face peeks out: ``"seen"``, the mask's edge is the bottom
+            face's (the wall is in the mask); ``"either"``, it may be either face's, the nearer one
+            (the segmenter may miss a dark wall), in the fine stages.
     """
 
     method: Method = "sdf"
@@ -74,6 +86,7 @@ class MatchConfig:
     cutoffs_px: tuple[float, ...] = (12.0, 6.0, 3.0, 1.5, 1.0)
     iterations: int = 20
     scale_px: float | None = None
+    side_wall: SideWall = "seen"
 
     def __post_init__(self) -> None:
         if self.method not in ("sdf", "thesis"):
@@ -90,6 +103,8 @@ class MatchConfig:
             raise ConfigError(f"iterations must be >= 1, got {self.iterations}")
         if self.scale_px is not None and not (np.isfinite(self.scale_px) and self.scale_px > 10):
             raise ConfigError(f"scale_px must be a finite scale above 10 px, or None; got {self.scale_px}")
+        if self.side_wall not in ("seen", "either"):
+            raise ConfigError(f"side_wall must be 'seen' or 'either', got {self.side_wall!r}")
 
 
 @dataclass(frozen=True)
@@ -284,6 +299,7 @@ def _gauss_newton(sd: _SignedDistance, q: NDArray[np.float64], pose: SimilarityP
     c = np.asarray(cfg.principal_point, dtype=np.float64)
     n_iter = 0
     for cut in cfg.cutoffs_px:
+        either = cfg.side_wall == "either" and cut <= FINE_CUTOFF_PX
         for _ in range(cfg.iterations):
             n_iter += 1
             s, th, tx, ty = x
@@ -295,6 +311,8 @@ def _gauss_newton(sd: _SignedDistance, q: NDArray[np.float64], pose: SimilarityP
             if rho < 1.0:
                 d_b, g_b = sd.lookup(c + rho * (p - c))
                 use_b = d_b > d
+                if either:  # the mask's edge at the face nearer to it: the wall may be missed
+                    use_b &= np.abs(d_b) < np.abs(d)
                 d = np.where(use_b, d_b, d)
                 g = np.where(use_b[:, None], rho * g_b, g)
             w = (d > -cut).astype(np.float64)

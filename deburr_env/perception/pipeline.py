@@ -7,7 +7,7 @@ from time import perf_counter
 from typing import Callable
 
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
-from deburr_env.perception.match import MatchConfig, MatchResult, fit_nominal_template
+from deburr_env.perception.match import MatchConfig, MatchResult, SideWall, fit_nominal_template
 from deburr_env.perception.reconstruct import Reconstructor
 from deburr_env.perception.segment import LearnedSegmenter, Segmenter, SegmentResult
 from deburr_env.perception.template import Template
@@ -78,8 +78,10 @@ class PerceptionPipeline:
 
     def run(self, rgb: NDArray[np.uint8], template: Template, *, depth_ratio: float = 1.0,
             scale_px: float | None = None, principal_point: tuple[float, float] = (320.0, 240.0),
+            side_wall: SideWall | None = None,
             sole_check: Callable[[SegmentResult, NDArray[np.bool_]], None] | None = None) -> PerceptionResult:
-        """Run every stage on a home image; ``depth_ratio`` and ``scale_px`` as in :class:`MatchConfig`.
+        """Run every stage on a home image; ``depth_ratio``, ``scale_px`` and ``side_wall`` as in
+        :class:`MatchConfig` (``side_wall`` None: the pipeline's ``match_config``'s).
 
         ``sole_check(segmentation, reconstructed_mask)``, when given, runs before the template fit and
         may raise to refuse an image that shows no sole (or one out of view).
@@ -96,7 +98,8 @@ class PerceptionPipeline:
         t.append(perf_counter())
         cfg = self.match_config
         if cfg.method == "sdf":
-            cfg = replace(cfg, depth_ratio=depth_ratio, scale_px=scale_px, principal_point=principal_point)
+            cfg = replace(cfg, depth_ratio=depth_ratio, scale_px=scale_px, principal_point=principal_point,
+                          side_wall=cfg.side_wall if side_wall is None else side_wall)
         match = fit_nominal_template(full, template, cfg)
         t.append(perf_counter())
         det = identify_burrs(full, match.contour_px, self.burr_config,

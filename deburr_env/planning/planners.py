@@ -62,6 +62,8 @@ class PlanningContext:
             where a perfect reading of the home image puts them on the plane ``z``; None: no errors.
         same_view: The cell and the camera are as they were at this planner's previous plan (a re-plan
             with wider keep-out zones): a planner may reuse what it saw then instead of looking again.
+        side_wall: How a perceiving planner reads the mask's edge where the sole's side wall shows
+            (:attr:`~deburr_env.perception.match.MatchConfig.side_wall`); None: its own setting.
     """
 
     scene: Scene
@@ -80,6 +82,7 @@ class PlanningContext:
     cad_mm: NDArray[np.float64] | None = None
     seen: Callable[[NDArray[np.float64], float], NDArray[np.float64]] | None = None
     same_view: bool = False
+    side_wall: str | None = None
 
     def camera(self) -> tuple[NDArray[np.float64], CameraIntrinsics, float]:
         """The calibration the cell believes: home camera pose [m], intrinsics, fixture top [m]."""
@@ -135,7 +138,7 @@ class OraclePlanner:
 def targets_from_image(pipeline, rgb: NDArray[np.uint8], cad_mm: NDArray[np.float64], T_world_cam: NDArray[np.float64],
                        intrinsics: CameraIntrinsics, plate_z: float, z_top: float, z_cut: float,
                        clamp_ring_height_m: float, keep_out_margin_m: float = 0.0,
-                       sole_check: Callable | None = None) -> tuple[Any, CutTargets]:
+                       sole_check: Callable | None = None, side_wall: str | None = None) -> tuple[Any, CutTargets]:
     """Run the perception stages on a home image and turn what they found into cut targets.
 
     Args:
@@ -151,6 +154,8 @@ def targets_from_image(pipeline, rgb: NDArray[np.uint8], cad_mm: NDArray[np.floa
         keep_out_margin_m: Extra room around the clamps [m].
         sole_check: Called as ``sole_check(segmentation, reconstructed_mask)`` before the template fit
             (see :meth:`~deburr_env.perception.pipeline.PerceptionPipeline.run`).
+        side_wall: The template fit's ``side_wall`` (:class:`~deburr_env.perception.match.MatchConfig`);
+            None: the pipeline's.
 
     Returns:
         The :class:`~deburr_env.perception.pipeline.PerceptionResult` and the :class:`CutTargets`.
@@ -160,7 +165,8 @@ def targets_from_image(pipeline, rgb: NDArray[np.uint8], cad_mm: NDArray[np.floa
     template = Template.from_outline(cad_mm)
     result = pipeline.run(rgb, template, depth_ratio=depth_ratio(T_world_cam, z_top, plate_z),
                           scale_px=template.scale_px_at(intrinsics.fx, T_world_cam[2, 3] - z_top),
-                          principal_point=(intrinsics.cx, intrinsics.cy), sole_check=sole_check)
+                          principal_point=(intrinsics.cx, intrinsics.cy), side_wall=side_wall,
+                          sole_check=sole_check)
     return result, targets_from_perception(result, T_world_cam, intrinsics, z_top, z_cut, clamp_ring_height_m,
                                            keep_out_margin_m)
 
@@ -223,7 +229,8 @@ class PipelinePlanner:
                 rgb = np.clip(np.round(rgb), 0, 255).astype(np.uint8)
             cad = context.workpiece.nominal_mm if context.cad_mm is None else context.cad_mm
             result, targets = targets_from_image(self.pipeline, rgb, cad, cam, intr, plate_z, context.z_top,
-                                                 context.z_cut, ring_m, context.keep_out_margin_m)
+                                                 context.z_cut, ring_m, context.keep_out_margin_m,
+                                                 side_wall=context.side_wall)
             self._last_view = rgb, result
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
         return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg), result, rgb)

@@ -1,7 +1,7 @@
 """``deburr-lfd``: the tool orientation learned from demonstration videos (thesis ch. 5, §6.2.2).
 
     deburr-lfd data  [--out data/lfd_pose] [--train 6000] [--val 500] [--test 500] [--workers 2]
-                     [--depth-scale-bias 0]
+                     [--depth-scale-bias 0] [--test-first-seed S]
     deburr-lfd train locator|pose|refine_blade|refine_handle [--data data/lfd_pose]
                      [--out runs/lfd | --install] [--epochs N]
     deburr-lfd eval  [--data data/lfd_pose] [--weights DIR] [--videos 3] [--json FILE]
@@ -43,6 +43,9 @@ def main(argv: list[str] | None = None) -> None:
     data.add_argument("--workers", type=int, default=2, help="render processes")
     data.add_argument("--depth-scale-bias", type=float, default=0.0,
                       help="relative scale error of the test split's depth images (uncalibrated D435: ~0.02)")
+    data.add_argument("--test-first-seed", type=int, default=None,
+                      help="the test split's first cell seed (default: its own, 42 000 000); another gives fresh "
+                           "samples outside every split")
     train = sub.add_parser("train", help="train the locator or the pose network", **fmt)
     train.add_argument("network", choices=("locator", "pose", "refine_blade", "refine_handle"),
                        help="which network (the chain runs them in this order)")

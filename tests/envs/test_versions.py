@@ -124,6 +124,32 @@ def test_replan_looks_again_must_be_a_bool():
         SoleDeburrEnv(replan_looks_again="no")
 
 
+@pytest.mark.parametrize("side_wall", ["seen", "either"])
+def test_the_template_fit_reads_the_side_wall_as_the_env_says(side_wall):
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+
+    env = SoleDeburrEnv(perception="pipeline", reclamp=False, side_wall=side_wall)
+    pipeline = env.planner.pipeline
+    fits = []
+    run = pipeline.run
+    pipeline.run = lambda *a, **k: fits.append(k["side_wall"]) or run(*a, **k)
+    try:
+        env.reset(seed=3)
+        assert fits and set(fits) == {side_wall}
+        assert env.planner._last_view[1].match.method == "sdf"
+    finally:
+        env.close()
+    assert SoleDeburrEnv().side_wall == "seen" and NEXT_VERSION_KWARGS["side_wall"] == "either"
+
+
+def test_side_wall_must_be_seen_or_either():
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+    from deburr_env.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match="side_wall"):
+        SoleDeburrEnv(side_wall="top")
+
+
 def test_the_kept_ids_make_without_gymnasiums_out_of_date_warning():
     import warnings
 

@@ -183,7 +183,7 @@ def test_bad_input():
     with pytest.raises(OutlineError, match="simple"):
         Template.from_outline(np.array([[0, 0], [100, 250], [100, 0], [0, 250]] * 3, float))
     for bad in ({"method": "icp"}, {"target_poa": 1.5}, {"depth_ratio": 0.0}, {"max_evals": 0},
-                {"cutoffs_px": ()}, {"iterations": 0}):
+                {"cutoffs_px": ()}, {"iterations": 0}, {"side_wall": "top"}):
         with pytest.raises(ConfigError):
             MatchConfig(**bad)
 
@@ -195,3 +195,33 @@ def test_overlap_poa_of_a_contour_inside_and_outside():
     fill_polygon_px(mask, pts)
     assert overlap_poa(mask > 0, pts) > 0.995
     assert overlap_poa(mask > 0, pts + (0.0, 60.0)) < 0.8
+
+
+def _wall_missed(scene, workpiece, T, truth):
+    """``truth.sole`` without the side wall: the strip where only the bottom face shows."""
+    intr, cam = scene.config.intrinsics, scene.T_world_cam_home
+    faces = []
+    for z_mm in (workpiece.thickness_mm, 0.0):
+        pts = np.c_[workpiece.nominal_mm, np.full(len(workpiece.nominal_mm), z_mm)] * 1e-3
+        face = np.zeros(truth.sole.shape, np.uint8)
+        fill_polygon_px(face, project_points(intr, cam, pts @ T[:3, :3].T + T[:3, 3]))
+        faces.append(face > 0)
+    return truth.sole & ~(faces[1] & ~faces[0] & ~truth.burrs)
+
+
+@pytest.mark.parametrize("seed", [3, 8])
+def test_a_missed_side_wall_does_not_push_the_outline_in(scene, seed):
+    wp = make_workpiece(seed)
+    T, truth, z_top, ratio = _case(scene, wp, 0.6, dx=-0.08)  # far off the camera's axis: the wall shows
+    tpl = Template.from_outline(wp.nominal_mm)
+    scale = tpl.scale_px_at(scene.config.intrinsics.fx, scene.T_world_cam_home[2, 3] - z_top)
+    missed = _wall_missed(scene, wp, T, truth)
+    assert (truth.sole & ~missed).sum() > 200  # a wall the segmenter would have missed
+    err = {}
+    for wall in ("seen", "either"):
+        for name, mask in (("full", truth.sole), ("missed", missed)):
+            cfg = MatchConfig(depth_ratio=ratio, scale_px=scale, side_wall=wall)
+            e = _errors_mm(scene, fit_nominal_template(mask, tpl, cfg).contour_px, wp, T, z_top)
+            err[wall, name] = float(np.percentile(e, 95))
+    assert err["either", "full"] < 0.15 and err["either", "missed"] < 0.2, err
+    assert err["seen", "missed"] > 2 * err["either", "missed"], err  # what "either" is for

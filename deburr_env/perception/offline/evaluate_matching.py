@@ -23,7 +23,8 @@ occlusion-aware reconstruction). Definitions:
 
 Variants: ``ours`` (signed-distance fit with the scale a CAD template at a
 known depth implies, then burrs by reach), ``ours_free_scale`` (the same,
-scale fitted), ``thesis`` (box initialisation, adaptive direct search, XOR
+scale fitted), ``ours_either_wall`` (``ours`` with ``side_wall="either"``:
+the mask's edge may lie on either face where the side wall shows), ``thesis`` (box initialisation, adaptive direct search, XOR
 and 5 px erosion). Templates: ``cad`` (the nominal outline) or ``image`` (the
 thesis' §4.1: a render of the same sole without burrs, thresholded).
 """
@@ -151,6 +152,7 @@ def score_burrs(det: BurrDetection, case: SoleCase, mm2_per_px: float) -> dict:
 VARIANTS = {
     "ours": (MatchConfig(method="sdf"), BurrConfig()),
     "ours_free_scale": (MatchConfig(method="sdf"), BurrConfig()),
+    "ours_either_wall": (MatchConfig(method="sdf", side_wall="either"), BurrConfig()),
     "thesis": (MatchConfig(method="thesis"), BurrConfig.thesis()),
 }
 
@@ -161,10 +163,10 @@ def run_variant(case: SoleCase, scene: Scene, variant: str, mask: NDArray[np.boo
     mcfg, bcfg = VARIANTS[variant]
     if mcfg.method == "sdf":
         intr = scene.config.intrinsics
-        known = variant == "ours" and np.isfinite(template.length_mm)
+        known = variant != "ours_free_scale" and np.isfinite(template.length_mm)
         scale = template.scale_px_at(intr.fx, scene.T_world_cam_home[2, 3] - case.z_top) if known else None
         mcfg = MatchConfig(method="sdf", depth_ratio=case.depth_ratio, principal_point=(intr.cx, intr.cy),
-                           scale_px=scale)
+                           scale_px=scale, side_wall=mcfg.side_wall)
     t0 = time.perf_counter()
     match = fit_nominal_template(mask, template, mcfg)
     det = identify_burrs(mask, match.contour_px, bcfg, bottom_px=match.bottom_px if mcfg.method == "sdf" else None,
