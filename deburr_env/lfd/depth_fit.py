@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-__all__ = ["HANDLE_RADIUS_M", "depth_samples", "refine_with_depth"]
+__all__ = ["HANDLE_RADIUS_M", "blade_seen_beyond", "depth_samples", "refine_with_depth"]
 
 #: Radius of the hand tool's handle [m] (``assets/deburr_blade/hand_tool.xml``).
 HANDLE_RADIUS_M = 0.006
@@ -156,3 +156,20 @@ def refine_with_depth(x0: NDArray[np.float64], residuals: Callable[[NDArray[np.f
 
 def _robust_cost(r: NDArray[np.float64]) -> float:
     return float(np.mean(_SCALE ** 2 * np.log1p((r / _SCALE) ** 2)))  # least_squares' "cauchy" rho
+
+
+def blade_seen_beyond(T_cam_tool: NDArray[np.float64], K: NDArray[np.float64], depth_mm: NDArray[np.uint16],
+                      keypoints_px: NDArray[np.float64]) -> bool:
+    """Whether the depth image reads the blade's sample more than the gate (4 mm) beyond where the pose
+    ``T_cam_tool`` [m] puts the blade: the camera sees past a blade nothing hides, so the pose is wrong.
+
+    (A sample read *nearer* than the model may be a finger in front; one read beyond cannot be.)
+    """
+    px, z, on_handle, _ = depth_samples(depth_mm, keypoints_px)
+    blade = ~on_handle
+    if not blade.any():
+        return False
+    rays = np.c_[(px[blade] - K[:2, 2]) / np.diag(K)[:2], np.ones(int(blade.sum()))]
+    x = np.r_[Rotation.from_matrix(T_cam_tool[:3, :3]).as_rotvec(), T_cam_tool[:3, 3]]
+    model = _model_depth(x, rays, on_handle[blade])
+    return bool(np.any(1e3 * (model - z[blade]) < -_GATE_MM))

@@ -16,13 +16,22 @@
    (their along-axis error, 3-6 px, set the depth wrong; val split: 44.6 % -> 57.2 % ADD-S).
    The one that reprojects better is kept, unless the other comes within ``ambiguity`` times
    its error and is closer to the network's rotation.
-5. With the aligned depth image (the D435i is an RGB-D camera), both poses are refined along the
+5. From colour alone, the handle's apparent width adds a depth cue
+   (:mod:`~deburr_env.lfd.handle_width`): the widths read across the detected axis enter the
+   Levenberg-Marquardt fit of each planar pose beside the keypoints (one pixel of width weighs as
+   one pixel of reprojection). ``handle_width=False`` leaves it out.
+6. With the aligned depth image (the D435i is an RGB-D camera), both poses are refined along the
    line of sight (:mod:`~deburr_env.lfd.depth_fit`), and the one the depth explains better is kept.
-6. An estimate that cannot be right is flagged, not passed on (:attr:`ToolPose.flags`):
+7. An estimate that cannot be right is flagged, not passed on (:attr:`ToolPose.flags`):
    ``"behind-camera"`` (the tool less than ``min_depth_m`` in front of the lens),
    ``"off-image"`` (a detected keypoint, or one reprojected from the pose, more than
    :data:`OFF_IMAGE_MARGIN_PX` outside the image: the tool ran off it, and its place there is a
-   guess) and ``"far-from-keypoints"`` (rms reprojection over ``max_reprojection_px``). Found on
+   guess), ``"far-from-keypoints"`` (rms reprojection over ``max_reprojection_px``) and, with a
+   depth image, ``"depth-unsupported"`` (no depth sample along the handle lies within the fit's
+   gates of the pose, or none was read, so the colour pose is all there is; or the depth image sees
+   past the blade, which nothing hides, to something behind where the pose puts it). Found on fresh
+   samples: a colour pose 15 cm too far, its handle samples on the background behind, the blade
+   read 5 cm nearer than the pose put it, and nothing said so. Found on
    fresh samples: with the handle off the image, the estimator put the tool 9 cm behind the
    camera at 13.5 px, and nothing said so.
 """
@@ -33,8 +42,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.lfd.depth_fit import refine_with_depth
+from deburr_env.lfd.depth_fit import blade_seen_beyond, refine_with_depth
 from deburr_env.lfd.hand_tool import KEYPOINTS_TOOL
+from deburr_env.lfd.handle_width import HandleWidths, measure_handle_widths, predicted_widths
 from deburr_env.lfd.pose_dataset import (
     CROP_SIZE,
     CROP_WINDOW,
@@ -67,7 +77,7 @@ class ToolPose:
         keypoints_px: ``(7, 2)`` detected keypoints [px, full image].
         reprojection_px: Rms reprojection error of the keypoints under ``T_cam_tool`` [px].
         rotation_net_deg: Angle between the network's coarse rotation and the PnP one [deg].
-        flags: Why the estimate cannot be right (module docstring, step 6); empty when it may be.
+        flags: Why the estimate cannot be right (module docstring, step 7); empty when it may be.
     """
 
     T_cam_tool: NDArray[np.float64]
@@ -83,7 +93,7 @@ class ToolPose:
 
 
 #: Values of :attr:`ToolPose.flags`.
-POSE_FLAGS = ("behind-camera", "off-image", "far-from-keypoints")
+POSE_FLAGS = ("behind-camera", "off-image", "far-from-keypoints", "depth-unsupported")
 #: How far past the image's edge a keypoint, detected or reprojected, may lie before the tool counts as off it [px].
 OFF_IMAGE_MARGIN_PX = 2.0
 
@@ -116,13 +126,14 @@ def _angle_deg(Ra: NDArray[np.float64], Rb: NDArray[np.float64]) -> float:
 class PoseEstimator:
     """The shipped locator, pose and refinement networks (or those in ``weights_dir``), on the CPU.
 
-    ``refine=False`` skips the refinement networks (the pose network's keypoints go to PnP).
+    ``refine=False`` skips the refinement networks (the pose network's keypoints go to PnP);
+    ``handle_width=False`` leaves the handle's width out of the colour fit (module docstring, step 5).
     Raises :class:`~deburr_env.exceptions.WeightsError` for missing or corrupt weight files.
     """
 
     def __init__(self, weights_dir: str | Path | None = None, K: NDArray[np.float64] | None = None,
                  refine: bool = True, ambiguity: float = 1.5, min_depth_m: float = 0.05,
-                 max_reprojection_px: float = 5.0) -> None:
+                 max_reprojection_px: float = 5.0, handle_width: bool = True) -> None:
         from deburr_env.sim.camera import CameraIntrinsics
 
         folder = Path(weights_dir) if weights_dir is not None else None
@@ -138,6 +149,10 @@ class PoseEstimator:
         #: Flag thresholds (:func:`pose_flags`): nearest tool distance [m], largest rms reprojection [px].
         self.min_depth_m = check_number("min_depth_m", min_depth_m, 0.0, 10.0)
         self.max_reprojection_px = check_number("max_reprojection_px", max_reprojection_px, 0.0, 1e3)
+        if not isinstance(handle_width, bool):
+            raise ConfigError(f"handle_width must be True or False, got {handle_width!r}")
+        #: Whether the colour fit reads the handle's width (module docstring, step 5).
+        self.handle_width = handle_width
 
     @torch.no_grad()
     def estimate(self, images: NDArray[np.uint8], depths: NDArray[np.uint16] | None = None) -> list[ToolPose]:
@@ -160,7 +175,9 @@ class PoseEstimator:
                 raise ConfigError(f"depths must be {images.shape[:3]} uint16 [mm] aligned to the images, got "
                                   f"{depths.shape} {depths.dtype}")
         kps, R_nets = self.keypoints(images)
-        return [self._pnp(k, R, None if depths is None else depths[i]) for i, (k, R) in enumerate(zip(kps, R_nets))]
+        colour_only = self.handle_width and depths is None
+        return [self._pnp(k, R, None if depths is None else depths[i], images[i] if colour_only else None)
+                for i, (k, R) in enumerate(zip(kps, R_nets))]
 
     @torch.no_grad()
     def keypoints(self, images: NDArray[np.uint8]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -188,7 +205,8 @@ class PoseEstimator:
         return kp_full, R_net.numpy().astype(np.float64)
 
     def _pnp(self, keypoints: NDArray[np.float64], R_net: NDArray[np.float64],
-             depth_mm: NDArray[np.uint16] | None = None) -> ToolPose:
+             depth_mm: NDArray[np.uint16] | None = None, image: NDArray[np.uint8] | None = None) -> ToolPose:
+        """The pose from the keypoints (and the depth image, or the handle's width in ``image``)."""
         obj = KEYPOINTS_TOOL.astype(np.float64)
         n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, keypoints, self.K, None, flags=cv2.SOLVEPNP_IPPE)
         starts = [(r.ravel(), t.ravel()) for r, t in zip(rvecs[:n], tvecs[:n]) if t[2, 0] > 0]
@@ -197,14 +215,12 @@ class PoseEstimator:
         candidates = []
         for rvec, tvec in starts:
             x = least_squares(_point_line_residuals, np.r_[rvec, tvec], args=(self.K, keypoints), method="lm").x
-            cost = 0.0
+            cost, used = 0.0, -1
             if depth_mm is not None:
-                x, _, cost = refine_with_depth(x, lambda y: _point_line_residuals(y, self.K, keypoints), self.K,
-                                               depth_mm, keypoints)
+                x, used, cost = refine_with_depth(x, lambda y: _point_line_residuals(y, self.K, keypoints), self.K,
+                                                  depth_mm, keypoints)
             R = Rotation.from_rotvec(x[:3]).as_matrix()
-            res = _point_line_residuals(x, self.K, keypoints)
-            rms = float(np.sqrt(2.0 * np.mean(res ** 2)))  # per keypoint (two residuals each) [px]
-            candidates.append((rms, _angle_deg(R, R_net), R, x[3:], cost))
+            candidates.append((self._rms(x, keypoints), _angle_deg(R, R_net), R, x[3:], cost, x, used))
         if depth_mm is not None and all(np.isfinite(c[4]) for c in candidates):
             best = min(candidates, key=lambda c: c[4])  # the depth tells the two planar poses apart
         else:
@@ -213,11 +229,22 @@ class PoseEstimator:
             if len(candidates) > 1 and candidates[1][0] <= self.ambiguity * max(best[0], 1e-9) \
                     and candidates[1][1] < best[1]:
                 best = candidates[1]  # both explain the keypoints: the network's rotation decides
+        widths = None if image is None else measure_handle_widths(image, keypoints)
+        if widths is not None and len(widths):  # the planar pose chosen, its depth from the handle's width
+            x = least_squares(_with_widths, best[5], args=(self.K, keypoints, widths), method="lm").x
+            R = Rotation.from_rotvec(x[:3]).as_matrix()
+            best = (self._rms(x, keypoints), _angle_deg(R, R_net), R, x[3:])
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = best[2], best[3]
         flags = pose_flags(T, keypoints, best[0], self.K, min_depth_m=self.min_depth_m,
                            max_reprojection_px=self.max_reprojection_px)
+        if depth_mm is not None and (best[6] == 0 or blade_seen_beyond(T, self.K, depth_mm, keypoints)):
+            flags += ("depth-unsupported",)
         return ToolPose(T, keypoints, best[0], best[1], flags)
+
+    def _rms(self, x: NDArray[np.float64], keypoints: NDArray[np.float64]) -> float:
+        """Rms reprojection error per keypoint (two residuals each) of pose ``x`` [px]."""
+        return float(np.sqrt(2.0 * np.mean(_point_line_residuals(x, self.K, keypoints) ** 2)))
 
 
 def _point_line_residuals(x: NDArray[np.float64], K: NDArray[np.float64], keypoints: NDArray[np.float64]
@@ -231,6 +258,14 @@ def _point_line_residuals(x: NDArray[np.float64], K: NDArray[np.float64], keypoi
     normal = np.array([-axis[1], axis[0]]) / max(float(np.linalg.norm(axis)), 1e-9)
     full = [i for i in range(len(keypoints)) if i not in _AXIS_ONLY]
     return np.r_[e[full].ravel(), e[list(_AXIS_ONLY)] @ normal]
+
+
+def _with_widths(x: NDArray[np.float64], K: NDArray[np.float64], keypoints: NDArray[np.float64],
+                 widths: HandleWidths) -> NDArray[np.float64]:
+    """:func:`_point_line_residuals` and the handle's width residuals [px] (predicted minus read)."""
+    R = Rotation.from_rotvec(x[:3]).as_matrix()
+    return np.r_[_point_line_residuals(x, K, keypoints),
+                 predicted_widths(R, x[3:], K, widths.centres_px) - widths.widths_px]
 
 
 #: Keypoints whose place along the handle's axis a window cannot see (a plain cylinder): only their

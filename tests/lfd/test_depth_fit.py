@@ -65,3 +65,19 @@ def test_no_depth_leaves_the_colour_pose():
                                       np.zeros((480, 640), np.uint16), kp)
     assert used == 0 and np.array_equal(x, x0) and cost == np.inf
     assert len(KEYPOINTS_TOOL) == len(kp)
+
+
+def test_a_blade_seen_past_means_the_pose_is_too_near(rendered):
+    from deburr_env.lfd.depth_fit import blade_seen_beyond
+
+    flagged = {"true": 0, "nearer": 0, "farther": 0}
+    for T, kp, depth, K in zip(rendered["T_cam_tool"], rendered["keypoints"], rendered["depth"], rendered["K"]):
+        for name, dz in (("true", 0.0), ("nearer", -0.05), ("farther", 0.05)):
+            T_moved = T.copy()
+            T_moved[:3, 3] *= 1 + dz / np.linalg.norm(T[:3, 3])
+            flagged[name] += blade_seen_beyond(T_moved, K, depth, kp)
+    n = len(rendered["image"])
+    assert flagged["true"] == 0 and flagged["nearer"] >= n - 1, flagged
+    assert flagged["farther"] == 0  # read nearer than the model: perhaps a finger in front, not a contradiction
+    assert not blade_seen_beyond(rendered["T_cam_tool"][0], rendered["K"][0], np.zeros((480, 640), np.uint16),
+                                 rendered["keypoints"][0])  # no depth read: nothing to say
