@@ -235,7 +235,7 @@ refused it with one of the package's errors; the episode then ends after one pas
 | history | int | 0 | past decisions the observation remembers (0-64), with the running estimate (Memory) |
 | residual_on | str | ``"output"`` | with a base policy: added to its ``"output"``, or to its ``"setpoint"`` (below) |
 | replan_looks_again | bool | True | a re-plan with wider keep-outs perceives a new home image (v0); False: reuses it |
-| side_wall | str | ``"seen"`` | the template fit's mask edge where the side wall shows: the bottom face's (v0), or ``"either"`` face's |
+| side_wall | str | ``"seen"`` | the mask's edge where the side wall shows: the bottom face (v0), ``"either"`` face |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and

@@ -23,10 +23,11 @@ occlusion-aware reconstruction). Definitions:
 
 Variants: ``ours`` (signed-distance fit with the scale a CAD template at a
 known depth implies, then burrs by reach), ``ours_free_scale`` (the same,
-scale fitted), ``ours_either_wall`` (``ours`` with ``side_wall="either"``:
-the mask's edge may lie on either face where the side wall shows), ``thesis`` (box initialisation, adaptive direct search, XOR
-and 5 px erosion). Templates: ``cad`` (the nominal outline) or ``image`` (the
-thesis' §4.1: a render of the same sole without burrs, thresholded).
+scale fitted), ``ours_either_wall`` (``ours`` with ``side_wall="either"``: the
+mask's edge may lie on either face where the side wall shows), ``thesis`` (box
+initialisation, adaptive direct search, XOR and 5 px erosion). Templates:
+``cad`` (the nominal outline) or ``image`` (the thesis' §4.1: a render of the
+same sole without burrs, thresholded).
 """
 
 from __future__ import annotations
