@@ -28,8 +28,10 @@ def _imports(path: Path, top_level_only: bool) -> set[str]:
     return {m for m in found if m in MODULES}
 
 
-def test_no_import_cycles_between_modules():
-    graph = {m: _imports(p, top_level_only=True) - {m} for m, p in MODULES.items()}
+def test_no_import_cycles_between_modules_not_even_through_imports_inside_functions():
+    # A lazy import inside a function still ties two modules into one: neither can change alone. The
+    # last two (benchmark.run <-> ray_backend, export.drl <-> drl_check) were cut in issue 33.
+    graph = {m: _imports(p, top_level_only=False) - {m} for m, p in MODULES.items()}
     state: dict[str, int] = {}
 
     def visit(m: str, stack: list[str]) -> None:

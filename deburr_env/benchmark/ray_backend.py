@@ -49,14 +49,14 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
 
 def _episode(task: tuple, search_path: str) -> dict:
     """One benchmark task on a Ray worker (the local backend's ``_task``), plugins found from ``search_path``."""
-    from deburr_env.benchmark import run
+    from deburr_env.benchmark import episode_task
 
     if search_path and os.path.isdir(search_path) and search_path not in sys.path:
         sys.path.insert(0, search_path)
     if not getattr(_episode, "threads_set", False):
-        run._worker_init()
+        episode_task._worker_init()
         _episode.threads_set = True
-    return run._task(task)
+    return episode_task._task(task)
 
 
 def ray_rows(tasks: Iterable[tuple], address: str | None = None, num_cpus: int | None = None) -> Iterator[dict]:
@@ -78,7 +78,7 @@ def ray_rows(tasks: Iterable[tuple], address: str | None = None, num_cpus: int |
             try:
                 yield ray.get(done[0])
             except ray.exceptions.RayError as exc:  # the worker died (out of memory, a crash): an error row
-                from deburr_env.benchmark.run import error_row
+                from deburr_env.benchmark.episode_task import error_row
 
                 yield error_row(submitted[done[0]], exc)
     finally:

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from deburr_env import __version__
 from deburr_env.exceptions import ConfigError
+from deburr_env.export.drl_check import MAX_SPLINE_POINT, read_drl
 from deburr_env.export.robot_cell import RobotCell
 from deburr_env.planning.motion import straight_poses
 from deburr_env.planning.toolpath import APPROACH, CROSS, CUT, EXIT, TRANSIT, ToolPath
@@ -45,9 +46,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["MAX_SPLINE_POINT", "DrlMove", "DrlProgram", "DrlSettings", "drl_program", "zyz_deg"]
-
-#: Most waypoints one ``movesx`` takes (``MAX_SPLINE_POINT`` in the controller's DRFC.h).
-MAX_SPLINE_POINT = 100
 
 _GIMBAL = 1e-6
 _SAME_CONFIG_RAD = 1e-3
@@ -135,8 +133,6 @@ class DrlProgram:
         Raises:
             DrlError: The program breaks the DSR API (nothing is written): a bug to report.
         """
-        from deburr_env.export.drl_check import read_drl  # it imports this module
-
         read_drl(self.text)
         Path(file).write_text(self.text)
 

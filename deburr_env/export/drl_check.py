@@ -29,7 +29,6 @@ from pathlib import Path
 
 from deburr_env.control.kinematics import ArmKinematics
 from deburr_env.exceptions import DeburrError
-from deburr_env.export.drl import MAX_SPLINE_POINT
 from deburr_env.planning.motion import straight_poses
 from deburr_env.sim.robot import urdf_flange_pose
 from deburr_env.text_file import read_text
@@ -38,7 +37,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["DrlError", "DrlMotion", "DrlReading", "read_drl"]
+__all__ = ["MAX_SPLINE_POINT", "DrlError", "DrlMotion", "DrlReading", "read_drl"]
+
+#: Most waypoints one ``movesx`` takes (``MAX_SPLINE_POINT`` in the controller's DRFC.h): the API's
+#: limit, kept here with the reader of that API; :mod:`~deburr_env.export.drl` writes within it.
+MAX_SPLINE_POINT = 100
 
 _CONSTANTS = {"DR_BASE": 0, "DR_TOOL": 1, "DR_WORLD": 2, "DR_MV_MOD_ABS": 0, "DR_MV_MOD_REL": 1,
               "DR_MVS_VEL_NONE": 0, "DR_MVS_VEL_CONST": 1, "DR_MV_RA_DUPLICATE": 0, "DR_MV_RA_OVERRIDE": 1,
