@@ -71,14 +71,16 @@ class HandleWidths:
 _NONE = HandleWidths(np.zeros((0, 2)), np.zeros(0))
 
 
-def _peak(values: NDArray[np.float32], i: int) -> float:
-    """Sub-sample place of the peak at ``i`` (parabola through it and its neighbours)."""
-    if 0 < i < len(values) - 1:
-        y0, y1, y2 = float(values[i - 1]), float(values[i]), float(values[i + 1])
-        den = y0 - 2.0 * y1 + y2
-        if den < 0.0:
-            return i + 0.5 * (y0 - y2) / den
-    return float(i)
+def _peaks(values: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Sub-sample places of the peaks at ``idx`` of each row of ``values`` (a parabola through each peak and
+    its neighbours; a peak at a row's end, or not a maximum, stays where it is)."""
+    rows = np.arange(len(values))
+    inner = (idx > 0) & (idx < values.shape[1] - 1)
+    k = np.clip(idx, 1, values.shape[1] - 2)
+    y0, y1, y2 = (values[rows, k + d].astype(np.float64) for d in (-1, 0, 1))
+    den = y0 - 2.0 * y1 + y2
+    shift = np.divide(0.5 * (y0 - y2), den, out=np.zeros(len(rows)), where=inner & (den < 0.0))
+    return idx + shift
 
 
 def profile_centres(keypoints_px: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -117,24 +119,21 @@ def measure_handle_widths(image: NDArray[np.uint8], keypoints_px: NDArray[np.flo
     # Each edge on its side of the axis, outside the axis' core.
     left, right = (s <= -_CORE_PX)[None, :], (s >= _CORE_PX)[None, :]
     # Either polarity: the edges' gradients have opposite signs; keep the pair whose weaker edge is stronger.
-    best = None
     rows = np.arange(len(grad))
+    pairs = []
     for sign in (1.0, -1.0):
         i = np.argmax(np.where(left, sign * grad, -np.inf), axis=1)
         j = np.argmax(np.where(right, -sign * grad, -np.inf), axis=1)
-        score = np.minimum(sign * grad[rows, i], -sign * grad[rows, j])
-        best = (score, i, j) if best is None else tuple(np.where(score > best[0], v, o)
-                                                           for v, o in zip((score, i, j), best))
-    strength, i, j = best
+        pairs.append((np.minimum(sign * grad[rows, i], -sign * grad[rows, j]), i, j))
+    darker = pairs[1][0] > pairs[0][0]
+    strength, i, j = (np.where(darker, b, a) for a, b in zip(*pairs))
     # A profile of no contrast, or with an "edge" at its end, has no handle on it.
     real = (strength >= _MIN_EDGE) & (i > 0) & (j < len(s) - 1)
     if real.sum() < MIN_PROFILES:
         return _NONE
     grad, centres, i, j = grad[real], centres[real], i[real], j[real]
-    rows = np.arange(len(grad))
     mag = np.abs(grad)
-    lo = np.array([_peak(mag[k], int(i[k])) for k in rows])
-    hi = np.array([_peak(mag[k], int(j[k])) for k in rows])
+    lo, hi = _peaks(mag, i), _peaks(mag, j)
     widths = (hi - lo) * _STEP_PX
     mids = centres + (s[0] + 0.5 * (lo + hi) * _STEP_PX)[:, None] * normal
     med = float(np.median(widths))

@@ -17,9 +17,9 @@
    The one that reprojects better is kept, unless the other comes within ``ambiguity`` times
    its error and is closer to the network's rotation.
 5. From colour alone, the handle's apparent width adds a depth cue
-   (:mod:`~deburr_env.lfd.handle_width`): the widths read across the detected axis enter the
-   Levenberg-Marquardt fit of each planar pose beside the keypoints (one pixel of width weighs as
-   one pixel of reprojection). ``handle_width=False`` leaves it out.
+   (:mod:`~deburr_env.lfd.handle_width`): the widths read across the detected axis enter a second
+   Levenberg-Marquardt fit of the planar pose kept, beside the keypoints (one pixel of width weighs
+   as one pixel of reprojection). ``handle_width=False`` leaves it out.
 6. With the aligned depth image (the D435i is an RGB-D camera), both poses are refined along the
    line of sight (:mod:`~deburr_env.lfd.depth_fit`), and the one the depth explains better is kept.
 7. An estimate that cannot be right is flagged, not passed on (:attr:`ToolPose.flags`):
@@ -30,10 +30,9 @@
    depth image, ``"depth-unsupported"`` (no depth sample along the handle lies within the fit's
    gates of the pose, or none was read, so the colour pose is all there is; or the depth image sees
    past the blade, which nothing hides, to something behind where the pose puts it). Found on fresh
-   samples: a colour pose 15 cm too far, its handle samples on the background behind, the blade
-   read 5 cm nearer than the pose put it, and nothing said so. Found on
-   fresh samples: with the handle off the image, the estimator put the tool 9 cm behind the
-   camera at 13.5 px, and nothing said so.
+   samples, with nothing said: with the handle off the image, the tool 9 cm behind the camera at
+   13.5 px; and an RGB-D pose 15 cm too far, its handle samples on the background behind it, the
+   blade read 5 cm nearer than the pose put it.
 """
 
 from __future__ import annotations
@@ -212,39 +211,41 @@ class PoseEstimator:
         starts = [(r.ravel(), t.ravel()) for r, t in zip(rvecs[:n], tvecs[:n]) if t[2, 0] > 0]
         if not starts:  # nothing in front of the camera: the network's rotation, the tool 0.4 m away
             starts = [(cv2.Rodrigues(R_net)[0].ravel(), np.array([0.0, 0.0, 0.4]))]
-        candidates = []
+        candidates = []  # (rms [px], angle to the network's rotation [deg], depth cost, x, depth samples used)
         for rvec, tvec in starts:
             x = least_squares(_point_line_residuals, np.r_[rvec, tvec], args=(self.K, keypoints), method="lm").x
             cost, used = 0.0, -1
             if depth_mm is not None:
                 x, used, cost = refine_with_depth(x, lambda y: _point_line_residuals(y, self.K, keypoints), self.K,
                                                   depth_mm, keypoints)
-            R = Rotation.from_rotvec(x[:3]).as_matrix()
-            candidates.append((self._rms(x, keypoints), _angle_deg(R, R_net), R, x[3:], cost, x, used))
-        if depth_mm is not None and all(np.isfinite(c[4]) for c in candidates):
-            best = min(candidates, key=lambda c: c[4])  # the depth tells the two planar poses apart
+            candidates.append((*self._scores(x, keypoints, R_net), cost, x, used))
+        if depth_mm is not None and all(np.isfinite(c[2]) for c in candidates):
+            best = min(candidates, key=lambda c: c[2])  # the depth tells the two planar poses apart
         else:
             candidates.sort(key=lambda c: c[0])
             best = candidates[0]
             if len(candidates) > 1 and candidates[1][0] <= self.ambiguity * max(best[0], 1e-9) \
                     and candidates[1][1] < best[1]:
                 best = candidates[1]  # both explain the keypoints: the network's rotation decides
+        rms, angle, _, x, used = best
         widths = None if image is None else measure_handle_widths(image, keypoints)
         if widths is not None and len(widths):  # the planar pose chosen, its depth from the handle's width
-            x = least_squares(_with_widths, best[5], args=(self.K, keypoints, widths), method="lm").x
-            R = Rotation.from_rotvec(x[:3]).as_matrix()
-            best = (self._rms(x, keypoints), _angle_deg(R, R_net), R, x[3:])
+            x = least_squares(_with_widths, x, args=(self.K, keypoints, widths), method="lm").x
+            rms, angle = self._scores(x, keypoints, R_net)
         T = np.eye(4)
-        T[:3, :3], T[:3, 3] = best[2], best[3]
-        flags = pose_flags(T, keypoints, best[0], self.K, min_depth_m=self.min_depth_m,
+        T[:3, :3], T[:3, 3] = Rotation.from_rotvec(x[:3]).as_matrix(), x[3:]
+        flags = pose_flags(T, keypoints, rms, self.K, min_depth_m=self.min_depth_m,
                            max_reprojection_px=self.max_reprojection_px)
-        if depth_mm is not None and (best[6] == 0 or blade_seen_beyond(T, self.K, depth_mm, keypoints)):
+        if depth_mm is not None and (used == 0 or blade_seen_beyond(T, self.K, depth_mm, keypoints)):
             flags += ("depth-unsupported",)
-        return ToolPose(T, keypoints, best[0], best[1], flags)
+        return ToolPose(T, keypoints, rms, angle, flags)
 
-    def _rms(self, x: NDArray[np.float64], keypoints: NDArray[np.float64]) -> float:
-        """Rms reprojection error per keypoint (two residuals each) of pose ``x`` [px]."""
-        return float(np.sqrt(2.0 * np.mean(_point_line_residuals(x, self.K, keypoints) ** 2)))
+    def _scores(self, x: NDArray[np.float64], keypoints: NDArray[np.float64], R_net: NDArray[np.float64]
+                ) -> tuple[float, float]:
+        """Pose ``x``'s rms reprojection error per keypoint (two residuals each) [px] and its angle to the
+        network's rotation ``R_net`` [deg]."""
+        rms = float(np.sqrt(2.0 * np.mean(_point_line_residuals(x, self.K, keypoints) ** 2)))
+        return rms, _angle_deg(Rotation.from_rotvec(x[:3]).as_matrix(), R_net)
 
 
 def _point_line_residuals(x: NDArray[np.float64], K: NDArray[np.float64], keypoints: NDArray[np.float64]
