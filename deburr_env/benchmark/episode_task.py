@@ -17,7 +17,8 @@ import numpy as np
 
 __all__ = ["error_row", "run_episode"]
 
-_ENVS: dict[tuple[str, str, bool], tuple] = {}  # per process: (planner spec, uncertainty, reclamp) -> (env, policy)
+#: Per process: (planner spec, uncertainty, reclamp, look, version) -> (env, policy).
+_ENVS: dict[tuple[str, str, bool, str, int], tuple] = {}
 
 
 def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True, look: str = "plain", version: int = 0):

@@ -93,6 +93,11 @@ def depth_samples(depth_mm: NDArray[np.uint16], keypoints_px: NDArray[np.float64
     return px[ok], z[ok], on_handle[ok], clear[ok]
 
 
+def _rays(px: NDArray[np.float64], K: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The camera rays ``(N, 3)`` through pixels ``px`` ``(N, 2)``, scaled to ``z = 1``."""
+    return np.c_[(px - K[:2, 2]) / np.diag(K)[:2], np.ones(len(px))]
+
+
 def _model_depth(x: NDArray[np.float64], rays: NDArray[np.float64], on_handle: NDArray[np.bool_]
                  ) -> NDArray[np.float64]:
     """Depth [m] at which each ray (``(N, 3)``, ``z = 1``) meets the tool posed at ``x`` (rotvec, t)."""
@@ -125,7 +130,7 @@ def refine_with_depth(x0: NDArray[np.float64], residuals: Callable[[NDArray[np.f
         the mean Cauchy loss (scale 2) of all its residuals, keypoints [px] and every depth sample [mm].
     """
     px, z, on_handle, clear = depth_samples(depth_mm, keypoints_px)
-    rays = np.c_[(px - K[:2, 2]) / np.diag(K)[:2], np.ones(len(px))]
+    rays = _rays(px, K)
     if not (on_handle & clear).any():  # the blade alone cannot set the tilt: keep the colour pose
         return x0, 0, np.inf
 
@@ -169,7 +174,7 @@ def blade_seen_beyond(T_cam_tool: NDArray[np.float64], K: NDArray[np.float64], d
     blade = ~on_handle
     if not blade.any():
         return False
-    rays = np.c_[(px[blade] - K[:2, 2]) / np.diag(K)[:2], np.ones(int(blade.sum()))]
+    rays = _rays(px[blade], K)
     x = np.r_[Rotation.from_matrix(T_cam_tool[:3, :3]).as_rotvec(), T_cam_tool[:3, 3]]
     model = _model_depth(x, rays, on_handle[blade])
     return bool(np.any(1e3 * (model - z[blade]) < -_GATE_MM))
