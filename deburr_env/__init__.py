@@ -26,7 +26,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 #: oneDNN primitives torch may keep compiled (its default is 1 024). The segmenter's edge refiner runs on the
 #: sole's box, a new input shape almost every reset, and each shape compiles ~25 primitives of ~170 KiB kept for
-#: good: 500 pipeline resets grew the process by ~520 MiB (deburr-bench-env --memory-resets). Compiling again
+#: good: 500 pipeline resets grew the process by ~520 MiB (deburr-figures env --memory-resets). Compiling again
 #: costs well under a millisecond a layer and gives the same kernels, so the results are the same bit for bit.
 #: oneDNN reads the variable when it first builds a primitive, so this holds unless the process ran a torch
 #: convolution before importing deburr_env.
@@ -59,7 +59,7 @@ CELL_TASK_KWARGS = {"uncertainty": "typical", "action_mode": "orientation+offset
 #: its height is a set-point; no turn, which no observation was found to predict), one decision every 5 control
 #: steps (0.1 s), removal
 #: paid when the kerf parts the burr, and an observation that remembers the episode (``history``: 4
-#: decisions, and the running estimate of the cell's miss). Why each: README, "Residual RL that learns".
+#: decisions, and the running estimate of the cell's miss). Why each: docs/results/agents.md, "Residual RL that learns".
 CELL_TASK_V1_KWARGS = {"action_mode": "offset+height", "max_offset_mm": 8.0,
                        "max_residual_deg": (2.0, 2.0, 15.0), "reclamp": False, "base_policy": "force-control",
                        "residual_on": "setpoint", "action_repeat": 5, "removal_reward": "kerf",

@@ -15,22 +15,34 @@ from pathlib import Path
 import deburr_env
 import deburr_env.cli
 from deburr_env.paths import WEIGHTS_DIR
+from deburr_env.tools.figures import FIGURE_COMMANDS
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+#: Every command a user types, console scripts and figure commands, -> the ``module:function`` that parses it.
+COMMANDS = {**SCRIPTS, **{f"deburr-figures {c}": entry for c, (entry, _) in FIGURE_COMMANDS.items()}}
+
+
+def _call(name: str, args: str) -> str:
+    """Python code that runs command ``name`` as a user types it (a figure command through deburr-figures),
+    ``args`` the code of its argument list."""
+    if name.startswith("deburr-figures "):
+        return f"from deburr_env.tools.figures import main; main([{name.split()[1]!r}, *{args}])"
+    module, func = SCRIPTS[name].split(":")
+    return f"from {module} import {func}; {func}({args})"
 
 
 def _entry(name: str):
-    module, func = SCRIPTS[name].split(":")
+    module, func = COMMANDS[name].split(":")
     return getattr(importlib.import_module(module), func)
 
 
 def _parser_of(name: str, monkeypatch):
     """The parser a script builds (its body is not run)."""
     seen = {}
-    modules = [importlib.import_module(m) for m in {SCRIPTS[n].split(":")[0] for n in SCRIPTS}]  # before the patch:
+    modules = [importlib.import_module(m) for m in {COMMANDS[n].split(":")[0] for n in COMMANDS}]  # before the patch:
     # a module first imported under it would keep the stand-in as its own `run` after the test
     monkeypatch.setattr(deburr_env.cli, "run", lambda parser, body, argv=None: seen.setdefault("p", parser))
     for mod in modules:
@@ -40,7 +52,7 @@ def _parser_of(name: str, monkeypatch):
     return seen["p"]
 
 
-@pytest.mark.parametrize("name", sorted(SCRIPTS))
+@pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_every_option_has_help_and_the_help_shows_defaults(name, monkeypatch):
     parser = _parser_of(name, monkeypatch)
     assert "--version" in parser.format_help()
@@ -54,12 +66,12 @@ def test_every_option_has_help_and_the_help_shows_defaults(name, monkeypatch):
             assert "(default:" in p.format_help(), p.prog
 
 
-@pytest.mark.parametrize("name", sorted(SCRIPTS))
+@pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_help_and_version_import_no_heavy_module(name):
-    module, func = SCRIPTS[name].split(":")
-    code = (f"import sys\nfrom {module} import {func}\n"
-            f"for argv in (['--help'], ['--version']):\n"
-            f"    try:\n        {func}(argv)\n    except SystemExit as e:\n        assert e.code == 0, e.code\n"
+    code = ("import sys\n"
+            "for argv in (['--help'], ['--version']):\n"
+            f"    try:\n        {_call(name, 'argv')}\n"
+            "    except SystemExit as e:\n        assert e.code == 0, e.code\n"
             "heavy = [m for m in ('torch', 'cv2', 'mujoco', 'trimesh', 'numba') if m in sys.modules]\n"
             "print('heavy:', heavy)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
@@ -73,21 +85,36 @@ def test_help_and_version_import_no_heavy_module(name):
     (["deburr-bench", "--workers", "0"], "--workers"),
     (["deburr-bench", "--plugin", "no_such_module_xyz"], "does not import"),
     (["deburr-episode", "--outline", "/no/such/outline.csv"], "does not exist"),
-    (["deburr-eval-perception", "--weights", "/no/such/dir"], "does not exist"),
+    (["deburr-figures perception", "--weights", "/no/such/dir"], "does not exist"),
     (["deburr-make-seg-data", "--train", "-1"], "--train"),
-    (["deburr-bench-look", "--seeds", "0"], "--seeds"),
+    (["deburr-figures look", "--seeds", "0"], "--seeds"),
     (["deburr-train-segmenter", "--refiner-minutes", "0"], "--refiner-minutes"),
     (["deburr-train-segmenter", "--refiner-steps", "0"], "--refiner-steps"),
 ])
 def test_configuration_errors_are_one_error_line_and_exit_2(argv, message, tmp_path):
     name, *args = argv
-    module, func = SCRIPTS[name].split(":")
-    out = subprocess.run([sys.executable, "-c", f"from {module} import {func}; {func}({args!r})"],
+    out = subprocess.run([sys.executable, "-c", _call(name, repr(args))],
                          capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 2, (out.stdout, out.stderr)
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"{name}: error:") and message in lines[0], out.stderr
     assert "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("command", sorted(FIGURE_COMMANDS))
+def test_each_figure_command_answers_under_its_own_name(command, monkeypatch):
+    assert _parser_of(f"deburr-figures {command}", monkeypatch).prog == f"deburr-figures {command}"
+
+
+def test_the_figure_listing_names_every_command_and_what_it_measures():
+    code = "from deburr_env.tools.figures import main; main(['list'])"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
+    assert out.returncode == 0, out.stderr
+    for command, (_, what) in FIGURE_COMMANDS.items():
+        assert f"{command}  " in out.stdout and what in out.stdout, command
+    readme = (REPO / "README.md").read_text()
+    for command in FIGURE_COMMANDS:  # the README's table of figure commands lists them all
+        assert f"| `{command}` |" in readme, f"the README's figure table lacks {command}"
 
 
 def test_planner_lists_and_repeats_both_run_every_planner(monkeypatch):

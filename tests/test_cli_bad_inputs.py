@@ -11,10 +11,13 @@ import json
 import tomllib
 from pathlib import Path
 
+from deburr_env.tools.figures import FIGURE_COMMANDS
+
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+FIGURES = {f"deburr-figures {c}": c for c in FIGURE_COMMANDS}
 PHOTO = REPO / "docs" / "example_photo"
 
 
@@ -40,51 +43,55 @@ def bad(tmp_path_factory) -> dict[str, str]:
 
 CASES = {
     "deburr-view": [["--exposure", "-1"], ["--out", "{blocker}/x"], ["--seed", "-5"]],
-    "deburr-bench-foundation": [["--seeds", "0"]],
-    "deburr-bench-cutting": [["--seeds", "0"]],
+    "deburr-figures foundation": [["--seeds", "0"]],
+    "deburr-figures cutting": [["--seeds", "0"]],
     "deburr-make-seg-data": [["--look", "workshop", "--look-config", "{binary}"],
                              ["--look", "workshop", "--look-config", "{folder}"],
                              ["--look", "workshop", "--look-config", "{list}"], ["--train", "-1"]],
     "deburr-train-segmenter": [["--data", "{missing}"], ["--data", "{blocker}"], ["--max-minutes", "0"]],
     "deburr-train-reconstructor": [["--data", "{missing}"], ["--data", "{folder}"]],
-    "deburr-eval-perception": [["--weights", "{missing}"], ["--data", "{folder}"], ["--weights", "{blocker}"]],
-    "deburr-eval-matching": [["--weights", "{missing}"], ["--weights", "{blocker}"]],
-    "deburr-bench-env": [["--seeds", "0"], ["--memory-resets", "-1"]],
-    "deburr-bench-reclamp": [["--seeds", "0"]],
-    "deburr-bench-look": [["--seeds", "0"]],
+    "deburr-figures perception": [["--weights", "{missing}"], ["--data", "{folder}"], ["--weights", "{blocker}"]],
+    "deburr-figures matching": [["--weights", "{missing}"], ["--weights", "{blocker}"]],
+    "deburr-figures env": [["--seeds", "0"], ["--memory-resets", "-1"]],
+    "deburr-figures reclamp": [["--seeds", "0"]],
+    "deburr-figures look": [["--seeds", "0"]],
     "deburr-episode": [["--outline", "{missing}"], ["--outline", "{folder}"], ["--outline", "{binary}"],
                        ["--outline", "{outline}"]],
     "deburr-bench": [["--workers", "0"], ["--planner", "residual:{agent}"], ["--planner", "residual:{folder}"],
                      ["--out", "{blocker}/x"]],
     "deburr-convert-agent": [["{missing}", "{folder}"], ["{binary}", "{folder}/o", "--allow-pickle"]],
-    "deburr-bench-paths": [["--oracle", "-1"]],
-    "deburr-bench-noise": [["--episodes", "0"]],
-    "deburr-bench-task": [["--rank", "-1"], ["--env", "NoSuchEnv-v9", "--rank", "1"], ["--search", "-1"],
+    "deburr-figures paths": [["--oracle", "-1"]],
+    "deburr-figures noise": [["--episodes", "0"]],
+    "deburr-figures task": [["--rank", "-1"], ["--env", "NoSuchEnv-v9", "--rank", "1"], ["--search", "-1"],
                           ["--env", "SoleDeburr-v0", "--search", "1"]],
     "deburr-train": [["--conf", "{binary}"], ["--conf", "{folder}"], ["--conf", "{entry5}"], ["--conf", "{steps}"],
                      ["--conf", "{missing}"], ["--conf", "{list}"]],
     "deburr-lfd": [["eval", "--weights", "{missing}"], ["learn", "--videos", "0"], ["data", "--workers", "0"],
                    ["learn", "--min-frames", "0"], ["learn", "--install", "--first-seed", "5"]],
-    "deburr-bench-export": [["--episodes", "-1"]],
+    "deburr-figures export": [["--episodes", "-1"]],
     "deburr-plan": [["{photo}", "--outline", str(PHOTO / "outline.csv"), "--calibration", str(PHOTO / "cell.yaml")],
                     ["{folder}", "--outline", str(PHOTO / "outline.csv"), "--calibration", str(PHOTO / "cell.yaml")],
                     [str(PHOTO / "home.png"), "--outline", "{binary}", "--calibration", str(PHOTO / "cell.yaml")],
                     [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{binary}"],
                     [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{folder}"],
                     [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{list}"]],
-    "deburr-bench-photo": [["--episodes", "-1"]],
+    "deburr-figures photo": [["--episodes", "-1"]],
+    "deburr-figures": [["no-such-command"], []],
+    "deburr-figures pages": [["--docs", "{missing}"], ["--docs", "{blocker}"]],
     "deburr-tune": [["--conf", "{binary}"], ["--sweep", "{folder}"], ["--sweep", "{list}"]],
 }
 
 
 def test_every_command_has_bad_inputs_here():
-    assert set(CASES) == set(SCRIPTS)
+    assert set(CASES) == set(SCRIPTS) | set(FIGURES)
 
 
 @pytest.mark.parametrize("name, argv", [(n, a) for n, cases in CASES.items() for a in cases],
                          ids=[f"{n}:{i}" for n, cases in CASES.items() for i in range(len(cases))])
 def test_a_bad_input_is_one_error_line_and_exit_2(name, argv, bad, capsys, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)
+    if name in FIGURES:  # as typed: through deburr-figures
+        name, argv = "deburr-figures", [FIGURES[name], *argv]
     module, func = SCRIPTS[name].split(":")
     main = getattr(importlib.import_module(module), func)
     with pytest.raises(SystemExit) as exit_:

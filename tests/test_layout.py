@@ -60,12 +60,31 @@ def test_no_library_module_imports_a_console_script():
         assert not bad, f"{m} imports the console-script module(s) {bad}; move what it needs into a library module"
 
 
+def _lines_besides_docstring(p: Path) -> int:
+    tree = ast.parse(p.read_text())
+    n = len(p.read_text().splitlines())
+    first = tree.body[0] if tree.body else None
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+        return n - first.end_lineno
+    return n
+
+
 def test_long_files_say_why_in_their_docstring():
     for m, p in MODULES.items():
-        n = len(p.read_text().splitlines())
+        n = _lines_besides_docstring(p)
         if n > 400:
             doc = ast.get_docstring(ast.parse(p.read_text())) or ""
-            assert "This file is long because" in doc, f"{p.relative_to(REPO)} has {n} lines and no reason"
+            assert "This file is long because" in doc, f"{p.relative_to(REPO)} has {n} lines of code and no reason"
+
+
+def test_the_env_is_thin_its_episode_flow_lives_beside_it():
+    # Issue 33: the env keeps its reference docstring and its control step; placement, planning, passes
+    # and scores live in envs/episode_flow.py, the argument checks in envs/arguments.py.
+    env = PACKAGE / "envs" / "sole_deburr.py"
+    assert _lines_besides_docstring(env) <= 400, _lines_besides_docstring(env)
+    assert "deburr_env.envs.episode_flow" in _imports(env, top_level_only=True)
+    for method in ("_place_and_plan", "_plan_checked", "_second_clamping", "episode_scores"):
+        assert f"def {method}(" not in env.read_text(), f"{method} belongs to the episode's flow"
 
 
 def test_nothing_points_outside_the_repository():

@@ -10,6 +10,8 @@ import tomllib
 import zipfile
 from pathlib import Path
 
+from deburr_env.tools.figures import FIGURE_COMMANDS
+
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -80,7 +82,8 @@ _OUTPUT_OPTIONS = {"--out", "--json", "--figure", "--ship"}
 
 
 def readme_commands() -> list[list[str]]:
-    """Every ``deburr-*`` command the READMEs show (code blocks and inline code), as argument lists.
+    """Every ``deburr-*`` command the READMEs and the usage guide show (code blocks and inline code), as argument
+    lists.
 
     ``[...]`` marks an optional part (kept, without the brackets), ``A|B`` alternatives (the first is kept),
     ``...`` an elision (dropped).
@@ -88,7 +91,7 @@ def readme_commands() -> list[list[str]]:
     import re
     import shlex
 
-    text = "\n".join((REPO / f).read_text() for f in ("README.md", "agents/README.md"))
+    text = "\n".join((REPO / f).read_text() for f in ("README.md", "agents/README.md", "docs/using.md"))
     found, blocks, block, fence = [], [], None, None
     for line in text.splitlines():
         if line.startswith("```"):
@@ -134,7 +137,8 @@ def test_every_readme_command_is_installed_takes_its_options_and_reads_no_checko
         if not script.is_file():
             problems.append(f"{tokens[0]}: not installed by the wheel")
             continue
-        sub = tuple(tokens[:2]) if len(tokens) > 1 and tokens[1] in ("data", "train", "learn", "eval") else (tokens[0],)
+        subcommands = {"deburr-lfd": ("data", "train", "learn", "eval"), "deburr-figures": tuple(FIGURE_COMMANDS)}
+        sub = tuple(tokens[:2]) if len(tokens) > 1 and tokens[1] in subcommands.get(tokens[0], ()) else (tokens[0],)
         if sub not in helps:
             run = subprocess.run([sys.executable, str(script), *sub[1:], "--help"], cwd=tmp_path, env=env,
                                  capture_output=True, text=True)

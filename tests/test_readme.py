@@ -1,4 +1,5 @@
-"""The README's Python snippets run as written, one after the other (as a reader would paste them)."""
+"""The README's and the usage guide's Python snippets run as written, one after the other (as a reader would
+paste them)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def test_readme_python_snippets_run_in_order(tmp_path):
-    blocks = re.findall(r"```python\n(.*?)```", (REPO / "README.md").read_text(), re.S)
-    assert len(blocks) >= 5
+def _run_snippets(doc: Path, tmp_path: Path, at_least: int) -> None:
+    blocks = re.findall(r"```python\n(.*?)```", doc.read_text(), re.S)
+    assert len(blocks) >= at_least
     script = []
     for block in blocks:
         first = block.splitlines()[0]
@@ -30,3 +31,11 @@ def test_readme_python_snippets_run_in_order(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     assert "README snippets ok" in out.stdout
     assert (tmp_path / "path.drl").is_file()
+
+
+def test_readme_python_snippets_run_in_order(tmp_path):
+    _run_snippets(REPO / "README.md", tmp_path, 4)
+
+
+def test_the_usage_guide_s_snippets_run_in_order(tmp_path):
+    _run_snippets(REPO / "docs" / "using.md", tmp_path, 8)

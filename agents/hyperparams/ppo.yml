@@ -35,7 +35,7 @@ SoleDeburr-v0:
 # The residual on force-control (residual policy learning): the action is added to the
 # controller's, so a fresh policy starts at its score. State-independent noise (no gSDE:
 # its noise scales with the latent features' norm, millimetres at log_std -3), std 0.02:
-# i.i.d. noise of std 0.05 already costs 14 points of removal (deburr-bench-noise --explore).
+# i.i.d. noise of std 0.05 already costs 14 points of removal (deburr-figures noise --explore).
 SoleDeburrCellForce-v0:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'

@@ -39,7 +39,7 @@ SoleDeburr-v0:
 # controller's, so a fresh policy starts at its score. No gSDE (its noise scales with the
 # latent features' norm). The std starts at 0.018 and the entropy target (-15: about 0.01 per
 # axis) keeps it small: i.i.d. noise of std 0.05 already costs 14 points of removal
-# (deburr-bench-noise --explore), and SB3's default target (-5) would drive it to about 0.1.
+# (deburr-figures noise --explore), and SB3's default target (-5) would drive it to about 0.1.
 SoleDeburrCellForce-v0:
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'

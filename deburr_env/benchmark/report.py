@@ -8,7 +8,7 @@ from deburr_env.text import markdown_code
 
 import numpy as np
 
-__all__ = ["SCORE_KEYS", "leaderboard", "summarise"]
+__all__ = ["SCORE_KEYS", "leaderboard", "results_markdown", "summarise"]
 
 #: The end-of-episode scores each row holds and the summary averages.
 SCORE_KEYS = ("removed_burr_fraction", "removed_burr_mm2", "burr_mm2", "gouge_mm2", "net_removed_mm2",
@@ -44,6 +44,8 @@ def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
     """Markdown leaderboard, ranked by net removed area: removed burr minus gouge [mm²] (the question:
     which planner removes the most burr without gouging the sole)."""
     def cell(s, k, scale=1.0, digits=1):
+        if k not in s:  # a summary written before this score existed
+            return "–"
         m, c = s[k]["mean"] * scale, s[k]["ci95"] * scale
         return f"{m:.{digits}f} ± {c:.{digits}f}" if math.isfinite(c) else f"{m:.{digits}f}"
 
@@ -59,5 +61,25 @@ def leaderboard(summary: dict[str, dict], suite_name: str) -> str:
                      f"{cell(s, 'removed_clamp_free_fraction', 100)} | {cell(s, 'gouge_mm2', 1, 2)} | "
                      f"{cell(s, 'removed_pass2_mm2', 1, 1)} / {cell(s, 'gouge_pass2_mm2', 1, 2)} | "
                      f"{cell(s, 'path_error_mm', 1, 3)} | {cell(s, 'poa', 100, 2)} | {s['failures']} | "
-                     f"{s['path_check_fails']} |")
+                     f"{s.get('path_check_fails', '–')} |")
     return "\n".join(lines) + "\n"
+
+
+def results_markdown(results: dict) -> str:
+    """``results.md`` from ``results.json`` (what ``deburr-bench`` writes): the leaderboard under its suite's
+    label, and the paired differences to the baseline when there is one."""
+    from deburr_env.benchmark.compare import paired_table
+    from deburr_env.benchmark.suites import SUITES
+
+    suite = results["suite"]
+    label = suite if suite in SUITES else f"seeds {suite}"
+    if results["uncertainty"] != "none":
+        label += f", uncertainty {results['uncertainty']}"
+    if results.get("env_version", 0) == 1:
+        label += ", SoleDeburr-v1"
+    elif results.get("look", "plain") == "workshop":
+        label += ", workshop look"
+    board = leaderboard(results["summary"], label + ("" if results.get("reclamp", True) else ", one pass"))
+    if results.get("paired"):
+        board += "\n" + paired_table(results["paired"])
+    return board

@@ -21,12 +21,13 @@ import os
 import sys
 from pathlib import Path
 
-from deburr_env.benchmark.compare import paired_differences, paired_table
+from deburr_env.benchmark.compare import paired_differences
 from deburr_env.benchmark.episode_task import _env_for, _task, _worker_init, error_row, run_episode
-from deburr_env.benchmark.report import SCORE_KEYS, leaderboard, summarise
+from deburr_env.benchmark.report import SCORE_KEYS, leaderboard, results_markdown, summarise
 from deburr_env.benchmark.rows_file import ROWS_FILE, RowsFile
 from deburr_env.benchmark.suites import SUITES, Episode, suite
 from deburr_env.provenance import provenance
+from deburr_env.results.record import command_line, provenance_fields
 from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS, cell_error_config
 
 __all__ = ["ROWS_FILE", "SCORE_KEYS", "error_row", "leaderboard", "main", "run_benchmark", "run_episode", "summarise"]
@@ -248,17 +249,11 @@ def _bench(args) -> None:
                          backend=args.backend, address=args.address, fresh=args.fresh, version=args.env_version)
     summary = summarise(rows)
     paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
-    _write_atomic(args.out / "results.json", json.dumps({"suite": args.suite, "uncertainty": args.uncertainty,
-                                                         "reclamp": not args.single_pass, "look": args.look,
-                                                         "env_version": args.env_version, "rows": rows,
-                                                         "summary": summary, "paired": paired},
-                                                        indent=1))
-    name = f"seeds {args.seeds}" if args.seeds is not None else args.suite
-    label = name if args.uncertainty == "none" else f"{name}, uncertainty {args.uncertainty}"
-    label += ", SoleDeburr-v1" if args.env_version == 1 else ", workshop look" if args.look == "workshop" else ""
-    board = leaderboard(summary, label + (", one pass" if args.single_pass else ""))
-    if paired:
-        board += "\n" + paired_table(paired)
+    results = {"suite": args.suite, "uncertainty": args.uncertainty, "reclamp": not args.single_pass,
+               "look": args.look, "env_version": args.env_version, "rows": rows, "summary": summary,
+               "paired": paired, **provenance_fields(args.command_line)}
+    _write_atomic(args.out / "results.json", json.dumps(results, indent=1))
+    board = results_markdown(results)
     _write_atomic(args.out / "results.md", board)
     _figures([r for r in rows if not str(r["failure"]).startswith("error")], args.out, args.worst, plugins)
     print(board)
@@ -292,7 +287,9 @@ def _write_atomic(path: Path, text: str) -> None:
 def main(argv: list[str] | None = None) -> None:
     from deburr_env.cli import run
 
-    run(build_parser(), _bench, argv)
+    parser = build_parser()
+    parser.set_defaults(command_line=command_line("deburr-bench", argv))  # results.json names it
+    run(parser, _bench, argv)
 
 
 if __name__ == "__main__":

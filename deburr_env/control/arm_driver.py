@@ -21,6 +21,8 @@ this class, so they share the same servo model and failure rules.
 
 from __future__ import annotations
 
+import math
+
 from deburr_env.control.ik import A0509_JOINT_SPEED_RAD_S, IKConfig, IKController, IKFailure
 from deburr_env.exceptions import ConfigError
 from deburr_env.validation import check_number
@@ -29,7 +31,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FAILURES", "ArmDriver"]
+__all__ = ["FAILURES", "ArmDriver", "rotation_vector"]
 
 #: Values of :attr:`ArmDriver.failure`: none yet, the IK had no answer, the physics went wrong, the arm or
 #: tool touched the cell, the TCP lost its target, the workpiece moved in its clamps (the env's check:
@@ -66,6 +68,7 @@ class ArmDriver:
             raise ConfigError(f"control period {control_dt} s must be a whole multiple of the "
                               f"{model.opt.timestep} s physics step")
         self.model, self.data = model, data
+        self._quat = np.zeros(4)
         self.control_dt = float(control_dt)
         #: Physics steps per control step.
         self.n_substeps = int(round(n_sub))
@@ -151,3 +154,21 @@ class ArmDriver:
         T[:3, :3] = self.data.site_xmat[self._tcp].reshape(3, 3)
         T[:3, 3] = self.data.site_xpos[self._tcp]
         return T
+
+    def tracking_error(self, T_world_target: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The TCP's miss of ``T_world_target`` (``target - now``): position [mm, world axes] and rotation
+        vector [rad, TCP frame]."""
+        T_now = self.tcp_pose()
+        e_pos = (T_world_target[:3, 3] - T_now[:3, 3]) * 1e3
+        return e_pos, rotation_vector(T_now[:3, :3].T @ T_world_target[:3, :3], self._quat)
+
+
+def rotation_vector(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vector of a 3x3 rotation [rad], ``quat`` a (4,) scratch buffer (MuJoCo's C conversion: this
+    runs every step)."""
+    mujoco.mju_mat2Quat(quat, R.ravel())
+    v = quat[1:]
+    n = float(np.linalg.norm(v))
+    if n < 1e-12:
+        return np.zeros(3)
+    return (2.0 * math.atan2(n, quat[0]) / n) * v

@@ -80,6 +80,13 @@ class StateObservation:
         self._o = np.zeros(self.size, np.float32)
         self._lookahead = np.array(LOOKAHEAD) - 1
 
+    def space_with_image(self, image_obs: str | None, image_size: tuple[int, int]) -> gym.Space:
+        """The env's observation space: the state vector, or a Dict of it and an ``(h, w, 3)`` uint8 image."""
+        if image_obs is None:
+            return self.space
+        w, h = image_size
+        return gym.spaces.Dict({"state": self.space, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
+
     def build(self, path: ToolPath, k: int, progress: float, T_world_tcp: NDArray[np.float64],
               curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
               e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,

@@ -297,59 +297,51 @@ sole), ``removal_reward="kerf"``, ``progress_weight=0``, ``history=4``, ``max_of
 
 - v0: first version.
 
-This file is long because its docstring is the env's reference (the
-Gymnasium v5 tables); observation, arm driver and scores live in their own
-modules (``envs/observation.py``, ``control/arm_driver.py``, ``sim/scoring.py``).
+This file holds the env's reference (this docstring, the Gymnasium v5 tables) and its
+control step; the rest lives beside it: the arguments' checks (``envs/arguments.py``), the
+episode's flow from reset to the last pass (``envs/episode_flow.py``: placement, plan and
+check, re-clamping, the scores), the observation (``envs/observation.py``), the arm driver
+(``control/arm_driver.py``) and the scores' maths (``sim/scoring.py``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 from time import perf_counter
 
 from deburr_env.control.arm_driver import ArmDriver
 from deburr_env.control.ik import IKConfig
-from deburr_env.control.path_check import PathCheck, PathChecker
-from deburr_env.control.retime import retime_path
+from deburr_env.control.path_check import PathChecker
+from deburr_env.envs.arguments import (
+    ACTION_COMPONENTS,
+    REMOVAL_REWARDS,
+    RESIDUAL_COMPONENTS,
+    RESIDUAL_ON,
+    SETPOINT_RATE,
+    checked_arguments,
+    checked_planner_config,
+    yaw_window,
+)
+from deburr_env.envs.episode_flow import WORKPIECE_TOLERANCE, EpisodeFlow
 from deburr_env.envs.memory import EpisodeMemory
-from deburr_env.envs.observation import StateObservation, path_curvature
-from deburr_env.exceptions import ActionError, ConfigError, DeburrError
-from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig, make_workpiece
+from deburr_env.envs.observation import StateObservation
+from deburr_env.envs.threads import one_thread_in_workers
+from deburr_env.exceptions import ActionError, ConfigError
+from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig
 from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.clockwise import PlannerConfig
-from deburr_env.planning.motion import wrist_yaw_window
-from deburr_env.planning.planners import OraclePlanner, PipelinePlanner, PlanningContext, PlanResult
-from deburr_env.planning.targets import clamp_keep_out
+from deburr_env.planning.planners import OraclePlanner, PipelinePlanner
 from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
-from deburr_env.residual.base_policies import BASE_POLICIES, make_base_policy
-from deburr_env.sim.cell_errors import (
-    UNCERTAINTY_LEVELS,
-    CellErrorConfig,
-    CellErrors,
-    belief_map,
-    believed_camera,
-    cell_error_config,
-    draw_cell_errors,
-)
-from deburr_env.sim.cutting import CutDelta, CuttingConfig, CuttingModel
+from deburr_env.residual.base_policies import make_base_policy
+from deburr_env.sim.cell_errors import CellErrorConfig, CellErrors, cell_error_config
+from deburr_env.sim.cutting import CutDelta, CuttingConfig
 from deburr_env.sim.cutting_force import CuttingForceConfig, cutting_force_sole
-from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.force_torque import ForceTorqueSensor
-from deburr_env.sim.lighting import LEVEL_GAIN, Lighting
+from deburr_env.sim.lighting import Lighting
 from deburr_env.sim.look import LookConfig
-from deburr_env.sim.reclamp import (
-    ReclampConfig,
-    burr_under_clamps_mm2,
-    reclamp_centres_mm,
-    remaining_burrs,
-    shifted_placement,
-)
+from deburr_env.sim.reclamp import ReclampConfig
 from deburr_env.sim.scene import Scene
-from deburr_env.sim.scoring import clamp_free_burrs, episode_scores, path_errors_mm
-from deburr_env.sim.truth import image_truth
-from deburr_env.validation import check_integer, check_number
 
 import gymnasium as gym
 import mujoco
@@ -357,113 +349,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["SoleDeburrEnv", "yaw_window"]
-
-#: Extra keep-out room tried, in turn, when the tool of a planned path touches a clamp [m].
-_KEEP_OUT_STEPS_M = (0.0, 0.002, 0.004, 0.007, 0.010)
-#: New placements tried when no keep-out step gives a path that passes the check.
-_MAX_REDRAWS = 4
-#: How far the sole may move from where it was clamped before the run ends with ``failure="workpiece"``
-#: ([m], [rad]): nothing in the cell moves a clamped sole, so any motion is a clamp slipping (or a
-#: script moving the body), and the path planned on the old pose no longer fits.
-WORKPIECE_TOLERANCE = (0.5e-3, np.radians(0.5))
-#: Times a path that needs too fast a joint is slowed down (each pass slows where the last one still was too fast).
-_MAX_RETIMES = 3
-_UNCHECKED = PathCheck(True, "", -1, (), 0.0, float("inf"), 0)
+# The constants and yaw_window are the env's API; they live with the argument checks.
+__all__ = ["ACTION_COMPONENTS", "REMOVAL_REWARDS", "RESIDUAL_COMPONENTS", "RESIDUAL_ON", "SETPOINT_RATE",
+           "SoleDeburrEnv", "WORKPIECE_TOLERANCE", "yaw_window"]
 
 _NO_CUT = CutDelta(0.0, 0.0, False)
-#: The residual's components, in the order the arm applies them (:meth:`SoleDeburrEnv._target_pose`).
-RESIDUAL_COMPONENTS = ("tilt_tangent", "tilt_normal", "turn", "offset", "height")
-#: The components each action mode's action holds, in its order (indices into :data:`RESIDUAL_COMPONENTS`).
-ACTION_COMPONENTS = {"orientation": (0, 1, 2), "orientation+offset": (0, 1, 2, 3),
-                     "orientation+offset+height": (0, 1, 2, 3, 4), "turn+offset+height": (2, 3, 4), "offset": (3,),
-                     "offset+height": (3, 4)}
-_ACTION_SIZES = {mode: len(c) for mode, c in ACTION_COMPONENTS.items()}
-#: Ways the reward pays the removed burr (see Rewards).
-REMOVAL_REWARDS = ("fall", "kerf")
-#: Where the agent's normal offset acts with a base policy (see A residual on a controller).
-RESIDUAL_ON = ("output", "setpoint")
-#: The controller's offset rate that a unit of the agent's offset action adds with ``residual_on="setpoint"`` [m/s].
-SETPOINT_RATE = 10e-3
-#: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
-_DT_RANGE = (0.002, 0.1)
 
 
-def _rotvec(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rotation vector of a 3x3 rotation [rad] (MuJoCo's C conversion: this runs every step)."""
-    mujoco.mju_mat2Quat(quat, R.ravel())
-    v = quat[1:]
-    n = float(np.linalg.norm(v))
-    if n < 1e-12:
-        return np.zeros(3)
-    return (2.0 * math.atan2(n, quat[0]) / n) * v
-
-
-def _one_thread_in_workers() -> None:
-    """In a worker process (vector envs, the benchmark's pool), torch uses one thread: the workers
-    already fill the cores, and oversubscribed threads slow every one of them.
-
-    OpenCV keeps its default on purpose: with one thread its results vary from run to run (measured:
-    the template fit of one image differed at 1e-7 px between processes), which would break "one
-    seed, one episode, bit for bit"; with its default they do not.
-    """
-    import multiprocessing
-
-    if multiprocessing.parent_process() is not None:
-        import torch
-
-        torch.set_num_threads(1)
-
-
-def _lighting(name: str, value) -> Lighting | None:
-    """A fixed lighting from a level name or a Lighting, None to draw one; else a ConfigError naming ``name``."""
-    if value is None or isinstance(value, Lighting):
-        return value
-    if isinstance(value, str) and value in LEVEL_GAIN:
-        return Lighting(value)  # type: ignore[arg-type]
-    raise ConfigError(f"{name} must be None, a Lighting or one of {sorted(LEVEL_GAIN)}, got {value!r}")
-
-
-def yaw_window(model: mujoco.MjModel, margin: float = 0.6) -> tuple[float, float]:
-    """Tool yaw range [rad] from home that joint 6 can follow (:func:`~deburr_env.planning.motion.wrist_yaw_window`)."""
-    j6 = model.joint("joint_6").id
-    return wrist_yaw_window(float(model.key("home").qpos[model.jnt_qposadr[j6]]), tuple(model.jnt_range[j6]), margin)
-
-
-def _planner_config(value: PlannerConfig | dict | None, model: mujoco.MjModel) -> PlannerConfig:
-    if value is None:
-        value = PlannerConfig()
-    elif isinstance(value, dict):
-        try:
-            value = PlannerConfig(**value)
-        except TypeError as exc:
-            raise ConfigError(f"planner_config: {exc}; the fields are those of PlannerConfig") from None
-    elif not isinstance(value, PlannerConfig):
-        raise ConfigError(f"planner_config must be a PlannerConfig, a dict or None, got {type(value).__name__}")
-    lo, hi = _DT_RANGE
-    if not lo <= value.dt <= hi:
-        raise ConfigError(f"planner_config.dt={value.dt} s is outside [{lo}, {hi}] s (control at 10-500 Hz)")
-    if value.yaw_window_rad is None:
-        value = replace(value, yaw_window_rad=yaw_window(model))
-    return value
-
-
-def _per_axis(name: str, value, hi: float) -> NDArray[np.float64]:
-    """A number or three numbers in [0, hi] as a ``(3,)`` array (one per rotation axis); else a ConfigError."""
-    values = [value] * 3 if isinstance(value, (int, float, np.integer, np.floating)) else value
-    if not isinstance(values, (list, tuple, np.ndarray)) or len(values) != 3:
-        raise ConfigError(f"{name} must be a number or three numbers (tangent, normal, z), got {value!r}")
-    return np.array([check_number(name, v, 0.0, hi) for v in values])
-
-
-def _instance(name: str, value, cls):
-    """``value`` when it is a ``cls`` or None, else a ConfigError naming ``name``."""
-    if value is not None and not isinstance(value, cls):
-        raise ConfigError(f"{name} must be a {cls.__name__} or None, got {type(value).__name__}")
-    return value
-
-
-class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
+class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
     __doc__ = __doc__
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -505,82 +398,21 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         side_wall: str = "seen",
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
-        gym.utils.EzPickle.__init__(**{k: v for k, v in locals().items() if k != "__class__"})
-        if perception not in ("oracle", "pipeline"):
-            raise ConfigError(f"perception must be 'oracle' or 'pipeline', got {perception!r}")
-        if action_mode not in _ACTION_SIZES:
-            raise ConfigError(f"action_mode must be one of {sorted(_ACTION_SIZES)}, got {action_mode!r}")
-        if image_obs not in (None, "wrist_cam", "overview"):
-            raise ConfigError(f"image_obs must be None, 'wrist_cam' or 'overview', got {image_obs!r}")
-        if not (isinstance(image_size, (tuple, list)) and len(image_size) == 2
-                and all(isinstance(v, int) and not isinstance(v, bool) and v >= 16 for v in image_size)
-                and image_size[0] <= 640 and image_size[1] <= 480):
-            raise ConfigError(f"image_size must be (width, height) within 640 x 480 px and >= 16, got {image_size!r}")
-        if render_mode == "human":
-            raise ConfigError("render_mode 'human' is not offered: the env opens no window (it renders headless, "
-                              "MUJOCO_GL=egl); use render_mode='rgb_array' and show env.render()'s frames, or wrap "
-                              "that env in gymnasium.wrappers.HumanRendering (needs pygame and a display)")
-        if render_mode not in (None, "rgb_array"):
-            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        lighting = _lighting("lighting", lighting)
-        residual_deg = _per_axis("max_residual_deg", max_residual_deg, 90.0)
-        for name, v, lo, hi in (("max_offset_mm", max_offset_mm, 0.0, 10.0),
-                                ("reward_scale", reward_scale, 0.0, 1e3), ("gouge_weight", gouge_weight, 0.0, 1e3),
-                                ("action_cost", action_cost, 0.0, 1e3), ("progress_weight", progress_weight, 0.0, 1e3),
-                                ("max_tracking_error_mm", max_tracking_error_mm, 0.1, 1e3),
-                                ("residual_filter_s", residual_filter_s, 0.0, 10.0)):
-            check_number(name, v, lo, hi)
-        if planner is not None and (isinstance(planner, type) or not callable(getattr(planner, "plan", None))):
-            raise ConfigError(f"planner must be an object with a plan(context) method (an instance, not a class), "
-                              f"got {planner!r}")
-        if outline is not None and not isinstance(outline, (str, Path, np.ndarray, list, tuple)):
-            raise ConfigError(f"outline must be a CSV path or an (N, 2) array in mm, got {type(outline).__name__}")
-        self.max_steps = None if max_steps is None else check_integer("max_steps", max_steps, 1)
-        if not isinstance(check_paths, bool):
-            raise ConfigError(f"check_paths must be True or False, got {check_paths!r}")
-        self.check_paths = check_paths
-        _instance("workpiece_config", workpiece_config, WorkpieceConfig)
-        _instance("ik_config", ik_config, IKConfig)
-        _instance("cutting_config", cutting_config, CuttingConfig)
-        _instance("force_config", force_config, CuttingForceConfig)
-        if base_policy is not None and base_policy not in BASE_POLICIES:
-            raise ConfigError(f"base_policy must be None or one of {sorted(BASE_POLICIES)}, got {base_policy!r}")
-        if base_policy is not None and 3 not in ACTION_COMPONENTS[action_mode]:
-            modes = sorted(m for m, c in ACTION_COMPONENTS.items() if 3 in c)
-            raise ConfigError(f"base_policy {base_policy!r} acts on the normal offset: use an action_mode with one, "
-                              f"{modes}, not {action_mode!r}")
+        arguments = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
+        gym.utils.EzPickle.__init__(self, **arguments)
+        checked = checked_arguments(arguments)
+        lighting, residual_deg = checked["lighting"], checked["max_residual_deg"]
+        self.max_steps, self.check_paths = checked["max_steps"], check_paths
         #: Control steps each action is held for (the agent's decision is every ``action_repeat * dt``).
-        self.action_repeat = check_integer("action_repeat", action_repeat, 1, 50)
-        if removal_reward not in REMOVAL_REWARDS:
-            raise ConfigError(f"removal_reward must be one of {REMOVAL_REWARDS}, got {removal_reward!r}")
+        self.action_repeat = checked["action_repeat"]
         self.removal_reward = removal_reward
         #: Past decisions the observation remembers (0: no memory blocks).
-        self.history = check_integer("history", history, 0, 64)
-        if residual_on not in RESIDUAL_ON:
-            raise ConfigError(f"residual_on must be one of {RESIDUAL_ON}, got {residual_on!r}")
-        if residual_on == "setpoint" and base_policy is None:
-            raise ConfigError("residual_on='setpoint' acts on a base policy's set-point: give base_policy too")
-        self.residual_on = residual_on
-        if not isinstance(replan_looks_again, bool):
-            raise ConfigError(f"replan_looks_again must be True or False, got {replan_looks_again!r}")
-        self.replan_looks_again = replan_looks_again
-        if side_wall not in ("seen", "either"):
-            raise ConfigError(f"side_wall must be 'seen' (v0) or 'either', got {side_wall!r}")
-        self.side_wall = side_wall
-        if isinstance(reclamp, bool):
-            reclamp = ReclampConfig() if reclamp else None
-        elif not isinstance(reclamp, ReclampConfig):
-            raise ConfigError(f"reclamp must be True, False or a ReclampConfig, got {reclamp!r}")
+        self.history = checked["history"]
+        self.residual_on, self.replan_looks_again, self.side_wall = residual_on, replan_looks_again, side_wall
         #: The second clamping's settings; None: one pass, the sole stays clamped where it was.
-        self.reclamp = reclamp
-        if look == "workshop":
-            look = LookConfig()
-        elif look == "plain":
-            look = None
-        if look is not None and not isinstance(look, LookConfig):
-            raise ConfigError(f"look must be None, 'plain', 'workshop' or a LookConfig, got {look!r}")
+        self.reclamp = checked["reclamp"]
         #: The factors of the workshop look drawn per episode; None: the plain look.
-        self.look = look
+        self.look = checked["look"]
         self.perception_mode = perception
         #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
         self.uncertainty = cell_error_config(uncertainty)
@@ -595,10 +427,10 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.max_offset = max_offset_mm * 1e-3
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
         self.progress_weight = progress_weight
-        _one_thread_in_workers()
+        one_thread_in_workers()
         self.scene = Scene()
         self.model, self.data = self.scene.model, self.scene.data
-        self.planner_config = _planner_config(planner_config, self.model)
+        self.planner_config = checked_planner_config(planner_config, self.model)
         #: Control period [s] (``planner_config.dt``).
         self.dt = self.planner_config.dt
         self.cutting_config = cutting_config or CuttingConfig()
@@ -618,8 +450,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         #: The controller the action is added to (``base_policy``), or None.
         self.base_policy = None if base_policy is None else make_base_policy(base_policy)
         self._base_state: NDArray[np.float32] | None = None  # the observation the base policy acts on
-
-        n_act = _ACTION_SIZES[action_mode]
+        n_act = len(ACTION_COMPONENTS[action_mode])
         self._components = np.array(ACTION_COMPONENTS[action_mode])
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         offsets = sum(c in ACTION_COMPONENTS[action_mode] for c in (3, 4))
@@ -635,13 +466,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         #: Name -> slice of the state vector (see the Observation Space table).
         self.observation_structure = self._state_obs.structure
         self.image_obs, self.image_size = image_obs, tuple(image_size)
-        if image_obs is None:
-            self.observation_space = self._state_obs.space
-        else:
-            w, h = self.image_size
-            self.observation_space = gym.spaces.Dict(
-                {"state": self._state_obs.space, "image": gym.spaces.Box(0, 255, (h, w, 3), np.uint8)})
-        self._quat = np.zeros(4)
+        self.observation_space = self._state_obs.space_with_image(image_obs, self.image_size)
         self._sole_dpos, self._sole_drot = np.zeros(3), np.zeros((3, 3))
         self._image: NDArray[np.uint8] | None = None
         self.path: ToolPath | None = None
@@ -657,239 +482,28 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.path = None
         super().reset(seed=seed)
         t0 = perf_counter()
-        episode_seed = int(self.np_random.integers(0, 2**31 - 1))
-        rng = np.random.default_rng([episode_seed, 0x5E7])
-        if options is not None and not isinstance(options, dict):
-            raise ConfigError(f"options must be a dict or None, got {type(options).__name__}")
-        options = dict(options or {})
-        unknown = set(options) - {"workpiece_config", "lighting"}
-        if unknown:
-            raise ConfigError(f"unknown reset options {sorted(unknown)}; valid: 'workpiece_config', 'lighting'")
-        wcfg = options.get("workpiece_config", self.workpiece_config)
-        if not isinstance(wcfg, WorkpieceConfig):
-            raise ConfigError(f"options['workpiece_config'] must be a WorkpieceConfig, got {type(wcfg).__name__}")
-        fixed_light = _lighting("options['lighting']", options.get("lighting", self.lighting))
-        wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
-        self.workpiece, self.episode_seed = wp, episode_seed
-        # The cell's errors come from their own stream: "none" leaves every other draw as it was.
-        self.cell_errors = draw_cell_errors(self.uncertainty, np.random.default_rng([episode_seed, 0xCE11]))
-        self.scene.set_blade_error(self.cell_errors.tcp_offset_m, self.cell_errors.tcp_tilt)
-        self._truth = self._perception = None
-        result, T_tcp = self._place_and_plan(wp, rng, fixed_light)
-        path = result.path
-        self._perception = result.perception
-        self.home_image = result.home_image
-        # Residuals act in the burr frame: keep each target relative to its frame.
-        self._T_burr_tcp = np.linalg.inv(path.T_base_burr) @ path.T_base_tcp
-        self._curvature = path_curvature(path)
-        self.cutting = CuttingModel(wp, self.cutting_config)
-        self._slab_top = (wp.parting_z_mm + 0.5 * max((b.thickness_mm for b in wp.burrs), default=0.0) + 1.0) * 1e-3
-        start = self.cutting.scores()
-        self._scored_mm2 = start.scored_burr_mm2
-        self._removed_mm2, self._gouge_mm2 = start.removed_mm2, start.gouge_mm2
-        self._k = self._steps = 0
-        self._rng = rng
-        # Pass bookkeeping: the sole's pose, keep-out and plan of each pass, what each removed.
-        self._pass = 0
-        self._n_passes = 2 if self.reclamp is not None and self.scene.clamps_visible and not \
-            clamp_free_burrs(wp, self._T_world_sole, self._true_keep_out).all() else 1
-        self._passes: list[dict] = []
-        self._pass_poses = [(self._T_world_sole, self._true_keep_out, path)]
-        self._views = [(self._perception, wp, self._T_world_sole, self.scene.clamp_centres_mm.copy())]
+        path, T_tcp = self._start_episode(options)
         self._action = np.zeros(self.action_space.shape, np.float64)
         #: The residual the arm applies, every component of :data:`RESIDUAL_COMPONENTS` (the filtered action).
         self._residual = np.zeros(len(RESIDUAL_COMPONENTS), np.float64)
         if self._memory is not None:
             self._memory.reset(path)
         self._target = T_tcp
-        self._err_mm: list[float] = []
-        self._err_deg: list[float] = []
+        self._err_mm, self._err_deg = [], []  # tracking errors of the cut steps [mm], [deg]
         self.driver.reset()
-        self.ft_sensor.reset(np.random.default_rng([episode_seed, 0xF7]))
+        self.ft_sensor.reset(np.random.default_rng([self.episode_seed, 0xF7]))
         self._wrench[:] = 0.0
         self.path = path
         self.reset_seconds = perf_counter() - t0
-        info = {"episode_seed": episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
-                "passes_planned": self._n_passes,
-                "path_check": self.path_check.reason, "path_replans": self.path_replans,
-                "path_retimes": self.path_retimes, "path_planned_steps": self.path_planned_steps}
+        info = {"episode_seed": self.episode_seed, "path_steps": len(path), "reset_seconds": self.reset_seconds,
+                "passes_planned": self._n_passes, "path_check": self.path_check.reason,
+                "path_replans": self.path_replans, "path_retimes": self.path_retimes,
+                "path_planned_steps": self.path_planned_steps}
         state = self._observation()
         if self.base_policy is not None:
             self.base_policy.on_reset(self)
             self._base_state = state
         return self._full_observation(state), info
-
-    def _place_and_plan(self, wp: Workpiece, rng: np.random.Generator, lighting: Lighting | None):
-        """Draw the cell, plan, and check the path (:func:`~deburr_env.control.path_check.check_path`).
-
-        A path whose tool touches a clamp is planned again with the keep-out zones widened by
-        :data:`_KEEP_OUT_STEPS_M`; a path that still fails (or fails for reach or joint limits)
-        gets a new placement, drawn from the episode's generator (so the episode stays
-        deterministic), up to :data:`_MAX_REDRAWS` times; when none passes, the last path runs
-        (the physics then reports its failure). ``self.path_replans`` counts the plans made beyond
-        the first.
-        """
-        sc = self.scene
-        plans = 0
-        self.path_retimes = 0
-        self.path_planned_steps = 0
-        for _ in range(_MAX_REDRAWS + 1):
-            draw = draw_cell(wp, rng, T_world_cam=sc.T_world_cam_home, layout=sc.config.layout, look=self.look,
-                             intrinsics=sc.config.intrinsics, lighting=lighting)
-            show_cell(sc, draw)
-            sc.reset_robot()
-            self.placement = draw.placement
-            self._T_world_sole = sc.T_world_sole
-            self._z_top = sc.plate_z + wp.thickness_mm * 1e-3
-            self._z_cut = sc.plate_z + wp.parting_z_mm * 1e-3
-            self._true_keep_out = self._clamps_keep_out()
-            T_tcp = self.driver.tcp_pose()
-            result, done, plans = self._plan_checked(wp, rng, T_tcp, plans)
-            if done:
-                return result, T_tcp
-        # No retry helped (a planner that keeps out of nothing, say): the last path runs, and the physics
-        # reports what the check foresaw; info["path_check"] names it.
-        return result, T_tcp
-
-    def _clamps_keep_out(self) -> tuple[tuple[float, float, float], ...]:
-        """The true keep-out circles ``(x, y, r)`` [m, world] of the scene's clamps at the sole's current pose."""
-        sc, T = self.scene, self._T_world_sole
-        layout = sc.config.layout
-        xy = (np.c_[sc.clamp_centres_mm * 1e-3, np.zeros(4)] @ T[:3, :3].T + T[:3, 3])[:, :2]
-        return clamp_keep_out(xy, layout.clamp_major_radius + layout.clamp_minor_radius)
-
-    def _plan_checked(self, wp: Workpiece, rng: np.random.Generator, T_tcp: NDArray[np.float64], plans: int
-                      ) -> tuple[PlanResult, bool, int]:
-        """Plan at the sole's current pose, widening the keep-out zones while the tool touches a clamp.
-
-        Returns the last plan, whether it passed the check (or needs none), and the plans made so far.
-        """
-        sc = self.scene
-        belief = self._belief(wp)
-        self._believed_z_cut = belief["z_cut"]
-        for i, margin in enumerate(_KEEP_OUT_STEPS_M):
-            context = PlanningContext(sc, wp, self._T_world_sole, self._true_keep_out, T_base_tcp_start=T_tcp,
-                                      config=self.planner_config, rng=rng, keep_out_margin_m=margin,
-                                      same_view=i > 0 and not self.replan_looks_again, side_wall=self.side_wall,
-                                      **belief)
-            result = self.planner.plan(context)
-            plans += 1
-            if not isinstance(result, PlanResult) or not isinstance(result.path, ToolPath):
-                raise ConfigError(f"planner {type(self.planner).__name__}.plan() must return a PlanResult "
-                                  f"holding a ToolPath, got {type(result).__name__}")
-            if abs(result.path.dt - self.dt) > 1e-12:
-                raise ConfigError(f"the planner's path is sampled every {result.path.dt} s, the env steps "
-                                  f"every {self.dt} s")
-            self.path_replans = plans - 1
-            if not self.check_paths:
-                self.path_check = _UNCHECKED
-                self.path_planned_steps = len(result.path)
-                return result, True, plans
-            result = self._retimed(result)
-            if self.path_check.ok:
-                return result, True, plans
-            if self.path_check.reason != "collision":
-                break  # wider keep-out zones do not bring a target into reach
-        return result, False, plans
-
-    def _retimed(self, result: PlanResult) -> PlanResult:
-        """Check the planned path; where its joints would move or speed up too fast, slow it down there, check again."""
-        path = result.path
-        self.path_check = check = self.path_checker.check(path)
-        self.path_retimes = 0
-        self.path_planned_steps = len(path)
-        checker = self.path_checker
-        for _ in range(_MAX_RETIMES):
-            if check.reason not in ("speed", "acceleration"):
-                break
-            slower = retime_path(path, check.q, self.model.key("home").qpos, checker.kinematics,
-                                 checker.speed_limits_rad_s, checker.accel_limits_rad_s2)
-            if slower is path:
-                break  # no parameterisation within the limits: the check's verdict stands
-            path = slower
-            self.path_check = check = self.path_checker.check(path)
-            self.path_retimes += 1
-        return result if path is result.path else replace(result, path=path)
-
-    def _pass_record(self) -> dict:
-        """What the pass running now removed and gouged so far [mm²], and its steps."""
-        done = self._passes
-        return {"removed_mm2": self._removed_mm2 - sum(p["removed_mm2"] for p in done),
-                "gouge_mm2": self._gouge_mm2 - sum(p["gouge_mm2"] for p in done),
-                "steps": self._steps - sum(p["steps"] for p in done)}
-
-    def _second_clamping(self) -> bool:
-        """Release the sole, clamp it where no burr is left, look again, plan the rest (:mod:`~deburr_env.sim.reclamp`).
-
-        Returns False (the episode ends) when less than ``reclamp.min_left_mm2`` is left under the clamps, or
-        when the planner refuses the second look with one of the package's errors (``info["reclamp_error"]``).
-        """
-        t0 = perf_counter()
-        wp, sc, cfg = self.workpiece, self.scene, self.reclamp
-        record = self._pass_record()
-        self._passes.append(record)
-        record["burr_left_under_clamps_mm2"] = burr_under_clamps_mm2(wp, self.cutting, self._T_world_sole,
-                                                                     self._true_keep_out)
-        if record["burr_left_under_clamps_mm2"] < cfg.min_left_mm2:
-            return False
-        left = replace(wp, burrs=remaining_burrs(wp, self.cutting))
-        centres = reclamp_centres_mm(wp, self.cutting, sc.config.layout)
-        placement = shifted_placement(self.placement, np.random.default_rng([self.episode_seed, 0x2EC1]), cfg)
-        sc.move_workpiece(placement, centres)
-        sc.hide_burr_chunks(self.cutting.chunk_removed())
-        sc.reset_robot()  # the arm's retreat home is not simulated: nothing cuts on the way
-        self.driver.reset()
-        self.cutting.lift()
-        self.placement = placement
-        self._T_world_sole = T = sc.T_world_sole
-        self._true_keep_out = self._clamps_keep_out()
-        T_tcp = self.driver.tcp_pose()
-        try:
-            result, _, _ = self._plan_checked(left, self._rng, T_tcp, 0)
-        except DeburrError as exc:  # the second look found nothing to plan on: the episode ends after one pass
-            record["reclamp_error"] = f"{type(exc).__name__}: {exc}"
-            return False
-        self._pass += 1
-        self.path = path = result.path
-        self._perception, self._truth = result.perception, None
-        self.home_image = result.home_image
-        self._views.append((result.perception, left, T, centres.copy()))
-        self._pass_poses.append((T, self._true_keep_out, path))
-        self._T_burr_tcp = np.linalg.inv(path.T_base_burr) @ path.T_base_tcp
-        self._curvature = path_curvature(path)
-        self._k = 0
-        self._target = T_tcp
-        if self._memory is not None:
-            self._memory.reset(path)
-        record["burr_under_new_clamps_mm2"] = burr_under_clamps_mm2(wp, self.cutting, T, self._true_keep_out)
-        record["shift_mm"] = float(1e3 * np.linalg.norm(T[:2, 3] - self._pass_poses[0][0][:2, 3]))
-        record["reclamp_seconds"] = perf_counter() - t0
-        if self.base_policy is not None:
-            self.base_policy.on_reset(self)  # a new path
-        return True
-
-    def _belief(self, wp: Workpiece) -> dict:
-        """What the cell believes at this placement (:class:`PlanningContext` fields): heights, calibration, CAD.
-
-        With no errors, the truth (and ``seen`` None, so the planners take their exact paths).
-        """
-        e, sc = self.cell_errors, self.scene
-        if e is None or self.uncertainty == UNCERTAINTY_LEVELS["none"]:
-            return {"z_top": self._z_top, "z_cut": self._z_cut}
-        plate = sc.plate_z - e.plate_dz_m
-        thickness_cad = wp.thickness_mm * 1e-3 - e.sole_dz_m
-        parting_cad = wp.parting_z_mm * 1e-3 * thickness_cad / (wp.thickness_mm * 1e-3)
-        T_cam, intr = believed_camera(e, sc.T_world_cam_home, sc.config.intrinsics)
-        return {"z_top": plate + thickness_cad, "z_cut": plate + parting_cad, "T_world_cam": T_cam,
-                "intrinsics": intr, "plate_z": plate, "cad_mm": wp.nominal_mm / e.outline_scale,
-                "seen": belief_map(e, sc.T_world_cam_home, sc.config.intrinsics)}
-
-    @property
-    def truth(self) -> StageMasks:
-        """The current pass' home view's masks from the simulator (computed on first access in each pass)."""
-        if self._truth is None:
-            self._truth = self.truth_of_pass(self._pass)
-        return self._truth
 
     @property
     def robot_cell(self):
@@ -898,29 +512,6 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         from deburr_env.export.robot_cell import RobotCell
 
         return RobotCell.from_model(self.model)
-
-    @property
-    def pass_index(self) -> int:
-        """The pass running now: 0, then 1 after a second clamping."""
-        return self._pass
-
-    def perception_of_pass(self, i: int) -> StageMasks:
-        """What the planner's perception produced at pass ``i``'s home view (the truth for oracles)."""
-        view = self._views[i][0]
-        return self.truth_of_pass(i) if view is None else view
-
-    def truth_of_pass(self, i: int) -> StageMasks:
-        """The simulator's masks of pass ``i``'s home view: at pass 1, the burr left and the clamps' new places."""
-        _, wp, T_world_sole, centres = self._views[i]
-        sc = self.scene
-        t = image_truth(wp, T_world_sole, sc.T_world_cam_home, sc.config.intrinsics,
-                        clamp_centres_mm=centres if sc.clamps_visible else None, layout=sc.config.layout)
-        return StageMasks(t.visible_sole, t.clamps, t.sole, t.nominal, t.burrs, 1.0)
-
-    @property
-    def perception(self) -> StageMasks:
-        """What the planner's perception produced; the truth when it used the truth (``"oracle"``)."""
-        return self.truth if self._perception is None else self._perception
 
     # -- stepping ---------------------------------------------------------------------------
     def _check_action(self, action) -> NDArray[np.float64]:
@@ -989,14 +580,6 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         self.ft_sensor.apply(T[:3, :3] @ F_sole, T[:3, :3] @ delta.engagement.point_sole_m + T[:3, 3])
         return float(np.linalg.norm(F_sole))
 
-    def _workpiece_moved(self) -> bool:
-        """Whether the sole left its clamped pose ``self._T_world_sole`` by more than :data:`WORKPIECE_TOLERANCE`."""
-        d, b, T = self.scene.data, self.scene.workpiece_body, self._T_world_sole
-        np.subtract(d.xpos[b], T[:3, 3], out=self._sole_dpos)
-        np.subtract(d.xmat[b].reshape(3, 3), T[:3, :3], out=self._sole_drot)  # |dR|_max ~ the angle, small angles
-        return bool(np.abs(self._sole_dpos).max() > WORKPIECE_TOLERANCE[0]
-                    or np.abs(self._sole_drot).max() > WORKPIECE_TOLERANCE[1])
-
     def step(self, action):
         if self.path is None:
             raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
@@ -1044,9 +627,7 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
         force_n = self._apply_cutting_force(delta)
         self._removed_mm2 += delta.removed_mm2
         self._gouge_mm2 += delta.gouge_mm2
-        T_now = self.driver.tcp_pose()
-        e_pos = (target[:3, 3] - T_now[:3, 3]) * 1e3
-        e_rot = _rotvec(T_now[:3, :3].T @ target[:3, :3], self._quat)
+        e_pos, e_rot = self.driver.tracking_error(target)
         if segment == CUT:
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
@@ -1106,37 +687,6 @@ class SoleDeburrEnv(gym.Env, gym.utils.EzPickle):
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
                                      delta.gouge_mm2, self._wrench, self._memory)
-
-    def episode_scores(self) -> dict:
-        """End-of-episode scores (:func:`~deburr_env.sim.scoring.episode_scores`) over every pass, each pass'
-        removal and gouge, the POA and the failure.
-
-        ``removed_clamp_free_fraction`` keeps the first clamping's keep-out zones (a diagnostic of planning
-        without the fixture's loss).
-        """
-        errors = np.concatenate([path_errors_mm(path.cut_points_m, self.workpiece, T)
-                                 for T, _, path in self._pass_poses])
-        T0, keep_out0, _ = self._pass_poses[0]
-        scores = episode_scores(self.cutting.scores(), self.workpiece, T0, keep_out0, np.zeros((0, 3)),
-                                self._err_mm, self._err_deg, path_errors=errors)
-        passes = self._passes + ([self._pass_record()] if len(self._passes) == self._pass else [])
-        first, second = passes[0], passes[1] if len(passes) > 1 else {}
-        left = first.get("burr_left_under_clamps_mm2")
-        if left is None:
-            left = burr_under_clamps_mm2(self.workpiece, self.cutting, T0, keep_out0)
-        scores.update({"poa": self.perception_of_pass(0).poa, "failure": self.driver.failure,
-                       "episode_seed": self.episode_seed, "passes": self._pass + 1,
-                       "removed_pass1_mm2": first["removed_mm2"], "gouge_pass1_mm2": first["gouge_mm2"],
-                       "removed_pass2_mm2": second.get("removed_mm2", 0.0),
-                       "gouge_pass2_mm2": second.get("gouge_mm2", 0.0),
-                       "steps_pass1": first["steps"], "steps_pass2": second.get("steps", 0),
-                       "burr_left_under_clamps_mm2": left,
-                       "burr_under_new_clamps_mm2": first.get("burr_under_new_clamps_mm2", 0.0),
-                       "reclamp_shift_mm": first.get("shift_mm", 0.0),
-                       "reclamp_seconds": first.get("reclamp_seconds", 0.0),
-                       "reclamp_error": first.get("reclamp_error", ""),
-                       "poa_pass2": self.perception_of_pass(1).poa if self._pass >= 1 else float("nan")})
-        return scores
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 from deburr_env.cli import check_counts
+from deburr_env.results.tables import lfd_table
 
 import numpy as np
 
@@ -154,14 +155,7 @@ def eval_command(args: argparse.Namespace) -> None:
     K = CameraIntrinsics()
     print(f"ADD-S threshold: {1e3 * ADD_S_THRESHOLD_M:.1f} mm (10 % of the tool's diameter); camera "
           f"{K.width}x{K.height}")
-    print("| set | frames | ADD-S | ADD | ADD-S median [mm] | rotation median [deg] | translation median [mm] "
-          "| flagged | failures unflagged |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    print(f"| thesis (EfficientPose, its test frames) | | {100 * THESIS_ADD_S:.2f} % | | | | | | |")
-    for name, s in results.items():
-        print(f"| {name} | {s['n']} | {100 * s['add_s_accuracy']:.2f} % | {100 * s['add_accuracy']:.2f} % | "
-              f"{s['add_s_median_mm']:.2f} | {s['rotation_median_deg']:.2f} | {s['translation_median_mm']:.2f} | "
-              f"{s['flagged']} | {s['failures_unflagged']} |")
+    print(lfd_table(results, THESIS_ADD_S))
     print(f"inference: {ms['rgb']:.1f} ms a frame (locator, pose and refinement networks, PnP; 2-core CPU)"
           + (f", {ms['rgbd']:.1f} ms with the depth fit" if "rgbd" in ms else ""))
     if args.json:

@@ -1,23 +1,27 @@
 """Measure the cutting model: per-step cost, resolution convergence, and a partly cut sole.
 
-    deburr-bench-cutting [--seeds 10] [--figure docs/partly_cut.png]
+    deburr-figures cutting [--seeds 10] [--figure docs/partly_cut.png] [--out docs/results/cutting.json]
 
 Strokes follow each burr's true root clockwise (the burr frame's tangent)
 with the demonstrated orientation (R_final) at 20 mm/s and 100 Hz (0.2 mm a
 step), from 3 mm before the burr to 3 mm after it; the figure drives the simulated A0509 with mink IK along
 the first burrs and renders the wrist view with the cut-off chunks hidden.
-Prints Markdown tables (the README's results are pasted from them).
+Prints Markdown tables; ``--out`` stores them with the command, machine and date, for the page
+``docs/results/cutting.md`` (``deburr-figures pages``).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deburr_env.cli import make_parser, run
+from deburr_env.results.record import command_line, table, write_record
+from deburr_env.results.tables import record_tables
 
 if TYPE_CHECKING:
     from deburr_env.geometry.workpiece import Workpiece
@@ -138,25 +142,33 @@ def _bench(args: argparse.Namespace) -> None:
                      np.sum([s.remaining_mm2 for s in scores]), np.sum([s.gouge_mm2 for s in scores]),
                      np.sum([s.scored_burr_mm2 for s in scores])))
     us = np.array(times) * 1e6
-    print(f"machine: {platform.machine()}, {__import__('os').cpu_count()} cores; {len(us)} steps")
-    print(f"per-step update: median {np.median(us):.0f} µs, p95 {np.percentile(us, 95):.0f} µs, "
-          f"max {us.max():.0f} µs")
-    print(f"\nExpert strokes (R_final along the true root) on seeds 0-{args.seeds - 1}:\n")
-    print("| res_mm | removed fraction (mean) | remaining (sum, mm²) | gouge (sum, mm²) | scored burr (sum, mm²) |")
-    print("|---|---|---|---|---|")
-    for res, frac, rem, gouge, burr in rows:
-        print(f"| {res} | {frac:.4f} | {rem:.1f} | {gouge:.2f} | {burr:.1f} |")
+    tables = [table(["figure", "value"], [["steps timed", str(len(us))],
+                                          ["per-step update, median / p95 / max",
+                                           f"{np.median(us):.0f} / {np.percentile(us, 95):.0f} / {us.max():.0f} µs"]],
+                    f"{platform.machine()}, {os.cpu_count()} cores"),
+              table(["res_mm", "removed fraction (mean)", "remaining (sum, mm²)", "gouge (sum, mm²)",
+                     "scored burr (sum, mm²)"],
+                    [[f"{res}", f"{frac:.4f}", f"{rem:.1f}", f"{gouge:.2f}", f"{burr:.1f}"]
+                     for res, frac, rem, gouge, burr in rows],
+                    f"Expert strokes (R_final along the true root) on seeds 0-{args.seeds - 1}")]
     if args.figure:
         info = partly_cut_figure(args.figure)
-        print(f"\nfigure {args.figure}: mink tracking max {info['tracking_mm_max']:.3f} mm / "
-              f"{info['tracking_deg_max']:.3f} deg; after 2 burrs removed {info['removed_fraction']:.3f} "
-              f"of the sole's burr, gouge {info['gouge_mm2']:.2f} mm²")
+        tables.append(table(["figure", "value"], [
+            ["mink tracking max over the strokes",
+             f"{info['tracking_mm_max']:.3f} mm / {info['tracking_deg_max']:.3f}°"],
+            ["after 2 burrs: removed fraction of the sole's burr", f"{info['removed_fraction']:.3f}"],
+            ["after 2 burrs: gouge", f"{info['gouge_mm2']:.2f} mm²"]], f"the picture {args.figure.name}"))
+    print(record_tables({"tables": tables}))
+    if args.out:
+        write_record(args.out, command_line("deburr-figures cutting", args.argv), tables)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = make_parser("deburr-bench-cutting", __doc__)
+    parser = make_parser("deburr-figures cutting", __doc__)
     parser.add_argument("--seeds", type=int, default=10, help="soles (seeds 0..n-1) cut with expert strokes")
     parser.add_argument("--figure", type=Path, default=None, help="write the partly cut sole picture here")
+    parser.add_argument("--out", type=Path, default=None, help="write the figures here (JSON: deburr-figures pages)")
+    parser.set_defaults(argv=argv)
     run(parser, _bench, argv)
 
 

@@ -1,6 +1,6 @@
 """Measure SoleDeburr-v0 with zero residual: removal, gouge, path and tracking errors, reset time, throughput.
 
-    deburr-bench-env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000] [--image-steps 2000]
+    deburr-figures env [--seeds 50] [--modes oracle pipeline] [--throughput-steps 20000] [--image-steps 2000]
                      [--single-pass] [--memory-resets 500]
 
 Each mode runs ``--seeds`` episodes (reset seeds 0..n-1) to the end with a
@@ -8,7 +8,8 @@ zero action. Throughput is measured in ``oracle`` mode without rendering in
 one process, next to Gymnasium's ``Pusher-v5`` in the same run. ``--memory-resets N``
 resets one ``pipeline`` env N times (seeds 0..N-1) and reports its resident memory
 after the first 20 resets and at the end (a long training run lives through
-thousands). Prints Markdown tables (the README's results are pasted from them).
+thousands). Prints Markdown tables; ``--out`` stores the rows with the command, machine and date for
+``docs/results/`` (``deburr-figures pages``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import time
 from pathlib import Path
 
 from deburr_env.cli import make_parser, run
+from deburr_env.results.record import command_line, provenance_fields
+from deburr_env.results.tables import env_table
 
 import gymnasium as gym
 import numpy as np
@@ -93,30 +96,6 @@ def memory_over_resets(resets: int, warm_up: int = 20) -> dict:
             "growth_after_warm_up_mib": round(series[resets] - first, 1)}
 
 
-def summary_table(results: dict[str, list[dict]]) -> str:
-    head = ("| mode | episodes | removed burr mean / min | episodes ≥ 95 % | clamp-free burrs removed "
-            "| gouge mean / max [mm²] "
-            "| path error mean / max [mm] | tracking mean / max [mm] | reset median / p95 [ms] | failures |")
-    lines = [head, "|" + "---|" * 10]
-    for mode, rows in results.items():
-        rem = np.array([r["removed_burr_fraction"] for r in rows])
-        gouge = np.array([r["gouge_mm2"] for r in rows])
-        pe = np.array([r["path_error_mm"] for r in rows])
-        pemax = np.array([r["path_error_max_mm"] for r in rows])
-        tr = np.array([r["tracking_error_mm"] for r in rows])
-        trmax = np.array([r["tracking_error_max_mm"] for r in rows])
-        reset = np.array([r["reset_ms"] for r in rows])
-        fails = sum(bool(r["failure"]) for r in rows)
-        free = sum(r["removed_clamp_free_fraction"] * r["clamp_free_burr_mm2"] for r in rows) / max(
-            sum(r["clamp_free_burr_mm2"] for r in rows), 1e-9)
-        lines.append(
-            f"| {mode} | {len(rows)} | {100 * rem.mean():.1f} / {100 * rem.min():.1f} % | "
-            f"{100 * np.mean(rem >= 0.95):.0f} % | {100 * free:.1f} % | {gouge.mean():.2f} / {gouge.max():.2f} | "
-            f"{pe.mean():.3f} / {pemax.max():.3f} | {tr.mean():.3f} / {trmax.max():.2f} | "
-            f"{np.median(reset):.0f} / {np.percentile(reset, 95):.0f} | {fails} |")
-    return "\n".join(lines)
-
-
 def _bench(args: argparse.Namespace) -> None:
     from deburr_env.exceptions import ConfigError
 
@@ -124,24 +103,25 @@ def _bench(args: argparse.Namespace) -> None:
         raise ConfigError(f"--seeds must be >= 1 and --throughput-steps, --image-steps, --memory-resets >= 0, got "
                           f"{args.seeds}, {args.throughput_steps}, {args.image_steps}, {args.memory_resets}")
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
+    command = command_line("deburr-figures env", args.argv)
     if args.memory_resets:
         memory = memory_over_resets(args.memory_resets)
         print(f"resident memory over {memory['resets']} pipeline resets [MiB]: {memory['rss_mib']}")
         print(f"growth after the first {memory['warm_up']} resets: {memory['growth_after_warm_up_mib']} MiB")
         if args.out:
             args.out.parent.mkdir(parents=True, exist_ok=True)
-            args.out.write_text(json.dumps(memory, indent=1))
+            args.out.write_text(json.dumps({**memory, **provenance_fields(command)}, indent=1))
         return
-    results = {mode: run_episodes(mode, args.seeds, not args.single_pass) for mode in args.modes}
-    print(summary_table(results))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(results, indent=1))
+    record: dict = {**provenance_fields(command), "modes": {mode: run_episodes(mode, args.seeds, not args.single_pass)
+                                                            for mode in args.modes}}
     if args.throughput_steps:
         ours = throughput("SoleDeburr-v0", args.throughput_steps, perception="oracle", reclamp=not args.single_pass)
-        pusher = throughput("Pusher-v5", args.throughput_steps)
-        print(f"\nthroughput (oracle, no render, 1 process): SoleDeburr-v0 {ours:.0f} steps/s, "
-              f"Pusher-v5 {pusher:.0f} steps/s, ratio {ours / pusher:.3f}")
+        record["throughput_steps_s"] = {"SoleDeburr-v0": ours, "Pusher-v5": throughput("Pusher-v5",
+                                                                                       args.throughput_steps)}
+    print(env_table(record))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(record, indent=1))
     if args.image_steps:
         image = throughput("SoleDeburr-v0", args.image_steps, perception="oracle", image_obs="wrist_cam",
                            image_size=(160, 120))
@@ -149,7 +129,7 @@ def _bench(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = make_parser("deburr-bench-env", __doc__)
+    parser = make_parser("deburr-figures env", __doc__)
     parser.add_argument("--seeds", type=int, default=50, help="zero-residual episodes a mode (reset seeds 0..n-1)")
     parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"],
                         help="perception modes to run")
@@ -160,6 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--single-pass", action="store_true", help="no second clamping (one pass an episode)")
     parser.add_argument("--memory-resets", type=int, default=0,
                         help="only measure resident memory over this many pipeline resets of one env (0: skip)")
+    parser.set_defaults(argv=argv)  # the command line, for the rows it writes
     run(parser, _bench, argv)
 
 

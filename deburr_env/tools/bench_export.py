@@ -1,6 +1,6 @@
 """Export the planned path of many episodes as Doosan DRL programs and read each back against the DRL API.
 
-    deburr-bench-export [--suite test] [--perception oracle] [--out runs/export] [--keep-files]
+    deburr-figures export [--suite test] [--perception oracle] [--out runs/export] [--keep-files]
 
 For each episode of the suite: reset, export the path (:func:`~deburr_env.export.drl.drl_program`
 on the simulated cell), read the program with :func:`~deburr_env.export.drl_check.read_drl`
@@ -42,7 +42,7 @@ _EDIT_WORDS = ("unwind", "manual", "edit on the cell", "todo")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = make_parser("deburr-bench-export", __doc__)
+    parser = make_parser("deburr-figures export", __doc__)
     parser.add_argument("--suite", default="test", help="benchmark suite (deburr_env.benchmark.suites.SUITES)")
     parser.add_argument("--episodes", type=int, default=0, help="first N episodes of the suite only (0: all)")
     parser.add_argument("--perception", default="oracle", choices=["oracle", "pipeline"], help="the env's planner")
@@ -201,6 +201,7 @@ def _bench(args: argparse.Namespace) -> None:
     check_counts(args, episodes=0)
     from deburr_env.benchmark.suites import suite
     from deburr_env.export.robot_cell import RobotCell
+    from deburr_env.results.record import command_line
     from deburr_env.tools.bench_output import machine, write_summary
 
     import gymnasium as gym
@@ -215,11 +216,13 @@ def _bench(args: argparse.Namespace) -> None:
     rows = [episode_row(env, e, cell, args.out if args.keep_files else None) for e in tqdm(episodes, desc="export")]
     env.close()
     summary = {"suite": args.suite, "perception": args.perception, "machine": machine(), **_summary(rows)}
-    write_summary(args.out, rows, summary)
+    write_summary(args.out, rows, summary, command_line("deburr-figures export", args.argv))
 
 
 def main(argv: list[str] | None = None) -> None:
-    run(build_parser(), _bench, argv)
+    parser = build_parser()
+    parser.set_defaults(argv=argv)  # the command line, for the summary it writes
+    run(parser, _bench, argv)
 
 
 if __name__ == "__main__":

@@ -1,17 +1,21 @@
 """Measure the foundation's figures: compile, render, new-sole time, FK and projection errors, home IoU.
 
-    deburr-bench-foundation [--seeds 20]
+    deburr-figures foundation [--seeds 20] [--out docs/results/foundation.json]
 
-Prints a Markdown table (the README's results section is pasted from it).
+Prints a Markdown table; ``--out`` stores it with the command, machine and date, for the page
+``docs/results/foundation.md`` (``deburr-figures pages``).
 """
 
 from __future__ import annotations
 
 import argparse
-import platform
+import os
 import time
+from pathlib import Path
 
 from deburr_env.cli import make_parser, run
+from deburr_env.results.record import command_line, table, write_record
+from deburr_env.results.tables import record_tables
 
 
 def _fk_error() -> tuple[float, float]:
@@ -86,26 +90,30 @@ def _bench(args: argparse.Namespace) -> None:
     proj = projection_errors_px()
     cam_err = np.linalg.norm(Tc[:3, 3] - [-0.017, 0.513, 0.489]) * 1e3
 
-    print(f"machine: {platform.processor() or platform.machine()}, {__import__('os').cpu_count()} cores, "
-          f"MuJoCo {mujoco.__version__}, MUJOCO_GL={__import__('os').environ.get('MUJOCO_GL')}")
-    print("| figure | value |\n|---|---|")
-    print(f"| cell compile (MjSpec build + compile) | {compile_ms:.1f} ms |")
-    print(f"| renderer creation (once per env) | {renderer_ms:.0f} ms |")
-    print(f"| new sole: generate + place + in-place update + upload, median / max | "
-          f"{np.median(new_sole):.1f} / {np.max(new_sole):.1f} ms |")
-    print(f"| of which mesh update + upload, median | {np.median(upload):.2f} ms |")
-    print(f"| render 640x480 home frame, median | {np.median(render):.1f} ms |")
-    print(f"| FK vs URDF product, 1000 configs, max | {dp:.1e} m, {da:.1e} rad |")
-    print(f"| pinhole projection vs rendered markers, max / mean (6 markers) | "
-          f"{proj.max():.2f} / {proj.mean():.2f} px |")
-    print(f"| home camera position error vs T_cam | {cam_err:.2e} mm |")
-    print(f"| home image dark pixels vs projected truth, IoU min / mean ({args.seeds} seeds) | "
-          f"{np.min(ious):.4f} / {np.mean(ious):.4f} |")
+    rows = [["cell compile (MjSpec build + compile)", f"{compile_ms:.1f} ms"],
+            ["renderer creation (once per env)", f"{renderer_ms:.0f} ms"],
+            ["new sole: generate + place + in-place update + upload, median / max",
+             f"{np.median(new_sole):.1f} / {np.max(new_sole):.1f} ms"],
+            ["of which mesh update + upload, median", f"{np.median(upload):.2f} ms"],
+            ["render 640x480 home frame, median", f"{np.median(render):.1f} ms"],
+            ["FK vs URDF product, 1000 configs, max", f"{dp:.1e} m, {da:.1e} rad"],
+            ["pinhole projection vs rendered markers, max / mean (6 markers)",
+             f"{proj.max():.2f} / {proj.mean():.2f} px"],
+            ["home camera position error vs T_cam", f"{cam_err:.2e} mm"],
+            [f"home image dark pixels vs projected truth, IoU min / mean ({args.seeds} seeds)",
+             f"{np.min(ious):.4f} / {np.mean(ious):.4f}"]]
+    tables = [table(["figure", "value"], rows, f"MuJoCo {mujoco.__version__}, "
+                    f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}")]
+    print(record_tables({"tables": tables}))
+    if args.out:
+        write_record(args.out, command_line("deburr-figures foundation", args.argv), tables)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = make_parser("deburr-bench-foundation", __doc__)
+    parser = make_parser("deburr-figures foundation", __doc__)
     parser.add_argument("--seeds", type=int, default=20, help="soles to place, render and compare with the truth")
+    parser.add_argument("--out", type=Path, default=None, help="write the figures here (JSON: deburr-figures pages)")
+    parser.set_defaults(argv=argv)
     run(parser, _bench, argv)
 
 

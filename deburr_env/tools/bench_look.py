@@ -1,13 +1,13 @@
 """What a look costs: render and segmentation time per frame and env reset time, plain against workshop.
 
-    deburr-bench-look [--seeds 20] [--out FILE]
+    deburr-figures look [--seeds 20] [--out FILE]
 
 For each look it draws the cells of seeds ``0..n-1`` (as the env draws its episodes) and
 times the home view's render (the first render of a scene, which builds the renderer, is left
 out) and the shipped learned segmenter on that frame. Then it resets ``SoleDeburrEnv``
 (pipeline planner, one pass) on the same seeds and times the reset (segmentation,
 reconstruction, matching, planning, path check), and each perception stage within it. Medians
-and 90th percentiles, in ms. Prints a Markdown table (the README's is pasted from it).
+and 90th percentiles, in ms. Prints a Markdown table.
 
 | look | meaning |
 |---|---|
@@ -135,7 +135,7 @@ def _bench(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = make_parser("deburr-bench-look", __doc__)
+    parser = make_parser("deburr-figures look", __doc__)
     parser.add_argument("--seeds", type=int, default=20, help="cells a look")
     parser.add_argument("--out", type=Path, default=None, help="write every timing here (JSON)")
     run(parser, _bench, argv)

@@ -1,8 +1,8 @@
 """How robust is cutting to a moving tool? Removal and gouge under residual noise and constant residuals.
 
-    deburr-bench-noise [--seeds 20] [--uniform 0.1 0.3 1 3] [--white 0.3 1 3] [--smooth 1 3]
+    deburr-figures noise [--seeds 20] [--uniform 0.1 0.3 1 3] [--white 0.3 1 3] [--smooth 1 3]
                        [--constant 2 5 10] [--workers 2] [--out docs/noise] [--figure docs/noise/noise.png]
-    deburr-bench-noise --explore [--seeds 20] [--explore-env SoleDeburrCell-v0 SoleDeburrCellForce-v0]
+    deburr-figures noise --explore [--seeds 20] [--explore-env SoleDeburrCell-v0 SoleDeburrCellForce-v0]
                        [--explore-std 0.05 0.1 0.5]   # random actions on the residual tasks against zero
 
 Every episode is a ``dev``-suite episode (oracle perception) run with a residual
@@ -25,6 +25,7 @@ import json
 from pathlib import Path
 
 from deburr_env.cli import make_parser, run
+from deburr_env.results.tables import noise_table
 
 import numpy as np
 
@@ -215,15 +216,7 @@ def _bench(args: argparse.Namespace) -> None:
     with mp.get_context("forkserver").Pool(args.workers) as pool:
         rows = list(tqdm(pool.imap(_episode, tasks), total=len(tasks), desc="episodes"))
     summary = summarise(rows)
-    print("| residual | axis | clamp-free removed | Δ to zero (95 % CI) [points] | removed | gouge [mm²] "
-          "| tracking mean / max [mm] | failures |")
-    print("|---|---|---|---|---|---|---|---|")
-    for s in summary:
-        axis = ("tangent", "normal", "z")[s["axis"]] if s["axis"] >= 0 else "all"
-        label = "zero" if s["kind"] == "zero" else f"{s['kind']} {s['amp_deg']:g}°"
-        print(f"| {label} | {axis} | {s['clamp_free_pct']:.1f} % | {s['diff_pct']:+.1f} ± {s['ci_pct']:.1f} "
-              f"| {s['removed_pct']:.1f} % | {s['gouge_mm2']:.2f} | {s['tracking_mm']:.3f} / "
-              f"{s['tracking_max_mm']:.2f} | {s['failures']} |")
+    print(noise_table(summary))
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "rows.json").write_text(json.dumps(rows, indent=1))
@@ -233,7 +226,7 @@ def _bench(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = make_parser("deburr-bench-noise", __doc__)
+    parser = make_parser("deburr-figures noise", __doc__)
     parser.add_argument("--seeds", type=int, default=20, help="dev-suite episodes per condition")
     parser.add_argument("--uniform", type=float, nargs="*", default=[0.1, 0.3, 1.0, 3.0], help="half-ranges [deg]")
     parser.add_argument("--white", type=float, nargs="*", default=[0.3, 1.0, 3.0], help="rms [deg]")

@@ -1,6 +1,6 @@
 """Are planned paths executable? Run many episodes over built-in and user-like outlines and count losses.
 
-    deburr-bench-paths [--oracle 1000] [--pipeline 200] [--workers 2] [--out runs/paths.json]
+    deburr-figures paths [--oracle 1000] [--pipeline 200] [--workers 2] [--out runs/paths.json]
 
 Outlines: half the episodes use the built-in families; the other half user
 outlines made here, 120-360 mm long: the families stretched or squeezed
@@ -24,6 +24,7 @@ import json
 from pathlib import Path
 
 from deburr_env.cli import check_counts, make_parser, run
+from deburr_env.results.tables import paths_paired_table, paths_table
 
 
 def user_outline(seed: int):
@@ -91,7 +92,6 @@ def _bench(args: argparse.Namespace) -> None:
     check_counts(args, oracle=0, pipeline=0, workers=1)
     import multiprocessing as mp
 
-    import numpy as np
     from tqdm import tqdm
 
     if args.rows:  # the table of an earlier run, from its rows
@@ -101,56 +101,16 @@ def _bench(args: argparse.Namespace) -> None:
         tasks += [("pipeline", 950_000 + i, bool(i % 2)) for i in range(args.pipeline)]
         with mp.get_context("forkserver").Pool(args.workers) as pool:
             rows = list(tqdm(pool.imap(_episode, tasks), total=len(tasks), desc="episodes"))
-    print("| mode | episodes | refused | tracking losses (> 2 mm in cuts) | largest error in cuts / anywhere [mm] "
-          "| collisions | other failures | re-planned | slowed down | removed burr mean | reset median / p95 [ms] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for mode in ("oracle", "pipeline"):
-        mine = [r for r in rows if r["mode"] == mode]
-        if not mine:
-            continue
-        ran = [r for r in mine if not r["refused"]]
-        reset = np.array([r["reset_ms"] for r in ran]) if ran else np.zeros(1)
-        print(f"| {mode} | {len(mine)} | {len(mine) - len(ran)} | "
-              f"{sum(r['tracking_error_max_mm'] > 2.0 for r in ran)} | "
-              f"{max(r['tracking_error_max_mm'] for r in ran):.2f} / "
-              f"{max(r['tracking_error_all_max_mm'] for r in ran):.2f} | "
-              f"{sum(r['failure'] == 'collision' for r in ran)} | "
-              f"{sum(bool(r['failure']) and r['failure'] != 'collision' for r in ran)} | "
-              f"{sum(r['path_replans'] > 0 for r in ran)} | {sum(r['path_retimes'] > 0 for r in ran)} | "
-              f"{100 * np.mean([r['removed_burr_fraction'] for r in ran]):.1f} % | "
-              f"{np.median(reset):.0f} / {np.percentile(reset, 95):.0f} |")
+    print(paths_table(rows))
     if args.baseline:
-        print(_paired_with(rows, json.loads(args.baseline.read_text())))
+        print(paths_paired_table(rows, json.loads(args.baseline.read_text())))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(rows, indent=1))
 
 
-def _paired_with(rows: list[dict], baseline: list[dict]) -> str:
-    """Paired differences (this run - ``baseline``) on the episodes both ran, as a Markdown table."""
-    from deburr_env.benchmark.compare import paired_difference
-    from deburr_env.planning.clockwise import PlannerConfig
-
-    dt = PlannerConfig().dt  # the episodes run the default env
-
-    before = {(r["mode"], r["seed"]): r for r in baseline if not r.get("refused")}
-    lines = ["| mode | figure | episodes | mean ± 95 % | median | wins / losses | signed-rank p |",
-             "|---|---|---|---|---|---|---|"]
-    for mode in ("oracle", "pipeline"):
-        pairs = [(r, before[(mode, r["seed"])]) for r in rows
-                 if r["mode"] == mode and not r["refused"] and (mode, r["seed"]) in before]
-        if not pairs:
-            continue
-        for figure, value in (("removed burr [points]", lambda r: 100.0 * r["removed_burr_fraction"]),
-                              ("cycle time [s]", lambda r: r["path_steps"] * dt)):
-            d = paired_difference([value(a) for a, _ in pairs], [value(b) for _, b in pairs])
-            lines.append(f"| {mode} | {figure} | {len(pairs)} | {d['mean']:+.3f} ± {d['ci95']:.3f} | "
-                         f"{d['median']:+.3f} | {d['wins']} / {d['losses']} | {d['p_signed_rank']:.3g} |")
-    return "\n".join(lines)
-
-
 def main(argv: list[str] | None = None) -> None:
-    parser = make_parser("deburr-bench-paths", __doc__)
+    parser = make_parser("deburr-figures paths", __doc__)
     parser.add_argument("--oracle", type=int, default=1000, help="oracle episodes (half on user outlines)")
     parser.add_argument("--pipeline", type=int, default=200, help="pipeline episodes (half on user outlines)")
     parser.add_argument("--workers", type=int, default=2, help="processes")

@@ -1,7 +1,7 @@
 """Measure ``deburr-plan``'s pipeline on saved home images: what it accepts, what it refuses, and whether it plans
 what the env plans.
 
-    deburr-bench-photo [--suite dev] [--look plain] [--out runs/bench_photo]
+    deburr-figures photo [--suite dev] [--look plain] [--out runs/bench_photo]
 
 For each episode of the suite the env (``perception="pipeline"``) resets; its home image (sensor
 noise included), the sole's CAD data and the simulated cell's calibration then go to
@@ -34,7 +34,7 @@ _VARIANTS = ("own_outline", "other_outline", "overview", "shifted", "noise")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = make_parser("deburr-bench-photo", __doc__)
+    parser = make_parser("deburr-figures photo", __doc__)
     parser.add_argument("--suite", default="dev", help="benchmark suite (deburr_env.benchmark.suites.SUITES)")
     parser.add_argument("--episodes", type=int, default=0, help="first N episodes of the suite only (0: all)")
     parser.add_argument("--look", default="plain", choices=["plain", "workshop"], help="the scene's look")
@@ -59,6 +59,7 @@ def _bench(args: argparse.Namespace) -> None:
     from deburr_env.benchmark.suites import suite
     from deburr_env.photo.calibration import CellCalibration
     from deburr_env.photo.plan import SoleCad
+    from deburr_env.results.record import command_line
     from deburr_env.tools.bench_output import machine, write_summary
 
     import cv2
@@ -103,11 +104,13 @@ def _bench(args: argparse.Namespace) -> None:
                "env_single_plan": len(single),
                **{f"{v}_refused": sum(bool(r[v]) for r in rows) for v in _VARIANTS[1:]},
                "plan_seconds_median": float(np.median([r["seconds"] for r in rows]))}
-    write_summary(args.out, rows, summary)
+    write_summary(args.out, rows, summary, command_line("deburr-figures photo", args.argv))
 
 
 def main(argv: list[str] | None = None) -> None:
-    run(build_parser(), _bench, argv)
+    parser = build_parser()
+    parser.set_defaults(argv=argv)  # the command line, for the summary it writes
+    run(parser, _bench, argv)
 
 
 if __name__ == "__main__":

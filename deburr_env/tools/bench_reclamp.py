@@ -1,6 +1,6 @@
 """Measure the second clamping: removal and gouge per pass, the second look's perception, episode cost.
 
-    deburr-bench-reclamp [--suite dev] [--modes oracle pipeline] [--out FILE]
+    deburr-figures reclamp [--suite dev] [--modes oracle pipeline] [--out FILE]
 
 Each mode runs the suite's episodes with a zero action and the second clamping on (the env's
 default). For every pass' home view it scores perception against the simulator's truth of that
@@ -14,8 +14,8 @@ new places):
 | POA | the fitted nominal inside the reconstructed sole (the thesis' figure) |
 | burr recall / precision | detected burr pixels on true burr pixels, pooled over the episodes |
 
-Oracle views are the truth (1 everywhere) and are not scored. Prints Markdown tables (the
-README's are pasted from them).
+Oracle views are the truth (1 everywhere) and are not scored. Prints Markdown tables; ``--out``
+stores them with the command, machine and date for ``docs/results/paths.md`` (``deburr-figures pages``).
 """
 
 from __future__ import annotations
@@ -26,6 +26,8 @@ import platform
 from pathlib import Path
 
 from deburr_env.cli import make_parser, run
+from deburr_env.results.record import command_line, provenance_fields
+from deburr_env.results.tables import reclamp_tables
 
 import numpy as np
 
@@ -79,69 +81,25 @@ def run_episodes(mode: str, suite_name: str) -> list[dict]:
     return rows
 
 
-def _mean(rows, key, scale=1.0) -> str:
-    x = np.array([r[key] for r in rows if key in r], dtype=float)
-    return f"{scale * x.mean():.2f}" if len(x) else "–"
-
-
-def tables(results: dict[str, list[dict]]) -> str:
-    lines = ["| mode | episodes | second passes | removed, all burr [%] | removed in pass 1 [%] "
-             "| clamp-free removed [%] | gouge pass 1 / 2 [mm²] | steps pass 1 / 2 | reset [s] "
-             "| second look and plan [s] "
-             "| burr left under the first clamps [mm²] | under the new ones [mm²] (episodes) | shift [mm] | failures |",
-             "|" + "---|" * 14]
-    for mode, rows in results.items():
-        two = [r for r in rows if r["passes"] > 1]
-        burr = np.array([r["burr_mm2"] for r in rows])
-        p1 = np.array([r["removed_pass1_mm2"] for r in rows])
-        lines.append(
-            f"| {mode} | {len(rows)} | {len(two)} | {_mean(rows, 'removed_burr_fraction', 100)} | "
-            f"{100 * np.mean(np.where(burr > 0, p1 / np.maximum(burr, 1e-9), 1.0)):.2f} | "
-            f"{_mean(rows, 'removed_clamp_free_fraction', 100)} | {_mean(rows, 'gouge_pass1_mm2')} / "
-            f"{_mean(rows, 'gouge_pass2_mm2')} | {_mean(rows, 'steps_pass1')} / {_mean(two, 'steps_pass2')} | "
-            f"{_mean(rows, 'reset_seconds')} | {_mean(two, 'reclamp_seconds')} | "
-            f"{_mean(two, 'burr_left_under_clamps_mm2')} | {_mean(two, 'burr_under_new_clamps_mm2')} "
-            f"({sum(r['burr_under_new_clamps_mm2'] > 0 for r in two)}) | "
-            f"{_mean(two, 'reclamp_shift_mm')} | {sum(bool(r['failure']) for r in rows)} |")
-    scored = {m: rows for m, rows in results.items() if m != "oracle"}
-    if scored:
-        lines += ["", "| mode | view | episodes | sole IoU mean / min | reconstructed IoU mean / min "
-                      "| POA mean / min [%] | burr recall [%] | burr precision [%] |", "|" + "---|" * 8]
-        for mode, rows in scored.items():
-            for i in (1, 2):
-                mine = [r for r in rows if f"poa_pass{i}" in r]
-                if not mine:
-                    continue
-                iou = np.array([r[f"sole_iou_pass{i}"] for r in mine])
-                rec = np.array([r[f"reconstructed_iou_pass{i}"] for r in mine])
-                poa = np.array([r[f"poa_pass{i}"] for r in mine])
-                hit = sum(r[f"burr_hit_px_pass{i}"] for r in mine)
-                true = sum(r[f"burr_true_px_pass{i}"] for r in mine)
-                det = sum(r[f"burr_detected_px_pass{i}"] for r in mine)
-                lines.append(f"| {mode} | {'first look' if i == 1 else 'second look'} | {len(mine)} | "
-                             f"{iou.mean():.4f} / {iou.min():.4f} | {rec.mean():.4f} / {rec.min():.4f} | "
-                             f"{100 * poa.mean():.2f} / {100 * poa.min():.2f} | {100 * hit / max(true, 1):.1f} | "
-                             f"{100 * hit / max(det, 1):.1f} |")
-    return "\n".join(lines)
-
-
 def _bench(args: argparse.Namespace) -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}; suite {args.suite}")
-    results = {mode: run_episodes(mode, args.suite) for mode in args.modes}
-    print(tables(results))
+    record = {**provenance_fields(command_line("deburr-figures reclamp", args.argv)),
+              "modes": {mode: run_episodes(mode, args.suite) for mode in args.modes}}
+    print(reclamp_tables(record))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(results, indent=1))
+        args.out.write_text(json.dumps(record, indent=1))
 
 
 def main(argv: list[str] | None = None) -> None:
     from deburr_env.benchmark.suites import SUITES
 
-    parser = make_parser("deburr-bench-reclamp", __doc__)
+    parser = make_parser("deburr-figures reclamp", __doc__)
     parser.add_argument("--suite", default="dev", choices=sorted(SUITES), help="fixed seed suite")
     parser.add_argument("--modes", nargs="+", default=["oracle", "pipeline"], choices=["oracle", "pipeline"],
                         help="perception modes to run")
     parser.add_argument("--out", type=Path, default=None, help="write every episode's row here (JSON)")
+    parser.set_defaults(argv=argv)  # the command line, for the rows it writes
     run(parser, _bench, argv)
 
 

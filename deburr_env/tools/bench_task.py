@@ -1,4 +1,4 @@
-"""``deburr-bench-task``: is the residual task learnable? The checks to pass before training on it.
+"""``deburr-figures task``: is the residual task learnable? The checks to pass before training on it.
 
 * ``--rank``: does the return rank the known policies as the score does? On held-out episodes
   (seeds outside every suite), the zero residual, ``force-control`` and ``oracle-correction``
@@ -250,7 +250,7 @@ def exploration_noise(conf: Path, samples_seed: int = RANK_SEED, episodes: int =
 def main(argv: list[str] | None = None) -> None:
     from deburr_env.cli import check_counts, make_parser, run
 
-    parser = make_parser("deburr-bench-task", __doc__)
+    parser = make_parser("deburr-figures task", __doc__)
     parser.add_argument("--env", nargs="+", default=["SoleDeburrCellTypical-v1", "SoleDeburrCellSevere-v1"],
                         help="the residual tasks to check (Gymnasium ids)")
     parser.add_argument("--rank", type=int, default=0, metavar="EPISODES", help="rank check on this many episodes")

@@ -30,7 +30,7 @@ TD3+BC runs left the controller). ``awr_beta`` is ``β`` (on advantages in units
 standard deviation), ``awr_max_weight`` is ``w_max``.
 
 Why TD3 rather than SAC: its exploration noise is a fixed Gaussian in action units, so what
-the training episodes meet is what was measured (``deburr-bench-task --noise``); SAC's
+the training episodes meet is what was measured (``deburr-figures task --noise``); SAC's
 entropy target moves it, and gSDE's scales with the policy's features.
 """
 

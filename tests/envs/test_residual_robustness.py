@@ -1,6 +1,6 @@
 """A moving tool still cuts: the residual filter, and cutting under exploration noise (small scale).
 
-The full figures come from ``deburr-bench-noise`` (README); here two ``dev`` episodes.
+The full figures come from ``deburr-figures noise`` (docs/results/cutting.md); here two ``dev`` episodes.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ def estimator():
 
 
 def test_the_shipped_networks_find_the_tool_in_freshly_rendered_frames(estimator):
-    # Cells no split uses: far above the test split's seeds. The README gives the chain's ADD-S
+    # Cells no split uses: far above the test split's seeds. docs/results/lfd.md gives the chain's ADD-S
     # (about half the frames); this checks that the shipped networks place the tool, which
     # broken or mismatched weights do not (their keypoints land tens of pixels off).
     samples = [_cell_samples((SPLIT_SEEDS["test"] + 900_000 + i, PoseDatasetConfig(poses_per_cell=4), True))
@@ -35,7 +35,7 @@ def test_the_shipped_networks_find_the_tool_in_freshly_rendered_frames(estimator
 
 def test_with_the_depth_image_the_shipped_chain_places_the_tool_within_add_s(estimator):
     # Fresh cells (no split uses them) with the D435i's depth: colour alone passes about 70 % of
-    # such poses (README); the depth fit fixes where along the line of sight the tool is.
+    # such poses (docs/results/lfd.md); the depth fit fixes where along the line of sight the tool is.
     samples = [_cell_samples((SPLIT_SEEDS["test"] + 910_000 + i, PoseDatasetConfig(poses_per_cell=4), True))
                for i in range(3)]
     images, depths = np.concatenate([s["image"] for s in samples]), np.concatenate([s["depth"] for s in samples])

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-# Measured by deburr-eval-matching on 200 soles: mean 0.09 mm, p95 0.23 mm (README). A single sole
+# Measured by deburr-figures matching on 200 soles: mean 0.09 mm, p95 0.23 mm (docs/results/matching.md). A single sole
 # is allowed more, but a wrong toe/heel choice or a shrunken template is off by millimetres.
 MAX_MEAN_ERR_MM = 0.35
 MAX_ERR_MM = 1.0

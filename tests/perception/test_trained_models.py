@@ -13,7 +13,7 @@ import pytest
 FRESH = range(SPLIT_SEEDS["test"] + 50_000, SPLIT_SEEDS["test"] + 50_008)
 FRESH_WORKSHOP = range(SPLIT_SEEDS["test"] + 70_000, SPLIT_SEEDS["test"] + 70_008)
 
-# Thresholds sit just under the figures measured by deburr-eval-perception (README).
+# Thresholds sit just under the figures measured by deburr-figures perception (docs/results/perception.md).
 MIN_MEAN_IOU = 0.99
 MIN_MEAN_IOU_WORKSHOP = 0.985  # 99.2 % measured on these 8 and on the test split
 MIN_IOU_WORKSHOP = 0.97  # the worst of these 8: 98.7 %

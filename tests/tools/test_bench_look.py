@@ -1,4 +1,4 @@
-"""deburr-bench-look: the reset's time comes with its perception stages, from the reset that ran."""
+"""deburr-figures look: the reset's time comes with its perception stages, from the reset that ran."""
 
 from __future__ import annotations
 

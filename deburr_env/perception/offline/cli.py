@@ -1,7 +1,7 @@
 """The offline perception commands: their options here, their work in the modules they name.
 
 ``deburr-make-seg-data``, ``deburr-train-segmenter``, ``deburr-train-reconstructor``,
-``deburr-eval-perception`` and ``deburr-eval-matching`` parse their options in this
+``deburr-figures perception`` and ``deburr-figures matching`` parse their options in this
 light module and import the heavy one (torch, the renderer) only to run, so
 ``--help`` answers at once. Training commands write into ``runs/<command>`` by
 default and into the shipped weights folder only with ``--install``; evaluation
@@ -15,6 +15,7 @@ import importlib
 from pathlib import Path
 
 from deburr_env.cli import make_parser, run
+from deburr_env.results.record import command_line
 
 __all__ = ["eval_matching", "eval_perception", "make_seg_data", "train_reconstructor", "train_segmenter"]
 
@@ -107,23 +108,25 @@ def train_reconstructor(argv: list[str] | None = None) -> None:
 
 
 def eval_perception(argv: list[str] | None = None) -> None:
-    """``deburr-eval-perception``."""
-    parser = make_parser("deburr-eval-perception", _doc("evaluate_segmentation"))
+    """``deburr-figures perception``."""
+    parser = make_parser("deburr-figures perception", _doc("evaluate_segmentation"))
     parser.add_argument("--data", type=Path, default=Path("data/seg"), help="dataset folder (deburr-make-seg-data)")
     parser.add_argument("--split", default="test", choices=["train", "val", "test"], help="split to score")
     parser.add_argument("--out", type=Path, default=None, help="write the scores as JSON here")
     parser.add_argument("--n-synthetic", type=int, default=100, help="procedural occlusion cases for (a)")
     _weights_option(parser)
+    parser.set_defaults(command_line=command_line("deburr-figures perception", argv))  # the --out file names it
     run(parser, _body("evaluate_segmentation", "eval_perception_command"), argv)
 
 
 def eval_matching(argv: list[str] | None = None) -> None:
-    """``deburr-eval-matching``."""
-    parser = make_parser("deburr-eval-matching", _doc("evaluate_matching"))
+    """``deburr-figures matching``."""
+    parser = make_parser("deburr-figures matching", _doc("evaluate_matching"))
     parser.add_argument("--n", type=int, default=200, help="soles, from the test seed range")
     parser.add_argument("--first-seed", type=int, default=2_000_000, help="first seed (default: the test split's)")
     parser.add_argument("--look", choices=["plain", "workshop"], default="plain",
                         help="render the soles in the plain or the workshop look (deburr_env.sim.look)")
     parser.add_argument("--out", type=Path, default=None, help="write per-sole rows and the summary as JSON")
     _weights_option(parser)
+    parser.set_defaults(command_line=command_line("deburr-figures matching", argv))  # the --out file names it
     run(parser, _body("evaluate_matching", "eval_matching_command"), argv)

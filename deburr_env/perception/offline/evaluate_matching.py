@@ -1,6 +1,6 @@
 """Score template matching and burr identification against the simulator's truth (thesis ch. 4).
 
-``deburr-eval-matching`` renders ``--n`` soles of the test seed range (all
+``deburr-figures matching`` renders ``--n`` soles of the test seed range (all
 outline families, placements over the full circle, every burr layout), and
 runs each variant twice: on oracle masks (the true un-occluded sole with
 burrs) and on the masks of Perception I (learned segmenter, then the
@@ -42,6 +42,8 @@ from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identi
 from deburr_env.perception.match import MatchConfig, fit_nominal_template, overlap_poa
 from deburr_env.perception.offline.dataset import render_sample
 from deburr_env.perception.template import Template
+from deburr_env.results.record import provenance_fields
+from deburr_env.results.tables import matching_table
 from deburr_env.sim.camera import backproject_to_plane, depth_ratio, project_points
 from deburr_env.sim.scene import Scene
 from deburr_env.sim.truth import ImageTruth, image_truth
@@ -219,25 +221,8 @@ def summarise(rows: list[dict]) -> dict:
     }
 
 
-def _table(summary: dict) -> str:
-    head = ("| masks | method | template | POA init → fit | POA ≥ 99.5 % (true pose) "
-            "| contour err mean / p95 / max [mm] "
-            "| recall > 3 mm / all | precision | area err [mm², rel] | time median / p95 [ms] |")
-    lines = [head, "|" + "---|" * 10]
-    for key, s in summary.items():
-        masks, method, template = key.split("/")
-        lines.append(
-            f"| {masks} | {method} | {template} | {100 * s['poa_init_mean']:.2f} → {100 * s['poa_mean']:.2f} % "
-            f"| {100 * s['poa_ge_995']:.1f} % ({100 * s['poa_true_pose_ge_995']:.1f} %) "
-            f"| {s['contour_err_mean_mm']:.3f} / {s['contour_err_p95_mm']:.3f} / "
-            f"{s['contour_err_max_mm']:.2f} | {100 * s['recall_wide']:.1f} / {100 * s['recall_all']:.1f} % "
-            f"| {100 * s['precision']:.1f} % | {s['area_err_mean_abs_mm2']:.2f}, {100 * s['area_err_rel']:.1f} % "
-            f"| {s['time_median_ms']:.1f} / {s['time_p95_ms']:.1f} |")
-    return "\n".join(lines)
-
-
 def eval_matching_command(args) -> None:
-    """``deburr-eval-matching``: score matching and burr identification on ``args.n`` soles."""
+    """``deburr-figures matching``: score matching and burr identification on ``args.n`` soles."""
     from deburr_env.exceptions import ConfigError
     from deburr_env.perception.reconstruct import Reconstructor
     from deburr_env.perception.segment import LearnedSegmenter
@@ -273,10 +258,11 @@ def eval_matching_command(args) -> None:
     scene.close()
     summary = {k: summarise(v) for k, v in runs.items()}
     print(f"\nthesis (one example): POA {THESIS_POA[0]} → {THESIS_POA[1]} %\n")
-    print(_table(summary))
+    print(matching_table(summary))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         # Per-sole rows keep the contour error's mean and max, not every point.
         slim = {k: [{**{f: v for f, v in r.items() if f != "err_mm"}, "err_mean_mm": float(np.mean(r["err_mm"])),
                      "err_max_mm": float(np.max(r["err_mm"]))} for r in rows] for k, rows in runs.items()}
-        args.out.write_text(json.dumps({"summary": summary, "rows": slim}, indent=1))
+        origin = provenance_fields(getattr(args, "command_line", "deburr-figures matching"))
+        args.out.write_text(json.dumps({**origin, "summary": summary, "rows": slim}, indent=1))

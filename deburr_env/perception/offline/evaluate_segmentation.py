@@ -6,6 +6,8 @@ from pathlib import Path
 
 from deburr_env.perception.metrics import iou
 from deburr_env.perception.offline.dataset import load_split
+from deburr_env.results.record import provenance_fields
+from deburr_env.results.tables import perception_tables
 
 import numpy as np
 
@@ -30,15 +32,6 @@ def segmentation_ious(data: Path, split: str, net, side_net, refiner=None) -> di
 
 
 # -- the evaluation command ---------------------------------------------------
-
-THESIS = {
-    "ap": {"0.95": 100.0, "0.975": 97.8, "0.99": 77.5},
-    "iou": {
-        "learned": {"standard": 96.69, "brighter": 96.10, "darker": 96.65},
-        "global_threshold": {"standard": 97.86, "brighter": 2.90, "darker": 30.35},
-        "otsu": {"standard": 94.82, "brighter": 94.94, "darker": 92.99},
-    },
-}
 
 
 def tune_global_threshold(imgs: np.ndarray, masks: np.ndarray) -> float:
@@ -76,7 +69,7 @@ def coco_ap(gt_json: Path, results: list[dict]) -> dict[str, float]:
 
 
 def eval_perception_command(args) -> None:
-    """``deburr-eval-perception``: print the thesis' tables beside ours on a split."""
+    """``deburr-figures perception``: print the thesis' tables beside ours on a split."""
     import json
     import time
 
@@ -140,27 +133,12 @@ def eval_perception_command(args) -> None:
                                       (masks[i] & 2) > 0) for i in clamped]))
 
     mean_iou = {k: {lv: 100 * float(np.mean(x)) for lv, x in sorted(v.items())} for k, v in ious.items()}
-    print(f"test split: {len(meta)} images ({len(clamped)} clamped); global threshold tuned on standard "
-          f"train images: {t_global:.0f}; learned segmenter {1e3 * np.median(times):.0f} ms/frame (median)\n")
-    print("| COCO mask AP | IoU 0.95 | IoU 0.975 | IoU 0.99 |\n|---|---|---|---|")
-    print("| thesis (X101-FPN, real photos) | " + " | ".join(f"{THESIS['ap'][k]:.1f}" for k in ap) + " |")
-    print("| ours (learned, simulated test split) | " + " | ".join(f"{ap[k]:.1f}" for k in ap) + " |")
-    print(f"\nside (left/right) accuracy: {100 * side_acc:.1f} %\n")
-    print("| mean IoU % | standard | brighter | darker |\n|---|---|---|---|")
-    for name in methods:
-        ours = mean_iou[name]
-        if name in THESIS["iou"]:
-            th = THESIS["iou"][name]
-            print(f"| {name}, thesis | {th['standard']:.2f} | {th['brighter']:.2f} | {th['darker']:.2f} |")
-        print(f"| {name}, ours | " + " | ".join(f"{ours.get(lv, float('nan')):.2f}"
-                                                 for lv in ("standard", "brighter", "darker")) + " |")
-    print("\n| reconstruction IoU % | (a) synthetic occlusions | (b) learned segmenter, clamped soles |")
-    print("|---|---|---|")
-    for k in rec_a:
-        print(f"| {k} | {100 * rec_a[k]:.2f} | {100 * rec_b[k]:.2f} |")
+    scores = {"ap": ap, "mean_iou": mean_iou, "side_accuracy": side_acc,
+              "reconstruction_synthetic": rec_a, "reconstruction_segmenter": rec_b, "global_threshold": t_global,
+              "learned_ms_median": 1e3 * float(np.median(times))}
+    print(f"{len(meta)} images ({len(clamped)} clamped)\n")
+    print(perception_tables(scores))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"ap": ap, "mean_iou": mean_iou, "side_accuracy": side_acc,
-                                        "reconstruction_synthetic": rec_a, "reconstruction_segmenter": rec_b,
-                                        "global_threshold": t_global,
-                                        "learned_ms_median": 1e3 * float(np.median(times))}, indent=2))
+        origin = provenance_fields(getattr(args, "command_line", "deburr-figures perception"))
+        args.out.write_text(json.dumps({**scores, **origin}, indent=2))
