@@ -4,8 +4,8 @@
 
 Strokes follow each burr's true root clockwise (the burr frame's tangent)
 with the demonstrated orientation (R_final) at 20 mm/s and 100 Hz (0.2 mm a
-step), from 3 mm before the burr to 3 mm after it; the figure drives the simulated A0509 with mink IK along
-the first burrs and renders the wrist view with the cut-off chunks hidden.
+step), from 3 mm before the burr to 3 mm after it. The figure runs ``SoleDeburr-v0`` on its planned
+path until two burrs are off and renders the wrist view with the cut-off chunks hidden.
 Prints Markdown tables; ``--out`` stores them with the command, machine and date, for the page
 ``docs/results/cutting.md`` (``deburr-figures pages``).
 """
@@ -27,11 +27,6 @@ if TYPE_CHECKING:
     from deburr_env.geometry.workpiece import Workpiece
     from deburr_env.sim.cutting import CuttingConfig, CuttingScores
 
-#: Speed of the expert strokes [m/s]: 0.2 mm a step at 100 Hz.
-SPEED_M_S = 0.020
-#: Time the arm gets to settle over and onto each stroke's start [s].
-SETTLE_S = 1.5
-
 
 def run_strokes(wp: Workpiece, config: CuttingConfig, times: list[float] | None = None) -> CuttingScores:
     """Cut every burr of ``wp`` with an expert stroke; append each step's cost to ``times`` [s]."""
@@ -50,73 +45,51 @@ def run_strokes(wp: Workpiece, config: CuttingConfig, times: list[float] | None 
 
 
 def partly_cut_figure(path: Path, seed: int = 0, n_burrs: int = 2) -> dict[str, float]:
-    """Drive the arm (mink IK, servos, physics) along the first ``n_burrs`` burrs, then render.
+    """Run ``SoleDeburr-v0`` (oracle perception, one pass, zero residual) on ``seed`` until ``n_burrs`` burrs
+    are off, then render the wrist camera's home view beside the overview taken mid-way.
 
-    Returns the TCP tracking errors over the strokes and the scores so far.
+    The env's planned path drives the arm (mink IK, servos, physics, the path check): the expert strokes
+    of :func:`run_strokes` follow the roots with the blade alone and would put the blade into the plate.
+    Returns the TCP tracking errors over the cutting steps and the scores so far.
     """
-    from deburr_env.control.arm_driver import ArmDriver
-    from deburr_env.geometry.workpiece import make_workpiece
-    from deburr_env.planning.orientation import R_FINAL
-    from deburr_env.sim.cutting import CuttingModel
-    from deburr_env.sim.episode import draw_cell, show_cell
-    from deburr_env.sim.expert import STEP_MM, expert_burr_frames
-    from deburr_env.sim.scene import Scene
+    from deburr_env.envs.sole_deburr import SoleDeburrEnv
+    from deburr_env.planning.toolpath import CUT
 
     import mujoco
     import numpy as np
     from PIL import Image
 
-    scene = Scene()
-    wp = make_workpiece(seed)
-    draw = draw_cell(wp, np.random.default_rng([seed, 1]), T_world_cam=scene.T_world_cam_home,
-                     lighting=scene.lighting)
-    show_cell(scene, draw)
-    scene.set_background("aluminium")
-    model, data = scene.model, scene.data
+    env = SoleDeburrEnv(perception="oracle", reclamp=False, lighting="standard")
+    env.reset(seed=seed)
+    scene, cutting = env.scene, env.cutting
     # Burrs in red for the picture, so that what was cut off shows.
-    model.geom_matid[scene.burr_chunk_geoms] = -1
-    model.geom_rgba[scene.burr_chunk_geoms] = (0.75, 0.12, 0.1, 1.0)
-    scene.reset_robot()
-    control_dt = STEP_MM * 1e-3 / SPEED_M_S
-    driver = ArmDriver(model, data, control_dt, max_tracking_error_mm=1e3)  # it jumps to each stroke start
-    cutting = CuttingModel(wp)
-    T_ws = scene.T_world_sole
-    errors_mm, errors_deg, overview = [], [], None
-    for k in range(min(n_burrs, len(wp.burrs))):
-        targets = T_ws @ expert_burr_frames(wp, k)
-        targets[:, :3, :3] = targets[:, :3, :3] @ R_FINAL
-        lifted = targets[0].copy()
-        lifted[2, 3] += 0.03
-        for _ in range(int(SETTLE_S / control_dt)):  # over the stroke's start, then down onto it
-            driver.step(lifted)
-        for _ in range(int(SETTLE_S / control_dt)):
-            driver.step(targets[0])
-        cutting.lift()
-        for i, target in enumerate(targets):
-            driver.step(target)
-            T = driver.tcp_pose()
-            errors_mm.append(float(np.linalg.norm(T[:3, 3] - target[:3, 3]) * 1e3))
-            cos = np.clip((np.trace(T[:3, :3].T @ target[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
-            errors_deg.append(float(np.degrees(np.arccos(cos))))
-            cutting.step(*scene.blade_edge_sole())
-            if k == n_burrs - 1 and i == len(targets) // 2:
-                mujoco.mj_camlight(model, data)
-                scene.hide_burr_chunks(cutting.chunk_removed())
-                overview = scene.render("overview").copy()
-        up = targets[-1].copy()
-        up[2, 3] += 0.03
-        for _ in range(int(SETTLE_S / control_dt)):
-            driver.step(up)
-    if driver.failure:
-        raise RuntimeError(f"the arm failed ({driver.failure}) while drawing the figure")
+    scene.model.geom_matid[scene.burr_chunk_geoms] = -1
+    scene.model.geom_rgba[scene.burr_chunk_geoms] = (0.75, 0.12, 0.1, 1.0)
+    zero, overview, errors_mm = np.zeros(env.action_space.shape), None, []
+    while True:
+        _, _, terminated, truncated, info = env.step(zero)
+        if info["segment"] == CUT:
+            errors_mm.append(info["tracking_error_mm_now"])
+        done = int(np.sum(cutting.scores().per_burr_removed_mm2 > 0.5 * cutting.scores().per_burr_mm2))
+        if overview is None and done == n_burrs - 1 and info["cutting"]:
+            mujoco.mj_camlight(scene.model, scene.data)
+            scene.hide_burr_chunks(cutting.chunk_removed())
+            overview = scene.render("overview").copy()
+        if done >= n_burrs or terminated or truncated:
+            break
+    if env.driver.failure:
+        raise RuntimeError(f"the arm failed ({env.driver.failure}) while drawing the figure")
+    scores = env.episode_scores()
     scene.hide_burr_chunks(cutting.chunk_removed())
     scene.reset_robot()
     home = scene.render("wrist_cam").copy()
-    scene.close()
+    if overview is None:
+        overview = scene.render("overview").copy()
+    env.close()
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(np.concatenate([home, overview], axis=1)).save(path)
     sc = cutting.scores()
-    return {"tracking_mm_max": max(errors_mm), "tracking_deg_max": max(errors_deg),
+    return {"tracking_mm_max": max(errors_mm, default=0.0), "tracking_deg": scores["tracking_error_deg"],
             "removed_fraction": sc.removed_fraction, "gouge_mm2": sc.gouge_mm2}
 
 
@@ -154,8 +127,8 @@ def _bench(args: argparse.Namespace) -> None:
     if args.figure:
         info = partly_cut_figure(args.figure)
         tables.append(table(["figure", "value"], [
-            ["mink tracking max over the strokes",
-             f"{info['tracking_mm_max']:.3f} mm / {info['tracking_deg_max']:.3f}°"],
+            ["mink tracking in cuts, max / mean angle",
+             f"{info['tracking_mm_max']:.3f} mm / {info['tracking_deg']:.3f}°"],
             ["after 2 burrs: removed fraction of the sole's burr", f"{info['removed_fraction']:.3f}"],
             ["after 2 burrs: gouge", f"{info['gouge_mm2']:.2f} mm²"]], f"the picture {args.figure.name}"))
     print(record_tables({"tables": tables}))
