@@ -85,7 +85,7 @@ def test_reward_is_the_sum_of_its_terms_and_deterministic():
 
 def test_oracle_episode_removes_the_burrs(env):
     _, info = env.reset(seed=1)
-    # the reset's cost is a figure of deburr-figures paths / deburr-figures env (docs/results/paths.md), not a timed assert here
+    # the reset's cost is a figure of deburr-figures paths / env (docs/results/paths.md), not a timed assert
     assert info["path_check"] == "" and info["reset_seconds"] > 0
     u = env.unwrapped
     zero = np.zeros(3, np.float32)
