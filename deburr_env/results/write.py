@@ -22,8 +22,10 @@ import re
 from pathlib import Path
 from typing import Callable
 
+from deburr_env.benchmark.report import results_markdown
 from deburr_env.cli import make_parser, run
 from deburr_env.exceptions import ConfigError
+from deburr_env.results import tables as t
 
 __all__ = ["TABLE_KINDS", "main", "render_page", "render_pages", "render_readme"]
 
@@ -31,28 +33,11 @@ _DIRECTIVE = re.compile(r"^\{\{\s*([a-z-]+)((?:\s+[^\s}]+)+)\s*\}\}\s*$")
 _GENERATED = "<!-- Written by `deburr-figures pages` from src/{name}.md and the rows it names: edit those. -->"
 
 
-def _tables() -> dict[str, tuple[str | None, Callable]]:
-    """Kind -> (the key of the data in its file, or None for the whole file; its table)."""
-    from deburr_env.benchmark.report import results_markdown
-    from deburr_env.results import tables as t
-
-    return {"leaderboard": (None, results_markdown), "perception": (None, t.perception_tables),
-            "matching": ("summary", t.matching_table), "paths": (None, t.paths_table),
-            "paths-paired": (None, t.paths_paired_table), "record": (None, t.record_tables),
-            "env": (None, t.env_table), "reclamp": (None, t.reclamp_tables),
-            "noise": (None, t.noise_table), "lfd": (None, _lfd), "lfd-sets": (None, t.lfd_sets_table),
-            "summary": (None, t.summary_table), "reset-timing": (None, t.reset_timing_table),
-            "memory": (None, t.memory_table), "task-rank": (None, t.task_rank_table),
-            "task-search": (None, t.task_search_table), "task-probe": (None, t.task_probe_table),
-            "task-noise": (None, t.task_noise_table), "paired": (None, _paired)}
-
-
 def _lfd(results: dict) -> str:
     """The pose figures with the thesis' ADD-S beside them."""
     from deburr_env.lfd.commands import THESIS_ADD_S
-    from deburr_env.results.tables import lfd_table
 
-    return lfd_table(results, THESIS_ADD_S)
+    return t.lfd_table(results, THESIS_ADD_S)
 
 
 def _paired(results: dict, baseline: str) -> str:
@@ -64,10 +49,16 @@ def _paired(results: dict, baseline: str) -> str:
     return paired_table(paired_differences(results["rows"], baseline))
 
 
+#: Kind -> the table of the parsed file(s) a page's ``{{ KIND PATH }}`` line names.
+_TABLES: dict[str, Callable[..., str]] = {
+    "leaderboard": results_markdown, "paired": _paired, "perception": t.perception_tables,
+    "matching": lambda record: t.matching_table(record["summary"]), "paths": t.paths_table,
+    "paths-paired": t.paths_paired_table, "record": t.record_tables, "env": t.env_table, "reclamp": t.reclamp_tables,
+    "noise": t.noise_table, "lfd": _lfd, "lfd-sets": t.lfd_sets_table, "summary": t.summary_table,
+    "reset-timing": t.reset_timing_table, "memory": t.memory_table, "task-rank": t.task_rank_table,
+    "task-search": t.task_search_table, "task-probe": t.task_probe_table, "task-noise": t.task_noise_table}
 #: The kinds of table a page's ``{{ KIND PATH }}`` line may name.
-TABLE_KINDS = ("leaderboard", "paired", "perception", "matching", "paths", "paths-paired", "record", "env",
-               "reclamp", "noise", "lfd", "lfd-sets", "summary", "reset-timing", "memory", "task-rank", "task-search",
-               "task-probe", "task-noise")
+TABLE_KINDS = tuple(_TABLES)
 #: The kinds whose last argument is a name, not a file: ``{{ paired PATH PLANNER }}``.
 _NAMED_LAST = ("paired",)
 
@@ -117,12 +108,12 @@ def _table(kind: str, rels: list[str], docs: Path, recorded: dict[str, dict], li
     if kind not in TABLE_KINDS:
         raise ConfigError(f"unknown table kind {kind!r} in {{{{ {kind} {' '.join(rels)} }}}}; the kinds: "
                           f"{list(TABLE_KINDS)}")
-    key, table = _tables()[kind]
+    table = _TABLES[kind]
     names = rels[-1:] if kind in _NAMED_LAST else []
     rels = rels[:-1] if names else rels
     loaded = [_load(kind, rel, docs) for rel in rels]
     try:
-        body = table(*[data[key] if key else data for _, data in loaded], *names)
+        body = table(*[data for _, data in loaded], *names)
     except (KeyError, TypeError, IndexError) as exc:
         raise ConfigError(f"{{{{ {kind} {' '.join(rels)} }}}}: the file does not hold a {kind} result "
                           f"({type(exc).__name__}: {exc})") from None

@@ -7,7 +7,7 @@ import shutil
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
-from deburr_env.results.write import TABLE_KINDS, _tables, main, render_page, render_pages
+from deburr_env.results.write import main, render_page, render_pages
 
 import pytest
 
@@ -37,10 +37,6 @@ def test_each_stored_leaderboard_is_what_its_results_json_gives():
     for results in sorted(DOCS.glob("bench_*/results.json")):
         md = results.with_name("results.md")
         assert md.read_text() == results_markdown(json.loads(results.read_text())), results.parent.name
-
-
-def test_the_table_kinds_listed_are_the_ones_there_are():
-    assert set(TABLE_KINDS) == set(_tables())
 
 
 @pytest.fixture()
