@@ -68,6 +68,23 @@ CELL_TASK_V1_KWARGS = {"action_mode": "offset+height", "max_offset_mm": 8.0,
 CELL_TASK_V1_LEVELS = {"SoleDeburrCellTypical-v1": "typical", "SoleDeburrCellSevere-v1": "severe"}
 
 
+#: The bound of the normal offset of the in-cell tasks (version 3) at each level [mm]: the privileged correction's
+#: normal offset over the benchmark cells' soles (:mod:`deburr_env.sim.cells`) stays within it in more than 95 %
+#: of cut decisions (``deburr-figures cells``; docs/results/cells.md). Hand–eye rotation dominates: 2 deg at the
+#: camera's 0.35 m is 12 mm on the plate, beyond version 1's 8 mm.
+CELL_REACH_MM = {"typical": 10.0, "severe": 18.0}
+
+#: The residual task in its own cell, version 3 (``SoleDeburrCellTypical-v3``, ``SoleDeburrCellSevere-v3``; give
+#: ``cell=N``): version 1's set-up, but the agent's normal offset is the force controller's feed-forward (its
+#: prediction of the miss, which the loop adopts and corrects: ``residual_on="feedforward"``), the tilts and the
+#: turn are back in the action (set-points: in a fixed cell the tool's tilt is a constant and the turn a function
+#: of the plan), the observation ends with the plan's place on the sole in the fixture frame (``observe_plan``),
+#: the normal offset reaches :data:`CELL_REACH_MM` and the height 4 mm. Why: docs/results/cells.md.
+CELL_TASK_V3_KWARGS = dict(CELL_TASK_V1_KWARGS, action_mode="orientation+offset+height", residual_on="feedforward",
+                           observe_plan=True, max_height_mm=4.0)
+#: The cell-error level of each version-3 residual task id.
+CELL_TASK_V3_LEVELS = {"SoleDeburrCellTypical-v3": "typical", "SoleDeburrCellSevere-v3": "severe"}
+
 #: What the version-1 scene tasks and version-2 residual tasks add to their predecessors: the workshop's soles,
 #: light, clutter and sensor (:mod:`deburr_env.sim.look`), drawn per episode, so that perception is scored on
 #: pictures a threshold does not solve; and a re-plan with wider keep-out zones reuses the home image it planned
@@ -89,6 +106,8 @@ ENV_IDS: dict[str, dict] = {
     **{env_id: dict(CELL_TASK_V1_KWARGS, uncertainty=level) for env_id, level in CELL_TASK_V1_LEVELS.items()},
     **{env_id.replace("-v1", "-v2"): dict(CELL_TASK_V1_KWARGS, uncertainty=level, **NEXT_VERSION_KWARGS)
        for env_id, level in CELL_TASK_V1_LEVELS.items()},
+    **{env_id: dict(CELL_TASK_V3_KWARGS, uncertainty=level, max_offset_mm=CELL_REACH_MM[level])
+       for env_id, level in CELL_TASK_V3_LEVELS.items()},
 }
 
 
@@ -123,7 +142,10 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'deburr_env' has no attribute {name!r}")
 
 __all__ = [
+    "CELL_REACH_MM",
     "CELL_TASK_KWARGS",
+    "CELL_TASK_V3_KWARGS",
+    "CELL_TASK_V3_LEVELS",
     "CELL_TASK_V1_KWARGS",
     "CELL_TASK_V1_LEVELS",
     "ActionError",

@@ -41,11 +41,15 @@ class BenchPlanner:
         planner: Called by the env at reset (``plan(context) -> PlanResult``).
         policy: ``policy(observation) -> action``, or None for a zero residual.
         env_kwargs: Arguments of the env the policy needs (those it was trained with).
+        in_cell: The planner to run in a fixed cell instead, by level (see :func:`in_cell_task`).
     """
 
     planner: object
     policy: Callable[[NDArray[np.float32]], NDArray[np.float32]] | None = None
     env_kwargs: dict = field(default_factory=dict)
+    #: ``level -> BenchPlanner`` for a fixed cell (``deburr-bench --cell N``): the same method in the in-cell
+    #: task; None: this one, in its own task, with the cell's errors.
+    in_cell: Callable[[str], BenchPlanner] | None = None
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,25 @@ def make_planner(spec: str) -> BenchPlanner:
     if name not in PLANNERS:
         raise ConfigError(f"unknown planner {name!r}; registered: {sorted(PLANNERS)}")
     return PLANNERS[name].factory(arg or None)
+
+
+def in_cell_task(level: str) -> dict:
+    """The in-cell task's arguments at ``level`` (``SoleDeburrCell<Level>-v3``'s, without the level): where the
+    controllers and agents of a fixed cell run."""
+    from deburr_env import CELL_REACH_MM, CELL_TASK_V3_KWARGS
+
+    return dict(CELL_TASK_V3_KWARGS, max_offset_mm=CELL_REACH_MM.get(level, CELL_TASK_V3_KWARGS["max_offset_mm"]))
+
+
+def in_cell_ceiling(level: str) -> dict:
+    """Where the privileged correction runs in a fixed cell: the version-0 residual (every component, added to
+    the planned path, no controller) with the in-cell task's reach, so that no controller stands between the
+    truth and the blade."""
+    from deburr_env import CELL_TASK_KWARGS
+
+    reach = in_cell_task(level)
+    return {**{k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"},
+            "max_offset_mm": reach["max_offset_mm"], "max_height_mm": reach["max_height_mm"]}
 
 
 class _NoPlanner:
@@ -122,7 +145,8 @@ def _oracle_correction(arg: str | None = None) -> BenchPlanner:
     from deburr_env.residual.oracle_correction import OracleCorrection
 
     return BenchPlanner(OraclePlanner(), OracleCorrection(),
-                        {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"})
+                        {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"},
+                        lambda level: BenchPlanner(OraclePlanner(), OracleCorrection(), in_cell_ceiling(level)))
 
 
 @register_planner("force-control", "oracle planner plus an admittance loop on the normal offset that holds a "
@@ -133,7 +157,31 @@ def _force_control(arg: str | None = None) -> BenchPlanner:
 
     config = ForceControlConfig() if arg is None else ForceControlConfig(target_force_n=float(arg))
     return BenchPlanner(OraclePlanner(), ForceControl(config),
-                        {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"})
+                        {k: v for k, v in CELL_TASK_KWARGS.items() if k != "uncertainty"},
+                        lambda level: BenchPlanner(OraclePlanner(), None, _with_force_config(in_cell_task(level), arg)))
+
+
+def _with_force_config(kwargs: dict, arg: str | None) -> dict:
+    if arg is None:
+        return kwargs
+    raise ConfigError(f"force-control:{arg} sets the target force of a controller the agent's action is added to; "
+                      "in a fixed cell the task's own controller runs (its default target): drop the argument")
+
+
+@register_planner("run-to-run", "force-control with a feed-forward map of the plan fitted from what it held on the "
+                                "cell's training soles, then frozen (run-to-run:N: N soles, 8 by default; "
+                                "needs --cell)")
+def _run_to_run(arg: str | None = None) -> BenchPlanner:
+    from deburr_env.residual.run_to_run import RunToRun
+
+    if arg is not None and not (arg.isdigit() and 1 <= int(arg) <= 1000):
+        raise ConfigError(f"run-to-run:{arg}: the argument is how many training soles it learns on, 1 to 1000")
+    soles = 8 if arg is None else int(arg)
+
+    def in_cell(level: str) -> BenchPlanner:
+        return BenchPlanner(OraclePlanner(), RunToRun(soles), in_cell_task(level))
+
+    return BenchPlanner(OraclePlanner(), RunToRun(soles), in_cell_task("typical"), in_cell)
 
 
 @register_planner("lfd", "pipeline perception with the tool orientation learned from demonstration videos "
@@ -167,12 +215,15 @@ def _residual(arg: str | None = None) -> BenchPlanner:
 
 
 def agent_folder(name_or_path: str):
-    """The folder of a shipped agent (``agents/NAME``) or of an agent at a path; ConfigError naming the shipped ones."""
+    """The folder of a shipped agent (``agents/NAME``), of an agent at a path, or the chosen one (``best``) of a
+    ``deburr-train`` run folder; ConfigError naming the shipped ones."""
     from pathlib import Path
 
     from deburr_env.paths import AGENTS_DIR
 
     path = Path(name_or_path)
+    if path.is_dir() and not (path / "agent.json").is_file() and (path / "best" / "agent.json").is_file():
+        return path / "best"  # a deburr-train run folder: the policy it chose (best held-out return)
     if path.exists() or len(path.parts) > 1 or path.suffix:  # a path: load_agent says what is wrong with it
         return path
     shipped = AGENTS_DIR / name_or_path

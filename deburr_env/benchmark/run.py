@@ -36,11 +36,14 @@ __all__ = ["ROWS_FILE", "SCORE_KEYS", "error_row", "leaderboard", "main", "run_b
 def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugins: tuple[str, ...] = (),
                   progress: bool = True, rows_path: Path | None = None, uncertainty: str = "none",
                   reclamp: bool = True, look: str = "plain", backend: str = "local",
-                  address: str | None = None, fresh: bool = False, version: int = 0) -> list[dict]:
+                  address: str | None = None, fresh: bool = False, version: int = 0,
+                  cell: int | None = None) -> list[dict]:
     """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
     :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
     ``reclamp`` False keeps one pass (no second clamping); ``look`` ``"workshop"`` draws the workshop look;
-    ``version`` 1 runs ``SoleDeburr-v1``'s arguments (its look is the workshop one).
+    ``version`` 1 runs ``SoleDeburr-v1``'s arguments (its look is the workshop one). ``cell``: a fixed cell
+    (:mod:`~deburr_env.sim.cells`), whose errors hold for every sole; the controllers and agents run in the
+    in-cell task (``SoleDeburrCell<Level>-v3``), and rows record the cell and whether the sole was beyond reach.
 
     ``backend`` ``"local"`` runs ``workers`` processes here; ``"ray"`` runs each episode as a Ray task
     (:mod:`~deburr_env.benchmark.ray_backend`) on the cluster at ``address``, or on a local Ray of
@@ -68,6 +71,12 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     for spec in planners:
         make_planner(spec)  # raises with the registered names, or on an agent that does not load
     cell_error_config(uncertainty)  # a level name, checked before any episode runs
+    if cell is not None:
+        from deburr_env.sim.cell_errors import check_cell
+
+        check_cell(cell)
+        if uncertainty == "none":
+            raise ConfigError("a cell holds errors: give --uncertainty typical or severe with --cell")
     if look not in ("plain", "workshop"):
         raise ConfigError(f"look {look!r} is not 'plain' or 'workshop'")
     if version not in (0, 1):
@@ -76,28 +85,28 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
         look = "workshop"  # v1's own
     if rows_path is None:
         return _run_tasks(planners, suite_name, workers, plugins, progress, None, uncertainty, reclamp, look,
-                          backend, address, version)
+                          backend, address, version, cell)
     expect = {"suite": suite_name, "uncertainty": uncertainty, "reclamp": reclamp, "look": look,
-              "env_version": version}
-    # Rows without a key come from earlier versions: no errors, one pass, the plain look, v0.
+              "env_version": version, "cell": cell}
+    # Rows without a key come from earlier versions: no errors, one pass, the plain look, v0, no fixed cell.
     with RowsFile(rows_path, expect, defaults={"uncertainty": "none", "reclamp": False, "look": "plain",
-                                               "env_version": 0}) as file:
+                                               "env_version": 0, "cell": None}) as file:
         if fresh:
             file.drop()
         return _run_tasks(planners, suite_name, workers, plugins, progress, file, uncertainty, reclamp, look,
-                          backend, address, version)
+                          backend, address, version, cell)
 
 
 def _run_tasks(planners: list[str], suite_name: str, workers: int, plugins: tuple[str, ...], progress: bool,
                file: RowsFile | None, uncertainty: str, reclamp: bool, look: str, backend: str,
-               address: str | None, version: int = 0) -> list[dict]:
+               address: str | None, version: int = 0, cell: int | None = None) -> list[dict]:
     from tqdm import tqdm
 
     done: dict[tuple[str, int], dict] = {}
     for row in file.read() if file is not None else ():
         if not row["failure"].startswith("error"):  # errors run again
             done[(row["planner"], row["seed"])] = row
-    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look, version) for spec in planners
+    tasks = [(spec, ep, tuple(plugins), suite_name, uncertainty, reclamp, look, version, cell) for spec in planners
              for ep in suite(suite_name) if (spec, ep.seed) not in done]
     bar = tqdm(total=len(tasks), desc=f"{suite_name}", disable=not progress)
     rows = [r for r in done.values() if r["planner"] in planners]
@@ -158,7 +167,7 @@ def _figures(rows: list[dict], out: Path, worst: int, plugins: tuple[str, ...]) 
     fig, axes = plt.subplots(1, len(bad), figsize=(5 * len(bad), 4), squeeze=False)
     for ax, r in zip(axes[0], bad):
         env, _ = _env_for(r["planner"], r.get("uncertainty", "none"), bool(r.get("reclamp", False)),
-                          r.get("look", "plain"), int(r.get("env_version", 0)))
+                          r.get("look", "plain"), int(r.get("env_version", 0)), r.get("cell"))
         ep = Episode(r["seed"], r["family"], r["side"], r["lighting"])
         env.reset(seed=ep.seed, options=ep.options)
         stages_axes(env, ax)
@@ -175,7 +184,9 @@ def build_parser():
     parser.add_argument("--planner", nargs="+", action="extend", default=None, metavar="NAME[:ARG]",
                         help="planners to score, registered by name (see --list) or name:argument; "
                              "repeat the option or list several (default: pipeline)")
-    parser.add_argument("--suite", default="smoke", choices=sorted(SUITES), help="fixed seed suite")
+    parser.add_argument("--suite", dest="suite_given", default=None, metavar="NAME",
+                        help=f"fixed seed suite: {', '.join(sorted(SUITES))} (default: smoke), or a cell's soles "
+                             "cellN-val, cellN-test (default with --cell N: cellN-test)")
     parser.add_argument("--seeds", default=None, metavar="START:STOP",
                         help="episodes of seeds START to STOP-1 instead of a suite (families, sides and lights "
                              "cycle as in the suites); keep them outside every suite (700000-730049) for held-out "
@@ -190,6 +201,11 @@ def build_parser():
     parser.add_argument("--env-version", type=int, default=0, choices=[0, 1],
                         help="0: SoleDeburr-v0's arguments (with --look); 1: SoleDeburr-v1's (the workshop look, "
                              "one home image per placement: deburr_env.NEXT_VERSION_KWARGS)")
+    parser.add_argument("--cell", type=int, default=None, metavar="N",
+                        help="a fixed cell (deburr_env.sim.cells): its errors hold for every sole, the controllers and "
+                             "agents run in the in-cell task, and the suite is the cell's test soles (cellN-test) "
+                             "unless --seeds or --suite cellN-val says otherwise; needs --uncertainty typical or "
+                             "severe")
     parser.add_argument("--out", type=Path, default=Path("runs/bench"), help="output folder")
     parser.add_argument("--workers", type=int, default=1,
                         help=f"processes (this machine: {os.cpu_count()} cores); with --backend ray and no "
@@ -232,11 +248,18 @@ def _bench(args) -> None:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     if args.worst < 0:
         raise ConfigError(f"--worst must be >= 0, got {args.worst}")
-    if args.seeds is not None:
-        from deburr_env.benchmark.suites import suite
+    from deburr_env.benchmark.suites import suite
 
+    args.suite = args.suite_given or "smoke"
+    if args.seeds is not None:
         args.suite = args.seeds
         suite(args.seeds)  # START:STOP checked here, with the fix in its message
+    elif args.cell is not None and args.suite_given is None:
+        from deburr_env.sim.cells import cell_suite_name
+
+        args.suite = cell_suite_name(args.cell, "test")
+    else:
+        suite(args.suite)  # a suite's name, or a cell's soles; the message lists them
     planners = list(dict.fromkeys(args.planner or ["pipeline"]))
     if args.baseline is not None and args.baseline not in planners:
         raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
@@ -246,10 +269,12 @@ def _bench(args) -> None:
     args.look = args.look or ("workshop" if args.env_version == 1 else "plain")
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
                          uncertainty=args.uncertainty, reclamp=not args.single_pass, look=args.look,
-                         backend=args.backend, address=args.address, fresh=args.fresh, version=args.env_version)
+                         backend=args.backend, address=args.address, fresh=args.fresh, version=args.env_version,
+                         cell=args.cell)
     summary = summarise(rows)
     paired = paired_differences(rows, args.baseline) if args.baseline is not None else {}
-    results = {"suite": args.suite, "uncertainty": args.uncertainty, "reclamp": not args.single_pass,
+    results = {"suite": args.suite, "cell": args.cell, "uncertainty": args.uncertainty,
+               "reclamp": not args.single_pass,
                "look": args.look, "env_version": args.env_version, "rows": rows, "summary": summary,
                "paired": paired, **provenance_fields(args.command_line)}
     _write_atomic(args.out / "results.json", json.dumps(results, indent=1))

@@ -45,13 +45,20 @@ class Episode:
 
 
 def suite(name: str) -> list[Episode]:
-    """The episodes of a named suite (see :data:`SUITES`), or of seeds ``"START:STOP"`` (:func:`seed_range`)."""
+    """The episodes of a named suite (see :data:`SUITES`), of seeds ``"START:STOP"`` (:func:`seed_range`), or of a
+    cell's validation or test soles (``"cell3-test"``: :mod:`~deburr_env.sim.cells`)."""
+    from deburr_env.sim.cells import cell_seeds, parse_cell_suite
+
+    in_cell = parse_cell_suite(name)
+    if in_cell is not None:
+        seeds = cell_seeds(*in_cell)
+        return seed_range(seeds[0], seeds[-1] + 1)
     if name not in SUITES:
         start, sep, stop = name.partition(":")
         if sep and start.isdigit() and stop.isdigit() and int(start) < int(stop):
             return seed_range(int(start), int(stop))
-        raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}, or seeds START:STOP "
-                          "(non-negative integers, START < STOP)")
+        raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}, seeds START:STOP "
+                          "(non-negative integers, START < STOP), or a cell's soles cellN-val, cellN-test")
 
     n, first = SUITES[name]
     return seed_range(first, first + n)

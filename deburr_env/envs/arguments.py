@@ -10,7 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from deburr_env.control.ik import IKConfig
-from deburr_env.exceptions import ConfigError
+from deburr_env.exceptions import ActionError, ConfigError
 from deburr_env.geometry.workpiece import WorkpieceConfig
 from deburr_env.planning.clockwise import PlannerConfig
 from deburr_env.planning.motion import wrist_yaw_window
@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["ACTION_COMPONENTS", "REMOVAL_REWARDS", "RESIDUAL_COMPONENTS", "RESIDUAL_ON", "SETPOINT_RATE",
-           "checked_arguments", "checked_lighting", "checked_planner_config", "yaw_window"]
+           "checked_action", "checked_arguments", "checked_lighting", "checked_planner_config", "yaw_window"]
 
 #: The residual's components, in the order the arm applies them (:meth:`SoleDeburrEnv._target_pose`).
 RESIDUAL_COMPONENTS = ("tilt_tangent", "tilt_normal", "turn", "offset", "height")
@@ -38,11 +38,24 @@ ACTION_COMPONENTS = {"orientation": (0, 1, 2), "orientation+offset": (0, 1, 2, 3
 #: Ways the reward pays the removed burr (see Rewards).
 REMOVAL_REWARDS = ("fall", "kerf")
 #: Where the agent's normal offset acts with a base policy (see A residual on a controller).
-RESIDUAL_ON = ("output", "setpoint")
+RESIDUAL_ON = ("output", "setpoint", "feedforward")
 #: The controller's offset rate that a unit of the agent's offset action adds with ``residual_on="setpoint"`` [m/s].
 SETPOINT_RATE = 10e-3
 #: Bounds of the control period [s]: the physics step, and a period too coarse for differential IK.
 _DT_RANGE = (0.002, 0.1)
+
+
+def checked_action(action, shape: tuple[int, ...], action_mode: str) -> NDArray[np.float64]:
+    """An action as float64 clipped to [-1, 1]; an ActionError for non-numbers, a wrong shape, NaN or inf."""
+    raw = np.asarray(action)
+    if raw.dtype.kind not in "biuf":
+        raise ActionError(f"action must be real numbers, got dtype {raw.dtype} ({action!r})")
+    a = raw.astype(np.float64)
+    if a.shape != shape:
+        raise ActionError(f"action must have shape {shape} for action_mode={action_mode!r}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ActionError(f"action contains NaN or inf: {a}; MuJoCo would silently zero such controls")
+    return np.clip(a, -1.0, 1.0)
 
 
 def checked_lighting(name: str, value) -> Lighting | None:
@@ -133,7 +146,9 @@ def checked_arguments(a: dict) -> dict:
     _check_image(a["image_obs"], a["image_size"], a["render_mode"])
     out = {"lighting": checked_lighting("lighting", a["lighting"]),
            "max_residual_deg": _per_axis("max_residual_deg", a["max_residual_deg"], 90.0)}
-    for name, lo, hi in (("max_offset_mm", 0.0, 10.0), ("reward_scale", 0.0, 1e3), ("gouge_weight", 0.0, 1e3),
+    if a["max_height_mm"] is not None:
+        check_number("max_height_mm", a["max_height_mm"], 0.0, 25.0)
+    for name, lo, hi in (("max_offset_mm", 0.0, 25.0), ("reward_scale", 0.0, 1e3), ("gouge_weight", 0.0, 1e3),
                          ("action_cost", 0.0, 1e3), ("progress_weight", 0.0, 1e3),
                          ("max_tracking_error_mm", 0.1, 1e3), ("residual_filter_s", 0.0, 10.0)):
         check_number(name, a[name], lo, hi)
@@ -145,7 +160,7 @@ def checked_arguments(a: dict) -> dict:
     if outline is not None and not isinstance(outline, (str, Path, np.ndarray, list, tuple)):
         raise ConfigError(f"outline must be a CSV path or an (N, 2) array in mm, got {type(outline).__name__}")
     out["max_steps"] = None if a["max_steps"] is None else check_integer("max_steps", a["max_steps"], 1)
-    for name in ("check_paths", "replan_looks_again"):
+    for name in ("check_paths", "replan_looks_again", "observe_plan"):
         if not isinstance(a[name], bool):
             raise ConfigError(f"{name} must be True or False, got {a[name]!r}")
     for name, cls in (("workpiece_config", WorkpieceConfig), ("ik_config", IKConfig),
@@ -158,8 +173,9 @@ def checked_arguments(a: dict) -> dict:
     out["history"] = check_integer("history", a["history"], 0, 64)
     if a["residual_on"] not in RESIDUAL_ON:
         raise ConfigError(f"residual_on must be one of {RESIDUAL_ON}, got {a['residual_on']!r}")
-    if a["residual_on"] == "setpoint" and a["base_policy"] is None:
-        raise ConfigError("residual_on='setpoint' acts on a base policy's set-point: give base_policy too")
+    if a["residual_on"] != "output" and a["base_policy"] is None:
+        raise ConfigError(f"residual_on={a['residual_on']!r} acts on a base policy's set-point or prediction: give "
+                          "base_policy too")
     if a["side_wall"] not in ("seen", "either"):
         raise ConfigError(f"side_wall must be 'seen' (v0) or 'either', got {a['side_wall']!r}")
     out["reclamp"] = _reclamp(a["reclamp"])

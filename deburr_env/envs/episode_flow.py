@@ -32,7 +32,7 @@ from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.planners import PlanningContext, PlanResult
 from deburr_env.planning.targets import clamp_keep_out
 from deburr_env.planning.toolpath import ToolPath
-from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS, belief_map, believed_camera, draw_cell_errors
+from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS, belief_map, believed_camera, draw_episode_errors
 from deburr_env.sim.cutting import CuttingModel
 from deburr_env.sim.episode import draw_cell, show_cell
 from deburr_env.sim.lighting import Lighting
@@ -77,8 +77,10 @@ class EpisodeFlow:
         fixed_light = checked_lighting("options['lighting']", options.get("lighting", self.lighting))
         wp = make_workpiece(episode_seed, wcfg, outline=self.outline)
         self.workpiece, self.episode_seed = wp, episode_seed
-        # The cell's errors come from their own stream: "none" leaves every other draw as it was.
-        self.cell_errors = draw_cell_errors(self.uncertainty, np.random.default_rng([episode_seed, 0xCE11]))
+        # The cell's errors come from their own stream: "none" leaves every other draw as it was. In a fixed
+        # cell (``cell``), its calibration, fixture and tool errors hold for every sole; the sole's own vary.
+        self.cell_errors = draw_episode_errors(self.uncertainty, np.random.default_rng([episode_seed, 0xCE11]),
+                                               self.cell)
         self.scene.set_blade_error(self.cell_errors.tcp_offset_m, self.cell_errors.tcp_tilt)
         self._truth = self._perception = None
         result, T_tcp = self._place_and_plan(wp, rng, fixed_light)
@@ -271,6 +273,14 @@ class EpisodeFlow:
         return {"z_top": plate + thickness_cad, "z_cut": plate + parting_cad, "T_world_cam": T_cam,
                 "intrinsics": intr, "plate_z": plate, "cad_mm": wp.nominal_mm / e.outline_scale,
                 "seen": belief_map(e, sc.T_world_cam_home, sc.config.intrinsics)}
+
+    @property
+    def robot_cell(self):
+        """The simulated cell as a robot program declares it (:class:`~deburr_env.export.robot_cell.RobotCell`):
+        the fixture frame at the plate's top centre, the calibrated TCP, the home configuration."""
+        from deburr_env.export.robot_cell import RobotCell
+
+        return RobotCell.from_model(self.model)
 
     @property
     def truth(self) -> StageMasks:

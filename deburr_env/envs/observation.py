@@ -14,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LOOKAHEAD", "OBSERVATION_STRUCTURE", "StateObservation", "path_curvature"]
+__all__ = ["LOOKAHEAD", "OBSERVATION_STRUCTURE", "PLAN_BLOCKS", "StateObservation", "path_curvature"]
 
 #: Steps ahead on the path of the target positions in the observation.
 LOOKAHEAD = (1, 5, 10, 20)
@@ -41,7 +41,12 @@ OBSERVATION_STRUCTURE: dict[str, slice] = {
     "height": slice(43, 44),                 # the height offset being applied (filtered action)
     "estimate_mm": slice(44, 48),            # with history: the running estimate of the cell's miss (envs/memory.py)
     "history": slice(48, 48),                # with history: 5 per past decision, most recent first (envs/memory.py)
+    "plan_position_dm": slice(48, 51),       # with observe_plan: the planned root point, fixture frame
+    "plan_normal": slice(51, 53),            # with observe_plan: its outward normal (x, y), fixture frame
+    "lap_progress": slice(53, 54),           # with observe_plan: fraction of this pass' path done
 }
+#: The blocks ``observe_plan`` adds, after every other: where on the sole the plan is (see :class:`StateObservation`).
+PLAN_BLOCKS = ("plan_position_dm", "plan_normal", "lap_progress")
 
 
 def path_curvature(path: ToolPath) -> NDArray[np.float64]:
@@ -63,18 +68,30 @@ class StateObservation:
             one more entry each.
         history: Past decisions remembered (:class:`~deburr_env.envs.memory.EpisodeMemory`); 0: no memory
             blocks. With memory the observation always has both offset entries.
+        T_fixture_world: With it (4x4), the plan blocks (:data:`PLAN_BLOCKS`) end the vector: the planned
+            root point at the target sample in the fixture frame [dm], its outward normal's x and y there, and
+            the fraction of this pass' path done. Every other entry is in the TCP or burr frame, so only these
+            say where on the sole the plan is: in a fixed cell the miss of the calibration is a function of it.
     """
 
-    def __init__(self, offsets: int, history: int = 0) -> None:
+    def __init__(self, offsets: int, history: int = 0, T_fixture_world: NDArray[np.float64] | None = None) -> None:
         skip = {0: ("offset", "height"), 1: ("height",), 2: ()}[int(offsets)]
         if history:
             skip = ()
         else:
             skip = (*skip, "estimate_mm", "history")
-        self.structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if k not in skip}
+        structure = {k: s for k, s in OBSERVATION_STRUCTURE.items() if k not in skip and k not in PLAN_BLOCKS}
         if history:
-            start = self.structure["estimate_mm"].stop
-            self.structure["history"] = slice(start, start + HISTORY_FIELDS * int(history))
+            start = structure["estimate_mm"].stop
+            structure["history"] = slice(start, start + HISTORY_FIELDS * int(history))
+        self._T_fixture_world = None if T_fixture_world is None else np.array(T_fixture_world, np.float64)
+        if self._T_fixture_world is not None:
+            start = max(s.stop for s in structure.values())
+            for name in PLAN_BLOCKS:
+                width = OBSERVATION_STRUCTURE[name].stop - OBSERVATION_STRUCTURE[name].start
+                structure[name] = slice(start, start + width)
+                start += width
+        self.structure = structure
         self.size = max(s.stop for s in self.structure.values())
         self.space = gym.spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
         self._o = np.zeros(self.size, np.float32)
@@ -91,7 +108,8 @@ class StateObservation:
               curvature: float, action: NDArray[np.float64], removed_fraction: float, gouge_mm2: float,
               e_pos_mm: NDArray[np.float64] | None = None, e_rot: NDArray[np.float64] | None = None,
               cutting: bool = False, removed_step_mm2: float = 0.0, gouge_step_mm2: float = 0.0,
-              wrench: NDArray[np.float64] | None = None, memory: EpisodeMemory | None = None) -> NDArray[np.float32]:
+              wrench: NDArray[np.float64] | None = None, memory: EpisodeMemory | None = None,
+              lap_progress: float = 0.0) -> NDArray[np.float32]:
         """The observation at path sample ``k`` (a copy; the buffer is reused).
 
         Args:
@@ -110,6 +128,7 @@ class StateObservation:
             gouge_step_mm2: Gouge this step [mm²].
             wrench: The F/T sensor's reading, ``(6,)`` force [N] and torque [N·m], sensor frame.
             memory: The episode's memory, for the ``estimate_mm`` and ``history`` blocks (with ``history``).
+            lap_progress: Fraction of this pass' path done (the ``lap_progress`` entry, with the plan blocks).
         """
         o, s = self._o, self.structure
         o[:] = 0.0
@@ -142,6 +161,11 @@ class StateObservation:
             o[s["height"]] = action[4]
         if memory is not None and "history" in s:
             memory.fill(o[s["estimate_mm"]], o[s["history"]], k)
+        if self._T_fixture_world is not None:
+            T = self._T_fixture_world
+            o[s["plan_position_dm"]] = (T[:3, :3] @ path.T_base_burr[k, :3, 3] + T[:3, 3]) * 10.0
+            o[s["plan_normal"]] = (T[:3, :3] @ path.T_base_burr[k, :3, 1])[:2]
+            o[s["lap_progress"]] = lap_progress
         # A diverged state ends the episode as a failure; its last observation stays finite all the same.
         np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return o.copy()

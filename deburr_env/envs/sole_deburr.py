@@ -30,7 +30,7 @@ a component's place in the action (:data:`RESIDUAL_COMPONENTS`).
 | 1 | residual rotation about the burr normal | -max_residual_deg | max_residual_deg | burr | deg |
 | 2 | residual rotation about z | -max_residual_deg | max_residual_deg | burr | deg |
 | 3 | offset along the outward normal (with an offset only) | -max_offset_mm | max_offset_mm | burr | mm |
-| 4 | offset along z, up (``"orientation+offset+height"`` only) | -max_offset_mm | max_offset_mm | burr | mm |
+| 4 | offset along z, up (``"orientation+offset+height"`` only) | -max_height_mm | max_height_mm | burr | mm |
 
 The residual the arm applies follows the action through a first-order filter,
 ``r ← r + (1 - exp(-dt/τ)) (a - r)`` with ``τ = residual_filter_s`` (0.25 s; 0 applies
@@ -211,6 +211,7 @@ refused it with one of the package's errors; the episode then ends after one pas
 | workpiece_config | WorkpieceConfig or None | None | distributions of the procedural soles |
 | max_residual_deg | float or 3 floats | 15.0 | bound of each residual rotation component (tangent, normal, z) [deg] |
 | max_offset_mm | float | 2.0 | bound of the normal offset [mm] |
+| max_height_mm | float or None | None | bound of the height offset [mm]; None: ``max_offset_mm`` |
 | reward_scale | float | 0.01 | reward per mm² |
 | gouge_weight | float | 1.0 | weight of gouge against removed burr |
 | action_cost | float | 0.01 | weight of the squared change of action during cuts |
@@ -236,6 +237,8 @@ refused it with one of the package's errors; the episode then ends after one pas
 | residual_on | str | ``"output"`` | with a base policy: added to its ``"output"``, or to its ``"setpoint"`` (below) |
 | replan_looks_again | bool | True | a re-plan with wider keep-outs perceives a new home image (v0); False: reuses it |
 | side_wall | str | ``"seen"`` | the mask's edge where the side wall shows: the bottom face (v0), ``"either"`` face |
+| cell | int or None | None | a cell number: its cell-level errors hold for every sole (below); None: per episode |
+| observe_plan | bool | False | end the observation with the plan's place on the sole, fixture frame (below) |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -319,6 +322,7 @@ from deburr_env.envs.arguments import (
     RESIDUAL_COMPONENTS,
     RESIDUAL_ON,
     SETPOINT_RATE,
+    checked_action,
     checked_arguments,
     checked_planner_config,
     yaw_window,
@@ -327,14 +331,14 @@ from deburr_env.envs.episode_flow import WORKPIECE_TOLERANCE, EpisodeFlow
 from deburr_env.envs.memory import EpisodeMemory
 from deburr_env.envs.observation import StateObservation
 from deburr_env.envs.threads import one_thread_in_workers
-from deburr_env.exceptions import ActionError, ConfigError
+from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.workpiece import Workpiece, WorkpieceConfig
 from deburr_env.perception.pipeline import StageMasks
 from deburr_env.planning.clockwise import PlannerConfig
 from deburr_env.planning.planners import OraclePlanner, PipelinePlanner
 from deburr_env.planning.toolpath import CROSS, CUT, ToolPath
 from deburr_env.residual.base_policies import make_base_policy
-from deburr_env.sim.cell_errors import CellErrorConfig, CellErrors, cell_error_config
+from deburr_env.sim.cell_errors import CellErrorConfig, CellErrors, cell_error_config, check_cell
 from deburr_env.sim.cutting import CutDelta, CuttingConfig
 from deburr_env.sim.cutting_force import CuttingForceConfig, cutting_force_sole
 from deburr_env.sim.force_torque import ForceTorqueSensor
@@ -396,6 +400,9 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         residual_on: str = "output",
         replan_looks_again: bool = True,
         side_wall: str = "seen",
+        cell: int | None = None,
+        observe_plan: bool = False,
+        max_height_mm: float | None = None,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         arguments = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
@@ -417,6 +424,8 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         #: Standard deviations of the cell's errors, drawn per episode (:mod:`~deburr_env.sim.cell_errors`).
         self.uncertainty = cell_error_config(uncertainty)
         self.cell_errors: CellErrors | None = None
+        #: The cell number whose calibration, fixture and tool errors hold for every sole; None: drawn per episode.
+        self.cell = check_cell(cell)
         self.action_mode = action_mode
         self.render_mode = render_mode
         self.outline = outline
@@ -425,6 +434,8 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         #: Bound of each residual rotation component (tangent, normal, z) [rad].
         self.max_residual = np.radians(residual_deg)
         self.max_offset = max_offset_mm * 1e-3
+        #: Bound of the height offset [m] (``max_height_mm``; the normal offset's when None).
+        self.max_height = (max_offset_mm if max_height_mm is None else max_height_mm) * 1e-3
         self.reward_scale, self.gouge_weight, self.action_cost = reward_scale, gouge_weight, action_cost
         self.progress_weight = progress_weight
         one_thread_in_workers()
@@ -454,14 +465,15 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         self._components = np.array(ACTION_COMPONENTS[action_mode])
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         offsets = sum(c in ACTION_COMPONENTS[action_mode] for c in (3, 4))
-        self._state_obs = StateObservation(offsets=offsets, history=self.history)
+        #: Whether the observation ends with the plan's place on the sole (fixture frame: PLAN_BLOCKS).
+        self.observe_plan = observe_plan
+        self._state_obs = StateObservation(offsets, self.history, np.linalg.inv(self.robot_cell.T_base_fixture)
+                                           if observe_plan else None)
         self._memory = EpisodeMemory(self.history) if self.history else None
         self._full_action = np.zeros(len(RESIDUAL_COMPONENTS))
         self._offset_slot = self.action_slot("offset")
-        # With a set-point residual, every component but the offset adds to the controller's output.
-        self._setpoint_add = np.ones(n_act)
-        if self._offset_slot is not None:
-            self._setpoint_add[self._offset_slot] = 0.0
+        # With a set-point or feed-forward residual, every component but the offset adds to the controller's output.
+        self._setpoint_add = (np.arange(n_act) != self._offset_slot).astype(np.float64)
         self._add = np.zeros(n_act)
         #: Name -> slice of the state vector (see the Observation Space table).
         self.observation_structure = self._state_obs.structure
@@ -471,7 +483,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         self._image: NDArray[np.uint8] | None = None
         self.path: ToolPath | None = None
         self.workpiece: Workpiece | None = None
-        self._truth: StageMasks | None = None
+        self._truth: StageMasks | None = None  # the current pass' masks from the simulator, on first access
         self._perception: StageMasks | None = None
 
     # -- episode set-up -------------------------------------------------------------------
@@ -505,27 +517,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
             self._base_state = state
         return self._full_observation(state), info
 
-    @property
-    def robot_cell(self):
-        """The simulated cell as a robot program declares it (:class:`~deburr_env.export.robot_cell.RobotCell`):
-        the fixture frame at the plate's top centre, the calibrated TCP, the home configuration."""
-        from deburr_env.export.robot_cell import RobotCell
-
-        return RobotCell.from_model(self.model)
-
     # -- stepping ---------------------------------------------------------------------------
-    def _check_action(self, action) -> NDArray[np.float64]:
-        raw = np.asarray(action)
-        if raw.dtype.kind not in "biuf":
-            raise ActionError(f"action must be real numbers, got dtype {raw.dtype} ({action!r})")
-        a = raw.astype(np.float64)
-        if a.shape != self.action_space.shape:
-            raise ActionError(f"action must have shape {self.action_space.shape} for action_mode="
-                              f"{self.action_mode!r}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ActionError(f"action contains NaN or inf: {a}; MuJoCo would silently zero such controls")
-        return np.clip(a, -1.0, 1.0)
-
     def action_slot(self, component: str) -> int | None:
         """Where a residual component (one of :data:`RESIDUAL_COMPONENTS`) sits in the action; None: not in it."""
         index = RESIDUAL_COMPONENTS.index(component)
@@ -539,7 +531,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         if np.any(r[:3]):
             rel[:3, :3] = Rotation.from_rotvec(r[:3] * self.max_residual).as_matrix() @ rel[:3, :3]
         rel[1, 3] += r[3] * self.max_offset  # along the burr frame's outward normal
-        rel[2, 3] += r[4] * self.max_offset  # along the burr frame's z, up
+        rel[2, 3] += r[4] * self.max_height  # along the burr frame's z, up
         return F @ rel
 
     def _get_rew(self, delta: CutDelta, a: NDArray[np.float64], a_prev: NDArray[np.float64],
@@ -584,7 +576,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         if self.path is None:
             raise ConfigError("call reset() before step(): no reset yet, or the last one failed"
                               if not self._closed else "the env is closed; make a new one")
-        a = self._check_action(action)
+        a = checked_action(action, self.action_space.shape, self.action_mode)
         if self.action_repeat == 1:
             return self._control_step(a, True)
         total, terms = 0.0, {}
@@ -605,9 +597,13 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         applied = a
         if self.base_policy is not None:
             add = a
-            if self.residual_on == "setpoint":
-                self.base_policy.nudge(float(a[self._offset_slot]) * SETPOINT_RATE)
-                add = np.multiply(a, self._setpoint_add, out=self._add)  # the offset goes to the set-point alone
+            if self.residual_on != "output":  # the offset goes to the set-point's rate, or the prediction, alone
+                u = float(a[self._offset_slot])
+                if self.residual_on == "setpoint":
+                    self.base_policy.nudge(u * SETPOINT_RATE)
+                else:
+                    self.base_policy.feed_forward(u * self.max_offset)
+                add = np.multiply(a, self._setpoint_add, out=self._add)
             applied = np.clip(add + self.base_policy(self._base_state), -1.0, 1.0)
         k = min(self._k, len(self.path) - 1)
         full = self._full_action
@@ -632,7 +628,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
             self._err_mm.append(float(np.linalg.norm(e_pos)))
             self._err_deg.append(float(np.degrees(np.linalg.norm(e_rot))))
         # The action's change is the agent's own with a set-point residual; else what the arm was asked for.
-        acted = a if self.residual_on == "setpoint" else applied
+        acted = applied if self.residual_on == "output" else a
         reward, terms = self._get_rew(delta, acted, self._action, segment, bool(self.driver.failure))
         self._action = acted
         self._target = target
@@ -640,7 +636,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         self._steps += 1
         if self._memory is not None:
             self._memory.record(k, segment, self._wrench, self._residual[3] * self.max_offset,
-                                self._residual[4] * self.max_offset, delta.separated_mm2, delta.gouge_mm2)
+                                self._residual[4] * self.max_height, delta.separated_mm2, delta.gouge_mm2)
         failure = self.driver.failure
         terminated = self._k >= len(self.path) and not failure
         if terminated and self._pass + 1 < self._n_passes:
@@ -682,11 +678,12 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         path = self.path
         k = min(self._k, len(path) - 1)
         removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
-        progress = (self._pass + (self._k / len(path) if len(path) else 1.0)) / self._n_passes
+        lap = self._k / len(path) if len(path) else 1.0
+        progress = (self._pass + lap) / self._n_passes
         return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
-                                     delta.gouge_mm2, self._wrench, self._memory)
+                                     delta.gouge_mm2, self._wrench, self._memory, min(lap, 1.0))
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -132,6 +132,7 @@ class ForceControl:
                                  math.radians(cfg.ridge_deg))
         self._offset = 0.0  # [m], outward
         self._nudge = 0.0  # [m/s], the rate an agent adds (set-point residual)
+        self._ff = 0.0  # [m], the predicted miss an agent or a map feeds forward; the loop's state is the rest
         tau = core.residual_filter_s
         self._gain = 1.0 - math.exp(-core.dt / tau) if tau > 0 else 1.0
         self._force = core.observation_structure["force_n"]
@@ -144,10 +145,21 @@ class ForceControl:
         self._confirm_steps = round(_CONFIRM_S / core.dt)
         self._height_own = 0.0  # its own share of the applied height, through the env's filter [action units]
         # The sweep turns at its ends, and never beyond what the action can apply.
-        self._span = (-min(cfg.search_below_mm * 1e-3, core.max_offset),
-                      min(cfg.search_span_mm * 1e-3, core.max_offset))
+        self._span = (-min(cfg.search_below_mm * 1e-3, core.max_height),
+                      min(cfg.search_span_mm * 1e-3, core.max_height))
         # Lost and found read the force through 0.1 s: the arm's own jerks spike it for a step.
         self._force_lp, self._force_gain = 0.0, 1.0 - math.exp(-core.dt / 0.1)
+
+    def feed_forward(self, offset_m: float) -> None:
+        """Take ``offset_m`` [m, outward] as the miss predicted at the sample now (a residual on the loop's prediction).
+
+        The controller's offset becomes ``u_ff + δ``: the force loop and the rigid fit act on ``δ``, the
+        miss the feed-forward leaves, so a learned prediction of the cell's miss along the path reaches
+        the blade as it is, and the loop still absorbs what the prediction gets wrong (as the
+        run-to-run baseline's map and iterative learning control do). With no feed-forward (0), the
+        controller is the plain one, bit for bit.
+        """
+        self._ff = float(offset_m)
 
     def nudge(self, rate_m_s: float) -> None:
         """Add ``rate_m_s`` [m/s] to the offset's rate from the next call on (a residual on the set-point).
@@ -176,25 +188,26 @@ class ForceControl:
             else:
                 error = force - cfg.target_force_n
                 rate = float(np.clip(cfg.gain_mm_s_per_n * error, -cfg.max_rate_mm_s, cfg.max_rate_mm_s)) * 1e-3
-                # Anti-windup: the offset stays within what the action can apply.
+                # Anti-windup: the offset, feed-forward and all, stays within what the action can apply.
                 self._offset = float(np.clip(self._offset + (rate + self._nudge) * core.dt,
-                                             -core.max_offset, core.max_offset))
+                                             -core.max_offset - self._ff, core.max_offset - self._ff))
                 if abs(error) < cfg.on_target_n:
                     self._fit.add(k, self._offset)
                     self._on_target_here += 1
                 if self._search and self._on_target_here < self._confirm_steps:
                     self._force_lp += self._force_gain * (force - self._force_lp)
                     # All the way in and nothing: the blade is not at the flash's height.
-                    self._searching = self._offset <= -0.9 * core.max_offset and self._force_lp < cfg.found_force_n
+                    self._searching = (self._ff + self._offset <= -0.9 * core.max_offset
+                                       and self._force_lp < cfg.found_force_n)
         action = np.zeros(core.action_space.shape, np.float64)
-        desired = np.clip(self._offset / core.max_offset, -1.0, 1.0)
+        desired = np.clip((self._ff + self._offset) / core.max_offset, -1.0, 1.0)
         applied = float(state[self._applied][0])
         # Ahead of the residual filter, so that the applied offset is the controller's.
         action[self._slot] = applied + (desired - applied) / self._gain
         if self._height_slot is not None:
             # Led through a model of the filter on its own share alone, so that an agent's height adds to it
             # instead of being undone (the applied height holds both).
-            desired = self._height / core.max_offset
+            desired = self._height / core.max_height
             command = float(np.clip(self._height_own + (desired - self._height_own) / self._gain, -1.0, 1.0))
             self._height_own += self._gain * (command - self._height_own)
             action[self._height_slot] = command

@@ -13,8 +13,10 @@ holds instead:
   and free ``training`` notes (command, seeds, steps, wall time, machine, scores).
 
 Loading rebuilds the policy network from the manifest and reads the tensors;
-nothing from the files is executed. :func:`convert_sb3_zip` turns a zip into
-this format once, behind an explicit ``allow_pickle=True``.
+nothing from the files is executed. A plan map (:class:`~deburr_env.residual.plan_map.PlanMap`,
+``algo`` ``"plan-map"``: what episodic search trains) is stored the same way: one tensor of
+weights per action component, the observation blocks it reads in ``plan_slices``.
+:func:`convert_sb3_zip` turns a zip into this format once, behind an explicit ``allow_pickle=True``.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["AGENT_FORMAT", "MANIFEST_NAME", "WEIGHTS_NAME", "SafeAgent", "convert_sb3_zip", "load_agent",
-           "save_agent"]
+           "save_agent", "save_plan_map"]
 
 AGENT_FORMAT = "sole-deburr-agent"
 FORMAT_VERSION = 1
@@ -190,6 +192,50 @@ def save_agent(model, folder: str | Path, *, env_id: str = "SoleDeburr-v0", env_
     return folder
 
 
+def save_plan_map(plan_map, folder: str | Path, *, observation_space, action_space, env_id: str,
+                  env_kwargs: dict | None = None, training: dict | None = None) -> Path:
+    """Write a :class:`~deburr_env.residual.plan_map.PlanMap` into ``folder`` in the safe format; returns the folder."""
+    from safetensors.numpy import save_file
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    weights = folder / WEIGHTS_NAME
+    save_file({name: np.ascontiguousarray(plan_map.weights[name]) for name in plan_map.components}, str(weights))
+    manifest = {"format": AGENT_FORMAT, "format_version": FORMAT_VERSION, "algo": "plan-map", "policy_kwargs": {},
+                "components": list(plan_map.components),
+                "plan_slices": {k: list(v) for k, v in plan_map.slices.items()},
+                "observation_space": _box_to_json(observation_space), "action_space": _box_to_json(action_space),
+                "env_id": env_id, "env_kwargs": env_kwargs or {}, "normalization": None, "weights": WEIGHTS_NAME,
+                "sha256": _sha256(weights), "training": training or {}, "provenance": provenance()}
+    (folder / MANIFEST_NAME).write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
+    return folder
+
+
+def _load_plan_map(manifest: dict[str, Any], weights: Path, obs_space, act_space):
+    from deburr_env.residual.plan_map import FEATURES, PlanMap
+
+    from safetensors import SafetensorError
+    from safetensors.numpy import load_file
+
+    components, slices = manifest.get("components"), manifest.get("plan_slices")
+    if not isinstance(components, list) or any(c not in FEATURES for c in components) or \
+            len(components) != int(np.prod(act_space.shape)):
+        raise WeightsError(f"{MANIFEST_NAME}: 'components' must list the action's {int(np.prod(act_space.shape))} "
+                           f"residual components, each one of {sorted(FEATURES)}; got {components!r}")
+    try:
+        located = {str(k): (int(v[0]), int(v[1])) for k, v in slices.items()}
+    except (AttributeError, TypeError, ValueError, IndexError):
+        raise WeightsError(f"{MANIFEST_NAME}: 'plan_slices' must map block names to [start, stop]") from None
+    n = int(np.prod(obs_space.shape))
+    if any(not 0 <= a < b <= n for a, b in located.values()):
+        raise WeightsError(f"{MANIFEST_NAME}: a plan slice lies outside the {n}-long observation")
+    try:
+        tensors = load_file(str(weights))
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise WeightsError(f"{weights} is not a safetensors file: {exc}") from None
+    return PlanMap(tuple(components), {c: tensors.get(c, np.zeros(0)) for c in components}, located, n)
+
+
 def _read_manifest(folder: Path) -> dict[str, Any]:
     path = folder / MANIFEST_NAME
     if not path.is_file():
@@ -255,9 +301,11 @@ def load_agent(path: str | Path) -> SafeAgent:
         raise WeightsError(f"{weights} missing beside {MANIFEST_NAME}")
     if _sha256(weights) != manifest["sha256"]:
         raise WeightsError(f"{weights} does not match the sha256 in {MANIFEST_NAME}: corrupt or replaced")
-    algo = _algo(str(manifest["algo"]))
     obs_space = _box_from_json(manifest["observation_space"])
     act_space = _box_from_json(manifest["action_space"])
+    if manifest["algo"] == "plan-map":
+        return SafeAgent(_load_plan_map(manifest, weights, obs_space, act_space), manifest, obs_space, act_space)
+    algo = _algo(str(manifest["algo"]))
     policy_cls = algo.policy_aliases["MlpPolicy"]
     _check_normalization(manifest.get("normalization"), obs_space, folder / MANIFEST_NAME)
     try:

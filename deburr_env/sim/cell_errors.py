@@ -26,6 +26,13 @@ Magnitudes (``"typical"`` / ``"severe"``, σ per axis), with their sources
   on its first pass; its tilt is not measured by it (reasoned: a hand tool clamped in a printed base);
 - outline scale 0.3 / 0.6 %: not sourced (reasoned: batch-to-batch shrinkage of moulded
   elastomers is a fraction of its 1–2 % mean).
+
+A real cell has one calibration, one camera, one fixture and one tool; only the sole changes.
+:func:`draw_episode_errors` with a ``cell`` number draws the *cell-level* errors
+(:data:`CELL_LEVEL_FIELDS`: hand–eye, focal length, plate height, TCP position and tilt) once,
+from that number's own generator, and the *sole-level* ones (:data:`SOLE_LEVEL_FIELDS`: sole
+thickness, outline scale) per episode. The cell's generator draws standard normals, scaled by
+the level's σ: cell ``N`` at ``"severe"`` is cell ``N`` at ``"typical"`` with larger errors.
 """
 
 from __future__ import annotations
@@ -43,8 +50,16 @@ from scipy.spatial.transform import Rotation
 if TYPE_CHECKING:  # the camera module imports MuJoCo: the benchmark's --help does not need it
     from deburr_env.sim.camera import CameraIntrinsics
 
-__all__ = ["UNCERTAINTY_LEVELS", "CellErrorConfig", "CellErrors", "belief_map", "believed_camera", "believed_points",
-           "cell_error_config", "draw_cell_errors"]
+__all__ = ["CELL_LEVEL_FIELDS", "SOLE_LEVEL_FIELDS", "UNCERTAINTY_LEVELS", "CellErrorConfig", "CellErrors",
+           "belief_map", "believed_camera", "believed_points", "cell_error_config", "cell_errors_of",
+           "check_cell", "draw_cell_errors", "draw_episode_errors"]
+
+#: The errors a cell holds for every sole: one calibration, one camera, one fixture, one tool.
+CELL_LEVEL_FIELDS = ("cam_offset_m", "cam_rotvec", "focal_scale", "plate_dz_m", "tcp_offset_m", "tcp_tilt")
+#: The errors each sole brings: its moulded thickness and size against its CAD.
+SOLE_LEVEL_FIELDS = ("sole_dz_m", "outline_scale")
+#: The cell generator's stream tag (a cell's errors come from ``default_rng([cell, _CELL_STREAM])``).
+_CELL_STREAM = 0xCE11CE11
 
 
 @dataclass(frozen=True)
@@ -140,6 +155,35 @@ def draw_cell_errors(config: CellErrorConfig, rng: np.random.Generator) -> CellE
         focal_scale=float(1.0 + g(c.focal_rel, 1)[0]), plate_dz_m=float(g(c.plate_height_mm * 1e-3, 1)[0]),
         sole_dz_m=float(g(c.sole_thickness_mm * 1e-3, 1)[0]), tcp_offset_m=g(c.tcp_mm * 1e-3),
         tcp_tilt=g(np.radians(c.tcp_tilt_deg)), outline_scale=float(1.0 + g(c.outline_scale_rel, 1)[0]))
+
+
+def check_cell(cell) -> int | None:
+    """``cell`` as a cell number (a non-negative integer) or None; else a ConfigError that says what a cell is."""
+    if cell is None:
+        return None
+    if isinstance(cell, bool) or not isinstance(cell, (int, np.integer)) or not 0 <= int(cell) < 2**31:
+        raise ConfigError(f"cell must be None (errors drawn per episode) or a cell number, an integer in "
+                          f"[0, 2**31), got {cell!r}; the benchmark's cells: deburr_env.sim.cells.BENCHMARK_CELLS")
+    return int(cell)
+
+
+def cell_errors_of(config: CellErrorConfig, cell: int) -> CellErrors:
+    """The errors of cell number ``cell`` at the level ``config``: its cell-level fields hold for every sole
+    (the sole-level ones are this draw's, which :func:`draw_episode_errors` replaces per episode)."""
+    return draw_cell_errors(config, np.random.default_rng([check_cell(cell), _CELL_STREAM]))
+
+
+def draw_episode_errors(config: CellErrorConfig, rng: np.random.Generator, cell: int | None = None) -> CellErrors:
+    """One episode's errors: every field from ``rng`` when ``cell`` is None (a new cell each episode);
+    else the cell-level fields of :func:`cell_errors_of` and the sole-level ones from ``rng``.
+
+    The episode's generator draws the same numbers either way, so ``cell=None`` is
+    :func:`draw_cell_errors` bit for bit.
+    """
+    drawn = draw_cell_errors(config, rng)
+    if cell is None:
+        return drawn
+    return replace(cell_errors_of(config, cell), **{name: getattr(drawn, name) for name in SOLE_LEVEL_FIELDS})
 
 
 def believed_camera(errors: CellErrors, T_world_cam_true: NDArray[np.float64], intrinsics: CameraIntrinsics

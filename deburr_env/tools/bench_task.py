@@ -9,7 +9,11 @@
   (``force-control`` underneath, a zero agent), a ridge regression on the decision-time
   observations in cuts predicts ``oracle-correction``'s correction, component by component;
   R² on other episodes. A component no observation predicts cannot be learned and has no place
-  in the action.
+  in the action. With ``--cell N`` the probe runs in that fixed cell: fitted on its training
+  soles, scored on its validation soles; with the plan in the observation (``observe_plan``),
+  the inputs are the observation and the plan map's features of it
+  (:mod:`~deburr_env.residual.plan_map`: products of the plan's normal and position, a fixed
+  function of the observation), as a corrector that multiplies them would use.
 
 * ``--noise FILE...``: the exploration noise each hyperparameter entry really applies, in
   action units: a fresh policy of the entry (as ``deburr-train`` starts it) acts stochastically
@@ -120,16 +124,22 @@ def height_search(env_id: str, episodes: int, seed: int = SEARCH_SEED) -> dict:
     return out
 
 
-def _probe_samples(env_id: str, episodes, history: int | None) -> tuple[np.ndarray, np.ndarray]:
-    """Decision-time observations in cuts, and the oracle's correction there (every component)."""
+def _probe_samples(env_id: str, episodes, history: int | None, cell: int | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Decision-time observations in cuts (with the plan map's features when the plan is observed), and the
+    oracle's correction there (every component)."""
     from deburr_env.planning.toolpath import CUT
     from deburr_env.residual.oracle_correction import OracleCorrection
+    from deburr_env.residual.plan_map import PlanMap
 
     import gymnasium as gym
 
     extra = {} if history is None else {"history": history}
+    if cell is not None:
+        extra["cell"] = cell
     env = gym.make(env_id, **extra)
     core = env.unwrapped
+    plan = PlanMap.zeros(env) if core.observe_plan else None
     X, Y = [], []
     zero = np.zeros(env.action_space.shape, np.float32)
     segment = core.observation_structure["segment"]
@@ -139,7 +149,7 @@ def _probe_samples(env_id: str, episodes, history: int | None) -> tuple[np.ndarr
         oracle.on_reset(env)
         while True:
             if int(np.argmax(obs[segment])) == CUT:
-                X.append(obs.copy())
+                X.append(obs.copy() if plan is None else np.r_[obs, plan.features(obs)])
                 Y.append(oracle.corrections[min(core._k, len(oracle.corrections) - 1)])
             obs, _, terminated, truncated, _ = env.step(zero)
             if terminated or truncated:
@@ -149,13 +159,23 @@ def _probe_samples(env_id: str, episodes, history: int | None) -> tuple[np.ndarr
 
 
 def probe(env_id: str, fit_episodes: int, test_episodes: int, history: int | None = None,
-          ridge: float = 1.0) -> dict:
-    """Held-out R² of a ridge probe from the observation to each component of the oracle's correction."""
-    from deburr_env.benchmark.suites import seed_range
+          ridge: float = 1.0, cell: int | None = None) -> dict:
+    """Held-out R² of a ridge probe from the observation to each component of the oracle's correction
+    (in a fixed ``cell``: fitted on its training soles, scored on its first ``test_episodes`` validation soles)."""
+    from deburr_env.benchmark.suites import seed_range, suite
     from deburr_env.envs.sole_deburr import RESIDUAL_COMPONENTS
 
-    X, Y = _probe_samples(env_id, seed_range(PROBE_FIT_SEED, PROBE_FIT_SEED + fit_episodes), history)
-    Xt, Yt = _probe_samples(env_id, seed_range(PROBE_TEST_SEED, PROBE_TEST_SEED + test_episodes), history)
+    if cell is None:
+        fit = seed_range(PROBE_FIT_SEED, PROBE_FIT_SEED + fit_episodes)
+        test = seed_range(PROBE_TEST_SEED, PROBE_TEST_SEED + test_episodes)
+    else:
+        from deburr_env.sim.cells import cell_seeds, cell_suite_name
+
+        first = cell_seeds(cell, "train", 1, PROBE_FIT_SEED)[0]  # clear of the searches' first soles
+        fit = seed_range(first, first + fit_episodes)
+        test = suite(cell_suite_name(cell, "val"))[:test_episodes]
+    X, Y = _probe_samples(env_id, fit, history, cell)
+    Xt, Yt = _probe_samples(env_id, test, history, cell)
     mu, sd = X.mean(0), X.std(0)
     sd[sd < 1e-9] = 1.0
     A, At = np.c_[(X - mu) / sd, np.ones(len(X))], np.c_[(Xt - mu) / sd, np.ones(len(Xt))]
@@ -167,7 +187,8 @@ def probe(env_id: str, fit_episodes: int, test_episodes: int, history: int | Non
     for i, name in enumerate(RESIDUAL_COMPONENTS):
         var = float(np.var(Yt[:, i]))
         r2[name] = float(1.0 - np.mean((Yt[:, i] - pred[:, i]) ** 2) / var) if var > 1e-12 else float("nan")
-    return {"env_id": env_id, "history": history, "fit_episodes": fit_episodes, "test_episodes": test_episodes,
+    return {"env_id": env_id, "cell": cell, "history": history, "fit_episodes": fit_episodes,
+            "test_episodes": len(test),
             "samples": [len(X), len(Xt)], "ridge": ridge, "observation_size": int(X.shape[1]), "r2": r2,
             "target_std": dict(zip(RESIDUAL_COMPONENTS, map(float, Yt.std(0))))}
 
@@ -256,6 +277,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rank", type=int, default=0, metavar="EPISODES", help="rank check on this many episodes")
     parser.add_argument("--probe", type=int, nargs=2, default=None, metavar=("FIT", "TEST"),
                         help="probe on FIT episodes, scored on TEST others")
+    parser.add_argument("--cell", type=int, nargs="+", default=None, metavar="N",
+                        help="with --probe: probe in these fixed cells (their training and validation soles)")
     parser.add_argument("--probe-history", type=int, nargs="+", default=None,
                         help="also probe with these history lengths (0: the observation without memory)")
     parser.add_argument("--search", type=int, default=0, metavar="EPISODES",
@@ -291,10 +314,13 @@ def main(argv: list[str] | None = None) -> None:
                       f"{d['wins']}/{d['losses']}, p {d['p_signed_rank']:.2g}; {r['changed']} soles changed")
             if args.probe:
                 for history in [None] + list(args.probe_history or []):
-                    p = probe(env_id, *args.probe, history=history)
-                    results.setdefault(env_id, {}).setdefault("probe", {})[str(p["observation_size"])] = p
-                    print(f"{env_id} probe, observation {p['observation_size']}: "
-                          + ", ".join(f"{k} {v:.2f}" for k, v in p["r2"].items()))
+                    for cell in args.cell or [None]:
+                        p = probe(env_id, *args.probe, history=history, cell=cell)
+                        key = str(p["observation_size"]) if cell is None else f"cell{cell}"
+                        results.setdefault(env_id, {}).setdefault("probe", {})[key] = p
+                        where = "" if cell is None else f" in cell {cell}"
+                        print(f"{env_id} probe{where}, observation {p['observation_size']}: "
+                              + ", ".join(f"{k} {v:.2f}" for k, v in p["r2"].items()))
         for conf in args.noise or ():
             measured = exploration_noise(resolve_conf(conf, conf), episodes=args.noise_episodes)
             results.setdefault("exploration_noise", {})[conf.name] = measured

@@ -36,7 +36,8 @@ def test_the_old_ids_keep_the_arguments_their_results_were_measured_with():
     assert ENV_IDS["SoleDeburrCellForce-v0"] == {**CELL_TASK_KWARGS, "base_policy": "force-control"}
     for env_id, level in deburr_env.CELL_TASK_V1_LEVELS.items():
         assert ENV_IDS[env_id] == {**CELL_TASK_V1_KWARGS, "uncertainty": level}
-    assert set(ENV_IDS) == set(SUCCESSORS) | set(SUCCESSORS.values())
+    # The in-cell tasks (version 3) are new tasks beside these (tests/envs/test_task_v3.py).
+    assert set(ENV_IDS) == set(SUCCESSORS) | set(SUCCESSORS.values()) | set(deburr_env.CELL_TASK_V3_LEVELS)
 
 
 def test_v1_renders_the_workshop_look_and_v0_the_plain_one():
