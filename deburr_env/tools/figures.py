@@ -41,6 +41,8 @@ FIGURE_COMMANDS: dict[str, tuple[str, str]] = {
              "what the workshop look costs: render, segmentation and reset time against the plain look"),
     "task": ("deburr_env.tools.bench_task:main",
              "is the residual task learnable: rank of the ceiling, probes, search, exploration noise"),
+    "cells": ("deburr_env.tools.bench_cells:main",
+              "the benchmark's cells: their errors, the ceiling's reach, force-control and the ceiling in each"),
     "export": ("deburr_env.tools.bench_export:main",
                "DRL programs of many episodes, read back against the DRL API: refusals, splines, edits"),
     "photo": ("deburr_env.tools.bench_photo:main",

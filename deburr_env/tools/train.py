@@ -2,6 +2,7 @@
 
     deburr-train --algo sac --env SoleDeburrCell-v0 --conf agents/hyperparams/sac.yml --out runs/sac-typical
     deburr-train --algo sac --out runs/sac   # the shipped sac.yml, from any directory
+    deburr-train --algo cmaes --env SoleDeburrCellSevere-v3 --cell 2 --out runs/cmaes-cell2   # in one cell
 
 Logs the training episodes (Monitor CSVs), evaluates the deterministic policy on held-out
 episodes of the ``val`` suite every ``--eval-every`` steps (``eval.csv``), checkpoints every
@@ -10,6 +11,12 @@ the end writes ``OUT/agent`` (safetensors + manifest: command, seed, steps, wall
 machine, held-out scores, sha256), ``OUT/best`` (the policy with the best held-out return)
 and ``OUT/learning_curves.png``. ``--ship agents/NAME`` copies the best policy and the curves
 there, where ``deburr-bench --planner residual:NAME`` finds it.
+
+``--cell N`` trains in one fixed cell (:mod:`deburr_env.sim.cells`): the cell's errors hold for
+every sole, the held-out evaluations run on the cell's validation soles, and the manifest records
+the cell; ``deburr-bench --planner residual:OUT --cell N`` scores the chosen policy on the cell's
+test soles. ``--algo cmaes`` is episodic policy search over a plan map
+(:mod:`deburr_env.training.episodic_search`, ``agents/hyperparams/cmaes.yml``); it needs a cell.
 """
 
 from __future__ import annotations
@@ -84,23 +91,19 @@ def shipped_file(option: str, value: str, folder: str, what: str) -> Path:
 def _train(args: argparse.Namespace) -> None:
     from deburr_env.exceptions import ConfigError
     from deburr_env.residual.safe_agent import load_agent
-    from deburr_env.training.hyperparams import load_hyperparams
-    from deburr_env.training.train import TrainSettings, train
 
     for name in ("steps", "eval_every", "eval_episodes", "checkpoint_every", "pretrain_episodes", "critic_warmup"):
         v = getattr(args, name)
         if v is not None and v < (0 if name in ("eval_every", "critic_warmup") else 1):
             raise ConfigError(f"--{name.replace('_', '-')} must be positive, got {v}")
+    if args.cell is not None:
+        from deburr_env.sim.cell_errors import check_cell
+
+        check_cell(args.cell)
     args.conf = resolve_conf(args.conf, args.algo)
-    hp = load_hyperparams(args.conf, args.env, args.algo)
-    settings = TrainSettings(seed=args.seed, timesteps=args.steps, eval_every=args.eval_every,
-                             eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
-                             resume=not args.fresh, command=portable_command(sys.argv[1:]),
-                             pretrain=args.pretrain, pretrain_episodes=args.pretrain_episodes,
-                             critic_warmup=args.critic_warmup)
     if args.fresh and args.out.exists():
         shutil.rmtree(args.out)
-    folder = train(hp, args.out, settings)
+    folder = _search(args) if args.algo == "cmaes" else _train_sb3(args)
     agent = load_agent(folder)
     held = agent.manifest["training"]["held_out"]
     print(f"wrote {folder}: {agent.manifest['training']['timesteps']} steps, held-out removed "
@@ -119,10 +122,49 @@ def _train(args: argparse.Namespace) -> None:
         print(f"shipped to {args.ship}")
 
 
+def _train_sb3(args: argparse.Namespace) -> Path:
+    from deburr_env.training.hyperparams import load_hyperparams
+    from deburr_env.training.train import TrainSettings, train
+
+    hp = load_hyperparams(args.conf, args.env, args.algo)
+    settings = TrainSettings(seed=args.seed, timesteps=args.steps, eval_every=args.eval_every,
+                             eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
+                             resume=not args.fresh, command=portable_command(sys.argv[1:]),
+                             pretrain=args.pretrain, pretrain_episodes=args.pretrain_episodes,
+                             critic_warmup=args.critic_warmup, cell=args.cell)
+    return train(hp, args.out, settings)
+
+
+def _search(args: argparse.Namespace) -> Path:
+    from deburr_env.exceptions import ConfigError
+    from deburr_env.training.episodic_search import load_search_config, search_plan_map
+
+    if args.cell is None:
+        raise ConfigError("--algo cmaes learns a map of the cell's miss: give the cell to train in, --cell N "
+                          "(the benchmark's cells: deburr_env.sim.cells.BENCHMARK_CELLS)")
+    if args.pretrain is not None or args.critic_warmup:
+        raise ConfigError("--pretrain and --critic-warmup are for the step-based algorithms; --algo cmaes starts "
+                          "from force-control itself (all weights zero)")
+    config = load_search_config(args.conf, args.env, max_timesteps=args.steps)
+
+    def report(row: dict) -> None:
+        print(f"generation {int(row['generation'])}: {int(row['timesteps'])} steps, {row['wall_s']:.0f} s, "
+              f"held-out return {row['return']:.2f}, removed {100 * row['removed_burr_fraction']:.1f} %, "
+              f"gouge {row['gouge_mm2']:.1f} mm²", flush=True)
+
+    return search_plan_map(args.env, args.cell, args.out, config, seed=args.seed,
+                           command=portable_command(sys.argv[1:]), resume=not args.fresh, progress=report)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = make_parser("deburr-train", __doc__)
-    parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3", "td3bc"),
-                        help="algorithm (td3bc: TD3 held near the base controller, deburr_env.training.td3_bc)")
+    parser.add_argument("--algo", required=True, choices=("ppo", "sac", "td3", "td3bc", "cmaes"),
+                        help="algorithm (td3bc: TD3 held near the base controller, deburr_env.training.td3_bc; "
+                             "cmaes: episodic search over a plan map, deburr_env.training.episodic_search, "
+                             "needs --cell)")
+    parser.add_argument("--cell", type=int, default=None, metavar="N",
+                        help="train in this fixed cell (deburr_env.sim.cells): its errors hold for every sole, "
+                             "held-out evaluations on its validation soles")
     parser.add_argument("--env", default="SoleDeburrCell-v0", help="Gymnasium id (its entry in --conf)")
     parser.add_argument("--conf", default=None,
                         help="rl-zoo hyperparameter YAML: a path, or the name of a shipped one (sac, ppo, td3bc: "
@@ -131,7 +173,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="run folder, resumed when it holds a checkpoint; resuming unpickles the checkpoint "
                              "(SB3 zip, replay buffer, VecNormalize), so resume only run folders you wrote")
     parser.add_argument("--seed", type=int, default=0, help="seed of the algorithm and the training envs")
-    parser.add_argument("--steps", type=int, default=None, help="steps to train (default: the file's n_timesteps)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="steps to train (default: the file's n_timesteps; cmaes: its max_timesteps)")
     parser.add_argument("--eval-every", type=int, default=20_000, help="steps between held-out evaluations (0: end)")
     parser.add_argument("--eval-episodes", type=int, default=10, help="val-suite episodes per evaluation")
     parser.add_argument("--checkpoint-every", type=int, default=10_000, help="steps between checkpoints")

@@ -36,7 +36,7 @@ from deburr_env.validation import check_integer, check_number
 
 import numpy as np
 
-__all__ = ["SearchConfig", "episode_scores", "search_plan_map"]
+__all__ = ["SearchConfig", "episode_scores", "load_search_config", "search_plan_map"]
 
 #: Columns of ``eval.csv`` (the SB3 runs' columns, and the generation).
 EVAL_FIELDS = ("timesteps", "wall_s", "return", "removed_burr_fraction", "removed_clamp_free_fraction", "gouge_mm2",
@@ -50,26 +50,32 @@ class SearchConfig:
     """Settings of one search (an entry of ``agents/hyperparams/cmaes.yml``).
 
     Attributes:
-        generations: Generations to run.
+        generations: Generations to run (at most).
+        max_timesteps: Training env steps (decisions) after which no new generation starts.
         popsize: Policies per generation (each one episode on the generation's sole).
         exploration: Component -> starting spread of its action, in the task's units (mm, deg).
         eval_every: Generations between evaluations of the mean on the validation soles.
+        val_soles: How many of the cell's validation soles each evaluation runs (at most its 8).
         workers: Processes that run a generation's episodes.
         env_kwargs: Extra arguments of the env (besides ``cell``).
     """
 
     generations: int = 80
+    max_timesteps: int = 300_000
     popsize: int = 12
     exploration: dict = field(default_factory=lambda: {"offset": 3.0, "height": 0.5, "tilt_tangent": 0.5,
                                                        "tilt_normal": 0.5, "turn": 2.0})
     eval_every: int = 10
+    val_soles: int = 8
     workers: int = 2
     env_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_integer("generations", self.generations, 1)
+        check_integer("max_timesteps", self.max_timesteps, 1)
         check_integer("popsize", self.popsize, 2, 1000)
         check_integer("eval_every", self.eval_every, 1)
+        check_integer("val_soles", self.val_soles, 1, 8)
         check_integer("workers", self.workers, 1, 64)
         if not isinstance(self.exploration, dict) or set(self.exploration) - set(_UNITS):
             raise ConfigError(f"exploration must map components {sorted(_UNITS)} to spreads, got {self.exploration!r}")
@@ -77,9 +83,28 @@ class SearchConfig:
             check_number(f"exploration[{name!r}]", v, 0.0, 100.0)
 
 
-def episode_scores(env, policy, seed: int) -> dict[str, float]:
-    """Run one episode of ``env`` from reset ``seed`` under ``policy`` (``obs -> action``); its return and scores."""
-    obs, _ = env.reset(seed=int(seed))
+def load_search_config(path: str | Path, env_id: str, **overrides) -> SearchConfig:
+    """The entry for ``env_id`` in the hyperparameter file ``path`` (keys: the fields of :class:`SearchConfig`)."""
+    from dataclasses import fields
+
+    from deburr_env.text_file import read_yaml
+
+    table = read_yaml(Path(path), "hyperparameter file")
+    if not isinstance(table, dict) or not isinstance(table.get(env_id), dict):
+        names = sorted(table) if isinstance(table, dict) else []
+        raise ConfigError(f"{path} has no entry for {env_id!r}; it has {names}")
+    entry = dict(table[env_id])
+    known = {f.name for f in fields(SearchConfig)}
+    unknown = sorted(set(entry) - known)
+    if unknown:
+        raise ConfigError(f"{path} [{env_id}]: unknown keys {unknown}; a search entry takes {sorted(known)}")
+    return SearchConfig(**{**entry, **{k: v for k, v in overrides.items() if v is not None}})
+
+
+def episode_scores(env, policy, seed: int, options: dict | None = None) -> dict[str, float]:
+    """Run one episode of ``env`` from reset ``seed`` (and ``options``) under ``policy`` (``obs -> action``); its
+    return and scores."""
+    obs, _ = env.reset(seed=int(seed), options=options)
     total, steps = 0.0, 0
     while True:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
@@ -109,9 +134,10 @@ def _worker_init(env_id: str, env_kwargs: dict) -> None:
     _WORKER.update(env=env, zero=PlanMap.zeros(env))
 
 
-def _worker_episode(task: tuple[np.ndarray, int]) -> dict[str, float]:
-    theta, seed = task
-    return episode_scores(_WORKER["env"], _WORKER["zero"].with_vector(theta), seed)
+def _worker_episode(task: tuple) -> dict[str, float]:
+    """``(theta, seed[, options])``: one episode of the worker's env under the plan map of weights ``theta``."""
+    theta, seed, *options = task
+    return episode_scores(_WORKER["env"], _WORKER["zero"].with_vector(theta), seed, *options)
 
 
 def _initial_stds(zero, env, exploration: dict, seed: int) -> np.ndarray:
@@ -151,9 +177,10 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
     import multiprocessing as mp
 
     import deburr_env  # noqa: F401
+    from deburr_env.benchmark.suites import suite
     from deburr_env.residual.plan_map import PlanMap
     from deburr_env.residual.safe_agent import save_plan_map
-    from deburr_env.sim.cells import cell_seeds
+    from deburr_env.sim.cells import cell_seeds, cell_suite_name
     from deburr_env.training.curves import plot_learning_curves
     from deburr_env.training.train import effective_env_kwargs
 
@@ -170,7 +197,7 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
     run_seed = check_integer("seed", seed, 0, 999)
     # Generation g's sole: the g-th of this run's share of the cell's training soles.
     train_first = run_seed * 1_000_000
-    val = cell_seeds(cell, "val")
+    val = suite(cell_suite_name(cell, "val"))[:config.val_soles]
     if resume and (ckpt / "progress.json").is_file():
         state = json.loads((ckpt / "progress.json").read_text())
         import pickle
@@ -190,7 +217,8 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
                 "generation": state["generation"], "episodes": state["episodes"], "timesteps": state["timesteps"],
                 "wall_s": round(wall0 + time.perf_counter() - t0, 1),
                 "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or platform.system()}",
-                "search": {"generations": config.generations, "popsize": config.popsize,
+                "search": {"generations": config.generations, "max_timesteps": config.max_timesteps,
+                           "popsize": config.popsize,
                            "exploration": config.exploration, "workers": config.workers},
                 "held_out": {"suite": f"cell{int(cell)}-val", "episodes": len(val), **(row or {})}}
 
@@ -205,7 +233,7 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
     run_map = pool.map if pool is not None else lambda f, xs: [f(x) for x in xs]
 
     def evaluate(theta: np.ndarray) -> dict:
-        rows = run_map(_worker_episode, [(theta, s) for s in val])
+        rows = run_map(_worker_episode, [(theta, ep.seed, ep.options) for ep in val])
         row = {k: float(np.mean([r[k] for r in rows])) for k in EVAL_FIELDS[2:8]}
         row.update(failures=float(sum(r["failures"] for r in rows)), episodes=float(len(rows)))
         return row
@@ -230,7 +258,7 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
         if state["generation"] == 0 and not (out / "eval.csv").is_file():
             save(zero, "start", None)
             log_eval(np.zeros(zero.size))  # where the search starts: force-control alone
-        while state["generation"] < config.generations:
+        while state["generation"] < config.generations and state["timesteps"] < config.max_timesteps:
             sole = cell_seeds(cell, "train", 1, train_first + state["generation"])[0]
             thetas = es.ask()
             rows = run_map(_worker_episode, [(np.asarray(x), sole) for x in thetas])
@@ -241,7 +269,8 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
             with (out / "monitor" / "search.monitor.csv").open("a") as f:
                 clock = wall0 + time.perf_counter() - t0
                 f.writelines(f"{r['return']:.6f},{int(r['steps'])},{clock:.2f}\n" for r in rows)
-            if state["generation"] % config.eval_every == 0 or state["generation"] == config.generations:
+            last = state["generation"] == config.generations or state["timesteps"] >= config.max_timesteps
+            if state["generation"] % config.eval_every == 0 or last:
                 log_eval(np.asarray(es.mean))
             state["wall_s"] = wall0 + time.perf_counter() - t0
             ckpt.mkdir(exist_ok=True)

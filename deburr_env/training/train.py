@@ -41,6 +41,8 @@ class TrainSettings:
         pretrain: A registered policy (``force-control``) the fresh policy imitates before RL, or None.
         pretrain_episodes: Episodes of it recorded (seeds 20 000 000 on: no suite's).
         critic_warmup: Steps at the start during which only the critic learns (the policy is held).
+        cell: A fixed cell to train in (:mod:`~deburr_env.sim.cells`): the env's ``cell``, and the held-out
+            evaluations on its validation soles; None: the ``val`` suite, errors drawn per episode.
     """
 
     seed: int = 0
@@ -53,6 +55,7 @@ class TrainSettings:
     pretrain: str | None = None
     pretrain_episodes: int = 20
     critic_warmup: int = 0
+    cell: int | None = None
 
 
 def effective_env_kwargs(env_id: str, extra: dict) -> dict:
@@ -173,6 +176,14 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
     run = Path(run_dir)
     run.mkdir(parents=True, exist_ok=True)
     ckpt = run / "checkpoint"
+    held_out_suite = "val"
+    if settings.cell is not None:
+        from dataclasses import replace
+
+        from deburr_env.sim.cells import cell_suite_name
+
+        hp = replace(hp, env_kwargs={**hp.env_kwargs, "cell": int(settings.cell)})
+        held_out_suite = cell_suite_name(settings.cell, "val")
     env_kwargs = effective_env_kwargs(hp.env_id, hp.env_kwargs)
     total = int(settings.timesteps or hp.n_timesteps)
     if total <= 0:
@@ -186,7 +197,12 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
         check_seal(ckpt)  # before anything in it is read
     progress = json.loads((ckpt / "progress.json").read_text()) if resuming else {"timesteps": 0, "wall_s": 0.0}
 
-    venv = make_vec_env(hp.env_id, n_envs=hp.n_envs, seed=settings.seed + progress["timesteps"],
+    env_seed = settings.seed
+    if settings.cell is not None:  # the training soles come from the cell's train split
+        from deburr_env.sim.cells import cell_seeds
+
+        env_seed = cell_seeds(settings.cell, "train", 1, settings.seed * 1_000_000 + 500_000)[0]
+    venv = make_vec_env(hp.env_id, n_envs=hp.n_envs, seed=env_seed + progress["timesteps"],
                         monitor_dir=str(run / "monitor"), env_kwargs=hp.env_kwargs,
                         vec_env_cls=DummyVecEnv if hp.n_envs == 1 else SubprocVecEnv,
                         monitor_kwargs={"override_existing": not resuming})  # a resumed run appends
@@ -220,7 +236,8 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
                 "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
                            f"{platform.processor() or platform.system()}",
                 "torch_threads": torch.get_num_threads(), "hyperparams": hp.entry,
-                "held_out": {"suite": "val", "episodes": settings.eval_episodes, **held_out}}
+                "cell": settings.cell,
+                "held_out": {"suite": held_out_suite, "episodes": settings.eval_episodes, **held_out}}
 
     def keep_best(row: dict) -> None:
         # The policy with the best held-out return so far, as rl-zoo keeps best_model.zip: RL can also make
@@ -230,7 +247,8 @@ def train(hp: Hyperparams, run_dir: str | Path, settings: TrainSettings = TrainS
 
     best = _best_return(run / "best")
     evaluator = HeldOutEval(make_eval_env, settings.eval_every or 10**12, settings.eval_episodes, run / "eval.csv",
-                            clock=progress["wall_s"], on_best=keep_best, best_return=best, on_eval=on_eval)
+                            suite_name=held_out_suite, clock=progress["wall_s"], on_best=keep_best, best_return=best,
+                            on_eval=on_eval)
     checkpoint = Checkpoint(ckpt, settings.checkpoint_every, clock=progress["wall_s"])
     t0 = time.perf_counter()
     if not resuming:
