@@ -7,7 +7,7 @@
 # median miss of the privileged correction over the benchmark cells (severe: normal 5-10 mm, height 0.3-2 mm,
 # tilts up to 2 deg, turns of several degrees on curves), so that the first generations already cross the root.
 SoleDeburrCellSevere-v3:
-  generations: 60
+  generations: 40
   max_timesteps: 300000
   popsize: 10
   eval_every: 5
@@ -16,7 +16,7 @@ SoleDeburrCellSevere-v3:
 
 # Typical errors are about half the severe ones (deburr_env.sim.cell_errors), and so is the exploration.
 SoleDeburrCellTypical-v3:
-  generations: 60
+  generations: 40
   max_timesteps: 300000
   popsize: 10
   eval_every: 5

@@ -296,6 +296,47 @@ the level in the id) are this env with ``base_policy="force-control"``, ``residu
 sole), ``removal_reward="kerf"``, ``progress_weight=0``, ``history=4``, ``max_offset_mm=8``,
 ``max_residual_deg=(2, 2, 15)`` and one pass.
 
+## A cell (``cell``)
+
+A real cell has one hand–eye calibration, one camera, one fixture and one tool; only the sole
+changes. With ``cell=N`` (an integer) the cell-level errors (hand–eye, focal length, plate height,
+TCP position and tilt) are drawn once from the cell number's own generator, at the
+``uncertainty`` level, and hold for every sole; the sole-level ones (sole thickness, outline
+scale) and everything else stay per episode (:func:`~deburr_env.sim.cell_errors.draw_episode_errors`).
+``None`` draws them all per episode, as before, bit for bit. The benchmark's cells, each with its
+own training, validation and test soles, are in :mod:`~deburr_env.sim.cells`.
+
+## The plan in the observation (``observe_plan``)
+
+Every entry above is in the TCP or burr frame, so the observation does not say where on the sole
+the plan is; in a fixed cell the calibration's miss is a function of exactly that. With
+``observe_plan=True`` three blocks end the vector (after the memory's): ``plan_position_dm``
+(3: the planned root point at the target sample, fixture frame (``robot_cell``) [dm]),
+``plan_normal`` (2: its outward normal's x and y there) and ``lap_progress`` (1: the fraction of
+this pass' path done).
+
+## A feed-forward on the controller (``residual_on="feedforward"``)
+
+With ``base_policy="force-control"`` and ``residual_on="feedforward"`` the agent's normal-offset
+action, times ``max_offset_mm``, is the controller's prediction of the miss at the sample now
+(:meth:`ForceControl.feed_forward <deburr_env.residual.force_control.ForceControl.feed_forward>`):
+the controller's offset is that prediction plus its own loop's state, which the force and the
+rigid fit then correct, so a learned correction reaches the blade as it is instead of being
+pushed back by the loop (a set-point rate's limit) or fought by it (an output residual). The
+other components are set-points added to the controller's, as with ``"setpoint"``. A zero action
+is the controller alone, bit for bit. ``max_height_mm`` bounds the height offset apart from the
+normal one (default: ``max_offset_mm``).
+
+## The residual task in its own cell, version 3
+
+``SoleDeburrCellTypical-v3`` and ``SoleDeburrCellSevere-v3`` (``deburr_env.CELL_TASK_V3_KWARGS``;
+give ``cell=N``) are version 1 with ``action_mode="orientation+offset+height"`` (in a fixed cell the
+tool's tilt is a constant and the turn a function of the plan, so they are back in the action),
+``residual_on="feedforward"``, ``observe_plan=True``, ``max_height_mm=4`` and the normal reach of
+the level, ``deburr_env.CELL_REACH_MM`` (typical 10 mm, severe 18 mm: the privileged correction's
+normal offset over the benchmark cells exceeds 8 mm in about a third of the cut decisions at the
+severe level). Without a cell they are the "any cell" track.
+
 ## Version History
 
 - v0: first version.

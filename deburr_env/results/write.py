@@ -56,7 +56,8 @@ _TABLES: dict[str, Callable[..., str]] = {
     "paths-paired": t.paths_paired_table, "record": t.record_tables, "env": t.env_table, "reclamp": t.reclamp_tables,
     "noise": t.noise_table, "lfd": _lfd, "lfd-sets": t.lfd_sets_table, "summary": t.summary_table,
     "reset-timing": t.reset_timing_table, "memory": t.memory_table, "task-rank": t.task_rank_table,
-    "task-search": t.task_search_table, "task-probe": t.task_probe_table, "task-noise": t.task_noise_table}
+    "task-search": t.task_search_table, "task-probe": t.task_probe_table, "task-noise": t.task_noise_table,
+    "cells": t.cells_table, "in-cell": t.in_cell_table}
 #: The kinds of table a page's ``{{ KIND PATH }}`` line may name.
 TABLE_KINDS = tuple(_TABLES)
 #: The kinds whose last argument is a name, not a file: ``{{ paired PATH PLANNER }}``.

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cell_table", "main", "measure_cells"]
+__all__ = ["main", "measure_cells"]
 
 
 def measure_cells(level: str, cells: list[int], planners: list[str], split: str = "val", workers: int = 2,
@@ -52,28 +52,6 @@ def measure_cells(level: str, cells: list[int], planners: list[str], split: str 
     return result
 
 
-def cell_table(result: dict) -> str:
-    """Markdown: one row per cell (errors, reach, removal per planner, the ceiling's lead over force-control)."""
-    planners = result["planners"]
-    head = ("| cell | hand–eye [mm / deg] | focal [%] | plate [mm] | TCP [mm / deg] | ceiling clipped [%] | "
-            + " | ".join(f"{p} removed [%] / gouge [mm²]" for p in planners)
-            + " | ceiling − FC [points] |")
-    lines = [f"Level `{result['level']}`, the cells' `{result['split']}` soles.", "", head,
-             "|" + "---|" * (7 + len(planners))]
-    for cell, e in result["cells"].items():
-        x = e["errors"]
-        gap = e.get("ceiling_minus_fc")
-        gap_text = (f"{100 * gap['mean']:+.1f} ± {100 * gap['ci95']:.1f}, p {gap['p_signed_rank']:.2g}"
-                    if gap else "")
-        flag = " (beyond reach)" if e["beyond_reach"] else ""
-        means = " | ".join(f"{100 * e['means'][p]['removed_burr_fraction']:.1f} / {e['means'][p]['gouge_mm2']:.1f}"
-                           for p in planners)
-        lines.append(f"| {cell}{flag} | {x['hand_eye_mm']:.2f} / {x['hand_eye_deg']:.2f} | {x['focal_pct']:+.2f} | "
-                     f"{x['plate_mm']:+.2f} | {x['tcp_mm']:.2f} / {x['tcp_tilt_deg']:.2f} | "
-                     f"{100 * e['ceiling_clipped_fraction']:.1f} | {means} | {gap_text} |")
-    return "\n".join(lines)
-
-
 def main(argv: list[str] | None = None) -> None:
     from deburr_env.cli import make_parser, run
     from deburr_env.sim.cell_errors import UNCERTAINTY_LEVELS
@@ -90,12 +68,13 @@ def main(argv: list[str] | None = None) -> None:
     def go(args: argparse.Namespace) -> None:
         from deburr_env.exceptions import ConfigError
         from deburr_env.results.record import provenance_fields
+        from deburr_env.results.tables import cells_table
 
         if args.workers < 1:
             raise ConfigError(f"--workers must be >= 1, got {args.workers}")
         rows_dir = None if args.out is None else args.out.with_suffix("")
         result = measure_cells(args.level, args.cells, args.planners, args.split, args.workers, rows_dir)
-        print(cell_table(result))
+        print(cells_table(result))
         if args.out is not None:
             import json
 

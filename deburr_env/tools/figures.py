@@ -43,6 +43,8 @@ FIGURE_COMMANDS: dict[str, tuple[str, str]] = {
              "is the residual task learnable: rank of the ceiling, probes, search, exploration noise"),
     "cells": ("deburr_env.tools.bench_cells:main",
               "the benchmark's cells: their errors, the ceiling's reach, force-control and the ceiling in each"),
+    "in-cell": ("deburr_env.tools.bench_in_cell:main",
+                "RL trained in a cell on the cell's test soles: against force-control, run-to-run and the ceiling"),
     "export": ("deburr_env.tools.bench_export:main",
                "DRL programs of many episodes, read back against the DRL API: refusals, splines, edits"),
     "photo": ("deburr_env.tools.bench_photo:main",
