@@ -312,14 +312,22 @@ def task_search_table(checks: dict) -> str:
 
 
 def task_probe_table(checks: dict) -> str:
-    """``deburr-figures task --probe``: R² of a ridge regression from the observation to each correction."""
+    """``deburr-figures task --probe``: R² of a ridge regression from the observation to each correction (with a
+    cell column and the corrections' spread when a probe ran in a fixed cell)."""
     probes = [(e, p) for e, c in checks.items() if isinstance(c, dict) for p in c.get("probe", {}).values()]
     names = list(probes[0][1]["r2"]) if probes else []
-    lines = ["| env | episodes (fit / scored) | observation | " + " | ".join(f"R² {n}" for n in names) + " |",
-             "|---|---|---|" + "---|" * len(names)]
+    in_cell = any(p.get("cell") is not None for _, p in probes)
+    cell_head, cell_rule = ("cell | ", "---|") if in_cell else ("", "")
+    lines = [f"| env | {cell_head}episodes (fit / scored) | observation | " + " | ".join(f"R² {n}" for n in names)
+             + " |", f"|---|{cell_rule}---|---|" + "---|" * len(names)]
     for e, p in probes:
-        lines.append(f"| {e} | {p['fit_episodes']} / {p['test_episodes']} | {p['observation_size']} | "
+        cell = (f"{'any' if p.get('cell') is None else p['cell']} | ") if in_cell else ""
+        lines.append(f"| {e} | {cell}{p['fit_episodes']} / {p['test_episodes']} | {p['observation_size']} | "
                      + " | ".join(f"{p['r2'][n]:.2f}" for n in names) + " |")
+    if in_cell:
+        lines += ["", "Spread of the correction on the scored soles (standard deviation, action units): "
+                  + "; ".join(f"{'any cell' if p.get('cell') is None else 'cell ' + str(p['cell'])}: "
+                              + ", ".join(f"{n} {p['target_std'][n]:.3f}" for n in names) for _, p in probes)]
     return "\n".join(lines)
 
 

@@ -58,11 +58,15 @@ def main(argv: list[str] | None = None) -> None:
     from deburr_env.sim.cells import BENCHMARK_CELLS
 
     parser = make_parser("deburr-figures cells", __doc__)
-    parser.add_argument("--level", default="severe", choices=[k for k in UNCERTAINTY_LEVELS if k != "none"])
-    parser.add_argument("--cells", type=int, nargs="+", default=list(BENCHMARK_CELLS), metavar="N")
-    parser.add_argument("--planners", nargs="+", default=["force-control", "oracle-correction"])
-    parser.add_argument("--split", default="val", choices=["val", "test"])
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--level", default="severe", choices=[k for k in UNCERTAINTY_LEVELS if k != "none"],
+                        help="the cells' error level")
+    parser.add_argument("--cells", type=int, nargs="+", default=list(BENCHMARK_CELLS), metavar="N",
+                        help="the cells to measure (default: the benchmark's)")
+    parser.add_argument("--planners", nargs="+", default=["force-control", "oracle-correction"],
+                        help="planners to run in each cell (deburr-bench names)")
+    parser.add_argument("--split", default="val", choices=["val", "test"],
+                        help="the cells' soles to run on (val: what training may see; test: the scores)")
+    parser.add_argument("--workers", type=int, default=2, help="processes")
     parser.add_argument("--out", type=Path, default=None, help="JSON file to write (rows beside it, resumable)")
 
     def go(args: argparse.Namespace) -> None:

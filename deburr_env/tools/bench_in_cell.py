@@ -98,8 +98,9 @@ def main(argv: list[str] | None = None) -> None:
 
     parser = make_parser("deburr-figures in-cell", __doc__)
     parser.add_argument("runs", nargs="+", metavar="CELL=RUN", help="a cell and the run (or agent) trained in it")
-    parser.add_argument("--level", default="severe", choices=["typical", "severe"])
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--level", default="severe", choices=["typical", "severe"],
+                        help="the cells' error level (the runs' task's)")
+    parser.add_argument("--workers", type=int, default=2, help="processes")
     parser.add_argument("--out", type=Path, default=None, help="JSON file to write (the rows beside it, resumable)")
     parser.set_defaults(command_line=command_line("deburr-figures in-cell", argv))
 
