@@ -25,10 +25,15 @@ def test_an_sac_and_a_ppo_agent_are_shipped_for_the_cell_task():
 def test_each_manifest_records_its_training_and_each_folder_says_what_it_is(folder):
     agent = load_agent(folder)  # checks the sha256
     t = agent.manifest["training"]
-    for key in ("command", "seed", "timesteps", "wall_s", "machine", "held_out", "hyperparams"):
+    searched = agent.manifest["algo"] == "plan-map"  # episodic search: its settings are under "search"
+    for key in ("command", "seed", "timesteps", "wall_s", "machine", "held_out",
+                "search" if searched else "hyperparams"):
         assert key in t, f"{folder.name}: training.{key} missing"
     assert t["timesteps"] > 0 and t["held_out"]["episodes"] > 0
-    assert agent.manifest["normalization"] is not None
+    if searched:  # a plan map reads the plan's place raw; it is trained in one cell
+        assert t["cell"] == agent.manifest["env_kwargs"]["cell"]
+    else:
+        assert agent.manifest["normalization"] is not None
     assert (folder / "README.md").is_file() and (folder / "learning_curves.png").is_file()
 
 
