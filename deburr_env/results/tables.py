@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["THESIS_PERCEPTION", "cells_table", "env_table", "in_cell_table", "lfd_sets_table", "lfd_table",
+__all__ = ["THESIS_PERCEPTION", "env_table", "lfd_sets_table", "lfd_table",
            "matching_table", "memory_table", "noise_table", "paths_paired_table", "paths_table", "perception_tables",
            "reclamp_tables", "record_tables", "reset_timing_table", "summary_table", "task_noise_table",
            "task_probe_table", "task_rank_table", "task_search_table"]
@@ -281,7 +281,9 @@ def task_rank_table(checks: dict) -> str:
     return ranks with the net removed area (Spearman)."""
     lines = ["| env | policy | return | removed [mm²] | gouge [mm²] | net [mm²] | failures |",
              "|---|---|---|---|---|---|---|"]
-    ranked = {e: c["rank"] for e, c in checks.items() if isinstance(c, dict) and "rank" in c}
+    # One entry an env, and one a fixed cell ("rank_cellN", labelled "ENV, cell N").
+    ranked = {(e if k == "rank" else f"{e}, cell {k[len('rank_cell'):]}"): r for e, c in checks.items()
+              if isinstance(c, dict) for k, r in c.items() if k == "rank" or k.startswith("rank_cell")}
     for env_id, r in ranked.items():
         for name, m in r["means"].items():
             lines.append(f"| {env_id} | {name} | {m['return']:.2f} | {m['removed_mm2']:.0f} | {m['gouge_mm2']:.1f} | "
@@ -357,56 +359,3 @@ def record_tables(record: dict) -> str:
         lines += ["| " + " | ".join(map(cell, row)) + " |" for row in tab["rows"]]
         parts.append("\n".join(lines))
     return "\n\n".join(parts)
-
-
-def cells_table(result: dict) -> str:
-    """``deburr-figures cells``' result: one row per cell (errors, reach, removal per planner, the ceiling's lead
-    over force-control)."""
-    planners = result["planners"]
-    head = ("| cell | hand–eye [mm / deg] | focal [%] | plate [mm] | TCP [mm / deg] | ceiling clipped [%] | "
-            + " | ".join(f"{p} removed [%] / gouge [mm²]" for p in planners)
-            + " | ceiling − FC [points] |")
-    lines = [f"Level `{result['level']}`, the cells' `{result['split']}` soles.", "", head,
-             "|" + "---|" * (7 + len(planners))]
-    for cell, e in result["cells"].items():
-        x = e["errors"]
-        gap = e.get("ceiling_minus_fc")
-        gap_text = (f"{100 * gap['mean']:+.1f} ± {100 * gap['ci95']:.1f}, p {gap['p_signed_rank']:.2g}"
-                    if gap else "")
-        flag = " (beyond reach)" if e["beyond_reach"] else ""
-        means = " | ".join(f"{100 * e['means'][p]['removed_burr_fraction']:.1f} / {e['means'][p]['gouge_mm2']:.1f}"
-                           for p in planners)
-        lines.append(f"| {cell}{flag} | {x['hand_eye_mm']:.2f} / {x['hand_eye_deg']:.2f} | {x['focal_pct']:+.2f} | "
-                     f"{x['plate_mm']:+.2f} | {x['tcp_mm']:.2f} / {x['tcp_tilt_deg']:.2f} | "
-                     f"{100 * e['ceiling_clipped_fraction']:.1f} | {means} | {gap_text} |")
-    return "\n".join(lines)
-
-
-def _paired_text(d: dict, scale: float = 100.0, unit: str = "") -> str:
-    return (f"{scale * d['mean']:+.1f} ± {scale * d['ci95']:.1f}{unit}, median {scale * d['median']:+.1f}, "
-            f"{d['wins']}/{d['losses']}, p {d['p_signed_rank']:.2g}")
-
-
-def in_cell_table(result: dict) -> str:
-    """``deburr-figures in-cell``'s result: per run and pooled, RL against force-control, the ceiling, run-to-run."""
-    head = ("| cell | run (seed, steps, wall) | soles | FC / ceiling / RL removed [%] | RL − FC [points] | "
-            "share of the gap | start − FC [points] | RL − run-to-run [points] | RL − FC gouge [mm²] | beyond reach |")
-    lines = [f"Level `{result['level']}`, each cell's test soles; paired differences: mean ± 95 % t-interval, "
-             "median, wins/losses, signed-rank p.", "", head, "|" + "---|" * 10]
-
-    def row(name: str, run: str, f: dict, start: dict | None) -> str:
-        m = f["means"]
-        r2r = _paired_text(f["rl_minus_run_to_run"]) if "rl_minus_run_to_run" in f else ""
-        start_text = _paired_text(start["rl_minus_fc"]) if start else ""
-        return (f"| {name} | {run} | {f['episodes']} | {100 * m['force-control']:.1f} / "
-                f"{100 * m['oracle-correction']:.1f} / {100 * m['rl']:.1f} | {_paired_text(f['rl_minus_fc'])} | "
-                f"{100 * f['share_of_gap']:.0f} % | {start_text} | {r2r} | "
-                f"{_paired_text(f['gouge_rl_minus_fc'], 1.0)} | {f['beyond_reach']} |")
-
-    for e in result["runs"]:
-        wall = f"{e['wall_s'] / 60:.0f} min" if e.get("wall_s") else "?"
-        lines.append(row(str(e["cell"]), f"seed {e.get('seed')}, {e.get('timesteps')}, {wall}", e["figures"],
-                         e.get("start_figures")))
-    p = result["pooled"]
-    lines.append(row("pooled: " + ", ".join(map(str, p["cells"])), "the first run of each cell", p, None))
-    return "\n".join(lines)

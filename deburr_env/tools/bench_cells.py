@@ -71,8 +71,8 @@ def main(argv: list[str] | None = None) -> None:
 
     def go(args: argparse.Namespace) -> None:
         from deburr_env.exceptions import ConfigError
+        from deburr_env.results.cell_tables import cells_table
         from deburr_env.results.record import provenance_fields
-        from deburr_env.results.tables import cells_table
 
         if args.workers < 1:
             raise ConfigError(f"--workers must be >= 1, got {args.workers}")

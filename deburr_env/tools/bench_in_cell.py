@@ -108,8 +108,8 @@ def main(argv: list[str] | None = None) -> None:
         import json
 
         from deburr_env.exceptions import ConfigError
+        from deburr_env.results.cell_tables import in_cell_table
         from deburr_env.results.record import provenance_fields
-        from deburr_env.results.tables import in_cell_table
 
         runs = []
         for spec in args.runs:

@@ -63,8 +63,9 @@ def _run(env, policy, episode) -> dict:
             "net_mm2": info["removed_burr_mm2"] - info["gouge_mm2"], "failure": info["failure"]}
 
 
-def rank(env_id: str, episodes: int, seed: int = RANK_SEED) -> dict:
-    """Returns and net removal of zero residual, ``force-control`` and ``oracle-correction`` on the task's reward."""
+def rank(env_id: str, episodes: int, seed: int = RANK_SEED, cell: int | None = None) -> dict:
+    """Returns and net removal of zero residual, ``force-control`` and ``oracle-correction`` on the task's reward
+    (in a fixed ``cell``: on its first ``episodes`` validation soles)."""
     from deburr_env.benchmark.compare import paired_difference
     from deburr_env.benchmark.suites import seed_range
     from deburr_env.residual.force_control import ForceControl
@@ -75,10 +76,16 @@ def rank(env_id: str, episodes: int, seed: int = RANK_SEED) -> dict:
 
     kwargs = {k: v for k, v in _task_kwargs(env_id).items() if k not in ("base_policy", "residual_on")}
     kwargs["action_repeat"] = 1  # the controllers act every control step; the reward sums the same steps
+    episodes_run = seed_range(seed, seed + episodes)
+    if cell is not None:
+        from deburr_env.benchmark.suites import suite
+        from deburr_env.sim.cells import cell_suite_name
+
+        kwargs["cell"] = cell
+        episodes_run = suite(cell_suite_name(cell, "val"))[:episodes]
     env = gym.make("SoleDeburr-v0", **kwargs)  # the task's arguments without its base (gym.make(env_id) keeps it)
     policies = {"zero residual": None, "force-control": ForceControl(), "oracle-correction": OracleCorrection()}
-    rows = {name: [_run(env, policy, ep) for ep in seed_range(seed, seed + episodes)]
-            for name, policy in policies.items()}
+    rows = {name: [_run(env, policy, ep) for ep in episodes_run] for name, policy in policies.items()}
     env.close()
     returns = {name: np.array([r["return"] for r in rs]) for name, rs in rows.items()}
     pairs = {}
@@ -91,8 +98,8 @@ def rank(env_id: str, episodes: int, seed: int = RANK_SEED) -> dict:
              for name, rs in rows.items()}
     for name, rs in rows.items():
         means[name]["failures"] = sum(bool(r["failure"]) for r in rs)
-    return {"env_id": env_id, "episodes": episodes, "first_seed": seed, "means": means, "paired_return": pairs,
-            "spearman_return_net": rho}
+    return {"env_id": env_id, "cell": cell, "episodes": len(episodes_run), "first_seed": episodes_run[0].seed,
+            "means": means, "paired_return": pairs, "spearman_return_net": rho}
 
 
 def height_search(env_id: str, episodes: int, seed: int = SEARCH_SEED) -> dict:
@@ -278,7 +285,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--probe", type=int, nargs=2, default=None, metavar=("FIT", "TEST"),
                         help="probe on FIT episodes, scored on TEST others")
     parser.add_argument("--cell", type=int, nargs="+", default=None, metavar="N",
-                        help="with --probe: probe in these fixed cells (their training and validation soles)")
+                        help="with --probe and --rank: in these fixed cells (their training and validation soles)")
     parser.add_argument("--probe-history", type=int, nargs="+", default=None,
                         help="also probe with these history lengths (0: the observation without memory)")
     parser.add_argument("--search", type=int, default=0, metavar="EPISODES",
@@ -297,9 +304,11 @@ def main(argv: list[str] | None = None) -> None:
         check_counts(args, rank=0, noise_episodes=0, search=0)
         results = json.loads(args.out.read_text()) if args.out.is_file() else {}
         for env_id in args.env:
-            if args.rank:
-                r = results.setdefault(env_id, {})["rank"] = rank(env_id, args.rank)
-                print(f"{env_id}: Spearman(return, net removed) = {r['spearman_return_net']:.3f}")
+            for cell in (args.cell or [None]) if args.rank else ():
+                r = rank(env_id, args.rank, cell=cell)
+                results.setdefault(env_id, {})["rank" if cell is None else f"rank_cell{cell}"] = r
+                where = "" if cell is None else f" in cell {cell}"
+                print(f"{env_id}{where}: Spearman(return, net removed) = {r['spearman_return_net']:.3f}")
                 for name, m in r["means"].items():
                     print(f"  {name}: return {m['return']:.2f}, net {m['net_mm2']:.0f} mm², failures {m['failures']}")
                 for name, d in r["paired_return"].items():

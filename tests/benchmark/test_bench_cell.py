@@ -6,7 +6,7 @@ from deburr_env import CELL_REACH_MM
 from deburr_env.benchmark.episode_task import _env_for, run_episode
 from deburr_env.benchmark.run import main as bench_main
 from deburr_env.benchmark.suites import suite
-from deburr_env.results.tables import cells_table, in_cell_table
+from deburr_env.results.cell_tables import cells_table, in_cell_table
 from deburr_env.tools.bench_in_cell import gap_figures
 
 import pytest
