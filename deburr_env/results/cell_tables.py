@@ -6,6 +6,8 @@ As in :mod:`~deburr_env.results.tables`: each takes the data as its command wrot
 
 from __future__ import annotations
 
+import numpy as np
+
 __all__ = ["cells_table", "in_cell_table"]
 
 
@@ -39,8 +41,9 @@ def _paired_text(d: dict, scale: float = 100.0, unit: str = "") -> str:
 
 def in_cell_table(result: dict) -> str:
     """``deburr-figures in-cell``'s result: per run and pooled, RL against force-control, the ceiling, run-to-run."""
-    head = ("| cell | run (seed, steps, wall) | soles | FC / ceiling / RL removed [%] | RL − FC [points] | "
-            "share of the gap | start − FC [points] | RL − run-to-run [points] | RL − FC gouge [mm²] | beyond reach |")
+    head = ("| cell | run: seed, steps, wall (chosen at step) | soles | FC / ceiling / RL removed [%] | "
+            "RL − FC [points] | share of the gap | start − FC [points] | RL − run-to-run [points] | "
+            "RL − FC gouge [mm²] | beyond reach |")
     lines = [f"Level `{result['level']}`, each cell's test soles; paired differences: mean ± 95 % t-interval, "
              "median, wins/losses, signed-rank p.", "", head, "|" + "---|" * 10]
 
@@ -48,14 +51,16 @@ def in_cell_table(result: dict) -> str:
         m = f["means"]
         r2r = _paired_text(f["rl_minus_run_to_run"]) if "rl_minus_run_to_run" in f else ""
         start_text = _paired_text(start["rl_minus_fc"]) if start else ""
+        share = f"{100 * f['share_of_gap']:.0f} %" if np.isfinite(f["share_of_gap"]) else "no gap"
         return (f"| {name} | {run} | {f['episodes']} | {100 * m['force-control']:.1f} / "
                 f"{100 * m['oracle-correction']:.1f} / {100 * m['rl']:.1f} | {_paired_text(f['rl_minus_fc'])} | "
-                f"{100 * f['share_of_gap']:.0f} % | {start_text} | {r2r} | "
+                f"{share} | {start_text} | {r2r} | "
                 f"{_paired_text(f['gouge_rl_minus_fc'], 1.0)} | {f['beyond_reach']} |")
 
     for e in result["runs"]:
         wall = f"{e['wall_s'] / 60:.0f} min" if e.get("wall_s") else "?"
-        lines.append(row(str(e["cell"]), f"seed {e.get('seed')}, {e.get('timesteps')}, {wall}", e["figures"],
+        lines.append(row(str(e["cell"]), f"seed {e.get('seed')}, {e.get('timesteps')}, {wall} "
+                                         f"({e.get('chosen_at', e.get('timesteps'))})", e["figures"],
                          e.get("start_figures")))
     p = result["pooled"]
     lines.append(row("pooled: " + ", ".join(map(str, p["cells"])), "the first run of each cell", p, None))

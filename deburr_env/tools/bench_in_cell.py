@@ -77,9 +77,12 @@ def score_runs(level: str, runs: list[tuple[int, str]], workers: int = 2, rows_d
         rows = run_benchmark(planners, cell_suite_name(cell, "test"), workers, progress=False, rows_path=rows_path,
                              uncertainty=level, reclamp=False, cell=cell)
         training = load_agent(agent_folder(run)).manifest.get("training", {})
+        # The whole run (its last policy, RUN/agent), beside the point its chosen policy comes from.
+        last = folder / "agent" / "agent.json"
+        whole = load_agent(folder / "agent").manifest["training"] if last.is_file() else training
         entry = {"cell": cell, "run": run, "planners": planners, "seed": training.get("seed"),
-                 "timesteps": training.get("timesteps"), "wall_s": training.get("wall_s"),
-                 "command": training.get("command"), "figures": gap_figures(rows, chosen)}
+                 "chosen_at": training.get("timesteps"), "timesteps": whole.get("timesteps"),
+                 "wall_s": whole.get("wall_s"), "command": whole.get("command"), "figures": gap_figures(rows, chosen)}
         if f"residual:{start}" in planners:
             entry["start_figures"] = gap_figures(rows, f"residual:{start}")
         result["runs"].append(entry)
