@@ -106,6 +106,6 @@ results/matching_plain.json:
   machine: x86_64, 2 cores, 24 GiB
   date: 2026-12-20
 results/task_checks_v3.json:
-  command: deburr-figures task --env SoleDeburrCellSevere-v3 --probe 8 8 --cell 0 1 2 3 4 --out docs/results/task_checks_v3.json; then the same with --probe 16 16 and no --cell
+  command: deburr-figures task --env SoleDeburrCellSevere-v3 --probe 8 8 --cell 0 1 2 3 4 --out docs/results/task_checks_v3.json; then the same with --probe 16 16 and no --cell; then with --rank 4 --cell 0 1 2 3 4
   machine: x86_64, 2 cores, 24 GiB
   date: 2026-12-22
