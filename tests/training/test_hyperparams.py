@@ -11,7 +11,8 @@ from deburr_env.training.train import effective_env_kwargs
 import pytest
 import yaml
 
-SHIPPED = sorted((AGENTS_DIR / "hyperparams").glob("*.yml"))
+#: The rl-zoo files (cmaes.yml holds episodic-search settings: tests/training/test_episodic_search.py reads it).
+SHIPPED = sorted(p for p in (AGENTS_DIR / "hyperparams").glob("*.yml") if p.stem != "cmaes")
 
 
 def test_every_shipped_file_names_an_algorithm_and_every_entry_loads():

@@ -20,7 +20,11 @@ SMOKE = {"sac": {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000},
          "td3bc": {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000}}
 
 
-@pytest.mark.parametrize("algo", sorted(p.stem for p in (AGENTS_DIR / "hyperparams").glob("*.yml")))
+# cmaes.yml is episodic search's, not an rl-zoo file: its short run is in tests/training/test_episodic_search.py.
+RL_ZOO_FILES = sorted(p.stem for p in (AGENTS_DIR / "hyperparams").glob("*.yml") if p.stem != "cmaes")
+
+
+@pytest.mark.parametrize("algo", RL_ZOO_FILES)
 def test_a_short_run_trains_resumes_and_ships_an_agent_that_acts_like_the_model(algo, tmp_path):
     import yaml
     from stable_baselines3.common.vec_env import VecNormalize
