@@ -17,8 +17,10 @@ privileged input, no force model.
   validation soles (:func:`~deburr_env.sim.cells.cell_seeds`), logged to ``eval.csv``; the best
   mean so far is kept as ``best`` (the one a run ships), the last as ``agent``.
 - Checkpoint: after every generation (the optimiser's state, pickled by pycma, and the run's
-  counters); running the same command again carries on. Only ``best``, ``agent`` and ``start`` are
-  meant for others: safe format, no pickle.
+  counters), sealed as ``deburr-train``'s are (:mod:`~deburr_env.training.checkpoint_seal`: a run
+  folder this user's runs did not write is refused before anything in it is read); running the
+  same command again carries on. Only ``best``, ``agent`` and ``start`` are meant for others: safe
+  format, no pickle.
 """
 
 from __future__ import annotations
@@ -181,6 +183,7 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
     from deburr_env.residual.plan_map import PlanMap
     from deburr_env.residual.safe_agent import save_plan_map
     from deburr_env.sim.cells import cell_seeds, cell_suite_name
+    from deburr_env.training.checkpoint_seal import check_seal, write_seal
     from deburr_env.training.curves import plot_learning_curves
     from deburr_env.training.train import effective_env_kwargs
 
@@ -199,10 +202,11 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
     train_first = run_seed * 1_000_000
     val = suite(cell_suite_name(cell, "val"))[:config.val_soles]
     if resume and (ckpt / "progress.json").is_file():
+        check_seal(ckpt)  # this user's deburr-train wrote it: refused before anything in it is read
         state = json.loads((ckpt / "progress.json").read_text())
         import pickle
 
-        es = pickle.loads((ckpt / "es.pkl").read_bytes())  # noqa: S301  (the run's own scratch file: see above)
+        es = pickle.loads((ckpt / "es.pkl").read_bytes())  # noqa: S301  (sealed: this run's own scratch file)
     else:
         stds = _initial_stds(zero, env, config.exploration, cell_seeds(cell, "train", 1, train_first)[0])
         es = cma.CMAEvolutionStrategy([0.0] * zero.size, 1.0, {"popsize": config.popsize, "CMA_stds": list(stds),
@@ -276,6 +280,7 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
             ckpt.mkdir(exist_ok=True)
             (ckpt / "es.pkl").write_bytes(es.pickle_dumps())
             (ckpt / "progress.json").write_text(json.dumps(state))
+            write_seal(ckpt)
     finally:
         if pool is not None:
             pool.close()

@@ -58,3 +58,11 @@ def test_the_command_needs_a_cell_for_cmaes(capsys):
     with pytest.raises(SystemExit):
         train_main(["--algo", "cmaes", "--env", "SoleDeburrCellSevere-v3", "--out", "unused"])
     assert "--cell N" in capsys.readouterr().err
+
+
+def test_a_checkpoint_it_did_not_seal_is_refused_before_it_is_read(tmp_path):
+    out = tmp_path / "run"
+    search_plan_map("SoleDeburrCellSevere-v3", 4, out, TINY, seed=1)
+    (out / "checkpoint" / "es.pkl").write_bytes(b"planted")
+    with pytest.raises(ConfigError, match="seal|SEAL|checkpoint"):
+        search_plan_map("SoleDeburrCellSevere-v3", 4, out, SearchConfig(**{**TINY.__dict__, "generations": 2}), seed=1)
