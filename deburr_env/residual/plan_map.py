@@ -141,7 +141,7 @@ class PlanMap:
         if state.shape != (self.obs_size,):
             raise ConfigError(f"observation of shape {state.shape} for a plan map of a {self.obs_size}-long one")
         np.matmul(self._matrix, self.features(state), out=self._a)
-        return np.clip(self._a, -1.0, 1.0).astype(np.float32)
+        return np.clip(self._a, -1.0, 1.0, out=self._a).astype(np.float32)  # the one array handed out
 
     # The SB3-like face the safe agent calls.
     def predict(self, obs, deterministic: bool = True):

@@ -64,7 +64,7 @@ def score_runs(level: str, runs: list[tuple[int, str]], workers: int = 2, rows_d
     from deburr_env.residual.safe_agent import load_agent
     from deburr_env.sim.cells import cell_suite_name
 
-    result: dict = {"level": level, "runs": [], "cells": {}}
+    result: dict = {"level": level, "runs": []}
     pooled: list[dict] = []
     first_of_cell: set[int] = set()
     for cell, run in runs:

@@ -34,15 +34,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.training.callbacks import EVAL_FIELDS as SB3_EVAL_FIELDS
 from deburr_env.validation import check_integer, check_number
 
 import numpy as np
 
 __all__ = ["SearchConfig", "episode_scores", "load_search_config", "search_plan_map"]
 
-#: Columns of ``eval.csv`` (the SB3 runs' columns, and the generation).
-EVAL_FIELDS = ("timesteps", "wall_s", "return", "removed_burr_fraction", "removed_clamp_free_fraction", "gouge_mm2",
-               "tracking_error_mm", "failures", "episodes", "generation")
+#: Columns of ``eval.csv``: the SB3 runs' (the learning curves read both alike), and the generation.
+EVAL_FIELDS = (*SB3_EVAL_FIELDS, "generation")
 #: Units of each component's exploration: the env's bound of that component, in the same unit.
 _UNITS = {"tilt_tangent": "deg", "tilt_normal": "deg", "turn": "deg", "offset": "mm", "height": "mm"}
 
