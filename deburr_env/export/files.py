@@ -30,7 +30,8 @@ def write_path_exports(path: ToolPath, cell: RobotCell, out: str | Path, stem: s
     * ``STEM.drl``: the Doosan DRL program (:mod:`deburr_env.export.drl`);
     * ``STEM_ros.json`` / ``STEM_ros.csv``: the ROS 2 layout (:mod:`deburr_env.export.ros`);
     * ``STEM_joints.csv`` / ``STEM_joints.json``: ``joints``, or when None the joint path the arm
-      follows from the cell's home (closed-form kinematics, one sample per control step).
+      follows from the cell's home (closed-form kinematics, one sample per control step), from rest at
+      home to rest (:mod:`~deburr_env.export.joints`).
     """
     if profile is not None:
         if joints is not None:
@@ -47,7 +48,7 @@ def write_path_exports(path: ToolPath, cell: RobotCell, out: str | Path, stem: s
     out.mkdir(parents=True, exist_ok=True)
     if joints is None:
         q = cell.joint_path(path.T_base_tcp) if len(path) else cell.q_home_rad[None]
-        joints = JointTrajectory(q, path.dt, np.zeros(len(q), np.int64))
+        joints = JointTrajectory(q, path.dt, np.zeros(len(q), np.int64), start_rad=cell.q_home_rad)
     files = [out / f"{stem}{suffix}" for suffix in (".csv", ".json", ".drl", "_ros.json", "_ros.csv",
                                                     "_joints.csv", "_joints.json")]
     path.to_csv(files[0])

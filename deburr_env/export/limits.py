@@ -177,5 +177,5 @@ def fit_to_profile(path: ToolPath, cell: RobotCell, profile: JointLimitProfile |
     if fitted is not path:
         q = cell.joint_path(fitted.T_base_tcp)
     violations = check_joint_limits(q, cell.q_home_rad, fitted.dt, profile, fitted.segment)
-    joints = JointTrajectory(q, fitted.dt, np.zeros(len(q), np.int64))
+    joints = JointTrajectory(q, fitted.dt, np.zeros(len(q), np.int64), start_rad=cell.q_home_rad)
     return ProfileFit(profile, fitted, joints, tuple(violations), fitted is not path)

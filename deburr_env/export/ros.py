@@ -8,8 +8,9 @@
 * ``tf_static``: a ``tf2_msgs/TFMessage`` (what ``/tf_static`` carries) of two
   ``geometry_msgs/TransformStamped``: the fixture in the base frame, the TCP in the flange frame;
 * ``joint_trajectory`` (when given): a ``trajectory_msgs/JointTrajectory`` whose points carry
-  positions, velocities and accelerations (the samples' finite differences:
-  :class:`~deburr_env.export.joints.JointTrajectory`) and an empty effort.
+  positions, velocities and accelerations and an empty effort: the joint trajectory's points, from
+  rest to rest, and their differences (:class:`~deburr_env.export.joints.JointTrajectory`; its
+  rest points come first, so its times run one or two periods behind the poses' stamps).
 
 :func:`write_ros_csv` writes the TCP poses as a flat table: ``t_s, frame_id, child_frame_id,
 x_m, y_m, z_m, qx, qy, qz, qw, segment, stroke``.
@@ -65,12 +66,12 @@ def ros_messages(path: ToolPath, cell: RobotCell, joints: JointTrajectory | None
            "tf_static": {"transforms": [_transform(cell.T_base_fixture, base_frame, FIXTURE_FRAME),
                                         _transform(cell.T_flange_tcp, FLANGE_FRAME, tcp_frame)]}}
     if joints is not None:
-        qd, qdd = joints.qd_rad_s, joints.qdd_rad_s2
+        pts = joints.points()
         out["joint_trajectory"] = {
             "header": {"stamp": _stamp(0.0), "frame_id": base_frame}, "joint_names": list(joints.joint_names),
-            "points": [{"positions": q.tolist(), "velocities": qd[k].tolist(), "accelerations": qdd[k].tolist(),
+            "points": [{"positions": q.tolist(), "velocities": qd.tolist(), "accelerations": qdd.tolist(),
                         "effort": [], "time_from_start": _stamp(float(t))}
-                       for k, (t, q) in enumerate(zip(joints.t_s, joints.q_rad))]}
+                       for t, q, qd, qdd in zip(pts.t_s, pts.q_rad, pts.qd_rad_s, pts.qdd_rad_s2)]}
     return out
 
 

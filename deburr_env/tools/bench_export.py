@@ -19,7 +19,9 @@ on the simulated cell), read the program with :func:`~deburr_env.export.drl_chec
 | movej contacts | joint moves whose swept configurations touch the cell (MuJoCo collision check) |
 | movej lowest TCP | lowest TCP height above the fixture while a movej sweeps [mm] |
 | DRCF speed / accel over | joint samples (followed and exported) past the DRCF limits: differences from and to rest |
-| exported speed / accel over | the same, read from the exported ``velocities`` and ``accelerations`` |
+| exported speed / accel | largest exported ``velocities`` / ``accelerations`` (JSON read back), of the limits |
+| exported rest | largest velocity or acceleration at a first or last point, fraction of the limits (0: at rest) |
+| exported fields vs positions | the fields against the positions' own differences, fraction of the limits |
 | cycle time planned / run | the path's duration as planned, and as retimed within the DRCF limits [s] |
 | MoveIt profile | fits ``joint_limits.yaml`` of ``dsr_moveit_config_a0509`` once retimed for it; else which limit |
 
@@ -87,20 +89,26 @@ def _movej_sweeps(u, cell, reading, q_after) -> tuple[int, float]:
 
 
 def _limit_figures(u, path, cell, q_plan) -> dict:
-    """The joint samples against the DRCF limits, the cycle time planned and run, and the MoveIt profile."""
+    """The joint samples against the DRCF limits, the exported trajectory read back, the cycle time planned and
+    run, and the MoveIt profile."""
+    import json
+    import tempfile
+
     from deburr_env.control.retime import joint_rates
-    from deburr_env.export.joints import JointTrajectory
+    from deburr_env.export.joints import JointTrajectory, read_points
     from deburr_env.export.limits import DRCF, fit_to_profile
 
     v_max, a_max = np.asarray(DRCF.speed_rad_s), np.asarray(DRCF.accel_rad_s2)
     qd, qdd = joint_rates(q_plan, cell.q_home_rad, path.dt)
-    exported = JointTrajectory(q_plan, path.dt, np.zeros(len(q_plan), np.int64))
+    with tempfile.TemporaryDirectory() as tmp:  # what a controller gets: the file, rounded as written
+        file = Path(tmp) / "joints.json"
+        JointTrajectory(q_plan, path.dt, np.zeros(len(q_plan), np.int64), start_rad=cell.q_home_rad).to_json(file)
+        exported = read_points(json.loads(file.read_text())["points"], path.dt, v_max, a_max)
     tol = 1 + 1e-9
     moveit = fit_to_profile(path, cell, "moveit")
     return {"drcf_speed_over": int((np.abs(qd) > v_max * tol).any(axis=1).sum()),
             "drcf_accel_over": int((np.abs(qdd) > a_max * tol).any(axis=1).sum()),
-            "exported_speed_over": int((np.abs(exported.qd_rad_s) > v_max * tol).any(axis=1).sum()),
-            "exported_accel_over": int((np.abs(exported.qdd_rad_s2) > a_max * tol).any(axis=1).sum()),
+            **{f"exported_{k}": v for k, v in exported.items()},
             "peak_speed_fraction": float((np.abs(qd) / v_max).max()),
             "peak_accel_fraction": float((np.abs(qdd) / a_max).max()),
             "planned_cycle_s": u.path_planned_steps * path.dt, "cycle_s": len(path) * path.dt,
@@ -184,8 +192,11 @@ def _limit_summary(ok: list[dict]) -> dict:
     limits = Counter(lim for r in ok for lim in r["moveit_limits"])
     return {"drcf_speed_over_samples": int(pick("drcf_speed_over").sum()),
             "drcf_accel_over_samples": int(pick("drcf_accel_over").sum()),
-            "exported_speed_over_samples": int(pick("exported_speed_over").sum()),
-            "exported_accel_over_samples": int(pick("exported_accel_over").sum()),
+            "exported_speed_fraction_max": float(pick("exported_speed").max()),
+            "exported_accel_fraction_max": float(pick("exported_acceleration").max()),
+            "exported_rest_fraction_max": float(pick("exported_rest").max()),
+            "exported_velocity_vs_positions_max": float(pick("exported_velocity_vs_positions").max()),
+            "exported_acceleration_vs_positions_max": float(pick("exported_acceleration_vs_positions").max()),
             "peak_speed_fraction_max": float(pick("peak_speed_fraction").max()),
             "peak_accel_fraction_max": float(pick("peak_accel_fraction").max()),
             "paths_retimed": int((pick("retimes") > 0).sum()),

@@ -18,7 +18,7 @@ import argparse
 import json
 from pathlib import Path
 
-from deburr_env.cli import make_parser, run
+from deburr_env.cli import check_out_dir, make_parser, run
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,6 +41,7 @@ def _episode(args: argparse.Namespace) -> None:
     import gymnasium as gym
     import numpy as np
 
+    check_out_dir("--out", args.out)  # before the episode, not after it
     env = gym.make("SoleDeburr-v0", perception=args.perception, outline=args.outline, render_mode="rgb_array")
     _, info = env.reset(seed=args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -51,6 +52,7 @@ def _episode(args: argparse.Namespace) -> None:
     frames, n = [], 0
     zero = np.zeros(env.action_space.shape, np.float32)
     q, passes = [], []
+    q_reset = u.data.qpos[:6].copy()  # where the arm stands before its first step
     while True:
         _, _, term, trunc, info = env.step(zero)
         q.append(u.data.qpos[:6].copy())
@@ -63,7 +65,7 @@ def _episode(args: argparse.Namespace) -> None:
         n += 1
         if term or trunc:
             break
-    followed = JointTrajectory(np.array(q), u.dt, np.array(passes), t0_s=u.dt)
+    followed = JointTrajectory(np.array(q), u.dt, np.array(passes), start_rad=q_reset)
     followed.to_csv(args.out / "joints.csv")
     followed.to_json(args.out / "joints.json")
     if frames:
