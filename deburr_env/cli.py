@@ -6,6 +6,11 @@ value, a missing file, weights that do not fit) then prints as one
 ``PROG: error: ...`` line with exit status 2, as argparse does for bad
 arguments, instead of a traceback. Heavy modules are imported inside the
 commands' bodies, so ``--help`` answers at once.
+
+Every integer option is bounded when it is parsed (:func:`bounded_int`): a seed (an option whose
+name ends in ``seed``) from 0 to :data:`~deburr_env.validation.MAX_SEED`, any other count from 0 to
+:data:`MAX_COUNT`; its help says so. Options with a tighter floor (``--workers`` >= 1) check it with
+:func:`check_counts`.
 """
 
 from __future__ import annotations
@@ -16,16 +21,76 @@ from typing import Callable
 from deburr_env import __version__
 from deburr_env.exceptions import DeburrError
 
-__all__ = ["check_counts", "make_parser", "run"]
+__all__ = ["MAX_COUNT", "bounded_int", "check_counts", "check_out_dir", "make_parser", "run"]
+
+#: The largest count an integer option takes (episodes, steps, images, ...): far beyond any run, short of a
+#: number that would start a run nobody meant.
+MAX_COUNT = 10**9
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """Defaults in every option's help, and the module docstring's layout kept."""
 
 
+def bounded_int(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse ``type``: the text as an integer in ``[lo, hi]``, else a one-line error naming the option."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be an integer from {lo} to {hi}, got {text}")
+        return value
+
+    parse.__name__ = "integer"  # argparse names the type in "invalid integer value" messages
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose plain ``type=int`` options are bounded (module docstring), and whose errors are one
+    ``PROG: error:`` line like the commands' own (argparse's usage block is what ``--help`` is for)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def add_argument(self, *names, **kwargs):
+        if kwargs.get("type") is int:
+            from deburr_env.validation import MAX_SEED
+
+            long_name = max(names, key=len).lstrip("-") if names else ""
+            seed = long_name.replace("-", "_").endswith("seed")
+            kwargs["type"] = bounded_int(0, MAX_SEED if seed else MAX_COUNT)
+            if kwargs.get("help") not in (None, argparse.SUPPRESS):
+                kwargs["help"] += "; 0 to 2^63 - 1" if seed else "; 0 to 10^9"
+        return super().add_argument(*names, **kwargs)
+
+
+def check_out_dir(option: str, out) -> None:
+    """Make the output folder ``out`` of option ``option`` (``"--out"``) and write into it once, before any work.
+
+    Raises:
+        ConfigError: naming the option and why the folder cannot be written (not after minutes of work).
+    """
+    from pathlib import Path
+
+    from deburr_env.exceptions import ConfigError
+
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"cannot write into {option} {out}: {exc.strerror or exc}; give a folder you can "
+                          "write") from None
+
+
 def make_parser(prog: str, doc: str | None) -> argparse.ArgumentParser:
     """A parser for command ``prog`` described by a module docstring (first line: summary; rest: usage)."""
-    parser = argparse.ArgumentParser(prog=prog, description=(doc or "").strip(), formatter_class=_HelpFormatter)
+    parser = _Parser(prog=prog, description=(doc or "").strip(), formatter_class=_HelpFormatter)
     parser.add_argument("--version", action="version", version=f"%(prog)s (sole-deburr) {__version__}")
     return parser
 

@@ -8,8 +8,11 @@ from deburr_env.exceptions import ConfigError
 
 import numpy as np
 
-__all__ = ["check_integer", "check_number", "check_ranges"]
+__all__ = ["MAX_SEED", "check_integer", "check_interval", "check_number", "check_ranges"]
 
+
+#: The largest reset seed a command or a suite takes: what an int64 holds (rows, arrays, JSON readers).
+MAX_SEED = 2**63 - 1
 
 def check_number(name: str, value, lo: float = -math.inf, hi: float = math.inf) -> float:
     """``value`` as a float when it is a finite real number (not a bool) in [lo, hi]; else a ConfigError naming it."""
@@ -26,6 +29,19 @@ def check_integer(name: str, value, lo: int, hi: int | None = None) -> int:
         bound = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
         raise ConfigError(f"{name}={value!r} must be an integer {bound}")
     return int(value)
+
+
+def check_interval(name: str, value, lo: float, hi: float, integer: bool = False) -> tuple:
+    """``value`` as a ``(min, max)`` tuple when it is two finite numbers (integers with ``integer``) with
+    ``lo <= min <= max <= hi``; else a ConfigError naming it and what it takes."""
+    kind = "integers" if integer else "numbers"
+    number = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    ok = isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2 and all(
+        isinstance(v, number) and not isinstance(v, (bool, np.bool_)) and math.isfinite(v) for v in value)
+    if not ok or not (lo <= value[0] <= value[1] <= hi):
+        raise ConfigError(f"{name}={value!r} must be a range [min, max] of two finite {kind} with "
+                          f"{lo} <= min <= max <= {hi} (in YAML, e.g. {name.rsplit('.', 1)[-1]}: [{lo}, {hi}])")
+    return tuple(value)
 
 
 def check_ranges(config, ranges: dict[str, tuple[float, float]]) -> None:

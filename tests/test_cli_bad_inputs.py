@@ -32,12 +32,17 @@ def bad(tmp_path_factory) -> dict[str, str]:
     (d / "blocker").write_text("")
     (d / "outline.csv").write_text("x,y\n0,0\n1,nan\n")
     (d / "photo.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 100)
+    (d / "look_nan.yml").write_text("exposure: .nan\n")
+    (d / "look_text.yml").write_text("exposure: 1e400\nblur_px: -3\n")  # YAML 1.1 reads 1e400 as text
+    (d / "zoo_run").mkdir()
+    (d / "zoo_run" / "SoleDeburrCell-v0.zip").write_bytes(b"PK")
     agent = d / "agent"
     agent.mkdir()
     (agent / "agent.json").write_text(json.dumps({"format": "nope"}))
     return {k: str(d / v) for k, v in {"folder": "folder", "binary": "binary.yaml", "list": "list.yaml",
                                       "entry5": "entry5.yml", "steps": "steps.yml", "blocker": "blocker",
                                       "outline": "outline.csv", "photo": "photo.png", "agent": "agent",
+                                      "look_nan": "look_nan.yml", "look_text": "look_text.yml", "zoo_run": "zoo_run",
                                       "missing": "no/such/file"}.items()}
 
 
@@ -47,7 +52,9 @@ CASES = {
     "deburr-figures cutting": [["--seeds", "0"]],
     "deburr-make-seg-data": [["--look", "workshop", "--look-config", "{binary}"],
                              ["--look", "workshop", "--look-config", "{folder}"],
-                             ["--look", "workshop", "--look-config", "{list}"], ["--train", "-1"]],
+                             ["--look", "workshop", "--look-config", "{list}"], ["--train", "-1"],
+                             ["--look", "workshop", "--look-config", "{look_nan}"],
+                             ["--look", "workshop", "--look-config", "{look_text}"]],
     "deburr-train-segmenter": [["--data", "{missing}"], ["--data", "{blocker}"], ["--max-minutes", "0"]],
     "deburr-train-reconstructor": [["--data", "{missing}"], ["--data", "{folder}"]],
     "deburr-figures perception": [["--weights", "{missing}"], ["--data", "{folder}"], ["--weights", "{blocker}"]],
@@ -56,11 +63,14 @@ CASES = {
     "deburr-figures reclamp": [["--seeds", "0"]],
     "deburr-figures look": [["--seeds", "0"]],
     "deburr-episode": [["--outline", "{missing}"], ["--outline", "{folder}"], ["--outline", "{binary}"],
-                       ["--outline", "{outline}"]],
+                       ["--outline", "{outline}"], ["--gif-every", "-3"], ["--seed", "99999999999999999999999"],
+                       ["--out", "/proc/p9"]],
     "deburr-bench": [["--workers", "0"], ["--planner", "residual:{agent}"], ["--planner", "residual:{folder}"],
                      ["--out", "{blocker}/x"], ["--cell", "-1", "--uncertainty", "severe"],
-                     ["--cell", "2", "--planner", "run-to-run:0", "--uncertainty", "severe"]],
-    "deburr-convert-agent": [["{missing}", "{folder}"], ["{binary}", "{folder}/o", "--allow-pickle"]],
+                     ["--cell", "2", "--planner", "run-to-run:0", "--uncertainty", "severe"],
+                     ["--seeds", "0:100000000000000000000"]],
+    "deburr-convert-agent": [["{missing}", "{folder}"], ["{binary}", "{folder}/o", "--allow-pickle"],
+                             ["--allow-pickle", "{zoo_run}", "{folder}/o"]],
     "deburr-figures paths": [["--oracle", "-1"]],
     "deburr-figures noise": [["--episodes", "0"]],
     "deburr-figures task": [["--rank", "-1"], ["--env", "NoSuchEnv-v9", "--rank", "1"], ["--search", "-1"],
@@ -78,7 +88,9 @@ CASES = {
                     [str(PHOTO / "home.png"), "--outline", "{binary}", "--calibration", str(PHOTO / "cell.yaml")],
                     [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{binary}"],
                     [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{folder}"],
-                    [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{list}"]],
+                    [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration", "{list}"],
+                    [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration",
+                     str(PHOTO / "cell.yaml"), "--out", "/proc/p9"]],
     "deburr-figures photo": [["--episodes", "-1"]],
     "deburr-figures": [["no-such-command"], []],
     "deburr-figures pages": [["--docs", "{missing}"], ["--docs", "{blocker}"]],
@@ -104,3 +116,33 @@ def test_a_bad_input_is_one_error_line_and_exit_2(name, argv, bad, capsys, monke
     assert exit_.value.code == 2, err
     assert len(err) >= 1 and "error:" in err[-1] and "unexpected" not in err[-1], err
     assert not any("Traceback" in line for line in err), err
+
+
+#: Inputs whose error must name what is wrong (issue 44's list), and the words it must hold.
+NAMED = [
+    ("deburr-make-seg-data", ["--look", "workshop", "--look-config", "{look_nan}"], "LookConfig.exposure"),
+    ("deburr-make-seg-data", ["--look", "workshop", "--look-config", "{look_text}"], "LookConfig.exposure"),
+    ("deburr-episode", ["--gif-every", "-3"], "--gif-every"),
+    ("deburr-episode", ["--seed", "99999999999999999999999"], "--seed"),
+    ("deburr-bench", ["--seeds", "0:100000000000000000000"], "at most 100,000 episodes"),
+    ("deburr-plan", [str(PHOTO / "home.png"), "--outline", str(PHOTO / "outline.csv"), "--calibration",
+                     str(PHOTO / "cell.yaml"), "--out", "/proc/p9"], "--out /proc/p9"),
+    ("deburr-convert-agent", ["--allow-pickle", "{zoo_run}", "{folder}/o"], "is a folder"),
+]
+
+
+@pytest.mark.parametrize("name, argv, words", NAMED, ids=[f"{n}:{w}" for n, _, w in NAMED])
+def test_the_error_names_the_field_at_once(name, argv, words, bad, capsys, monkeypatch, tmp_path):
+    import deburr_env.photo.plan
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("planned before the output folder was checked")
+
+    monkeypatch.setattr(deburr_env.photo.plan, "plan_from_photo", no_work)  # deburr-plan: refused before it plans
+    monkeypatch.chdir(tmp_path)
+    module, func = SCRIPTS[name].split(":")
+    main = getattr(importlib.import_module(module), func)
+    with pytest.raises(SystemExit) as exit_:
+        main([a.format(**bad) for a in argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exit_.value.code == 2 and words in err[-1], err

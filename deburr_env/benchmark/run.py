@@ -188,9 +188,9 @@ def build_parser():
                         help=f"fixed seed suite: {', '.join(sorted(SUITES))} (default: smoke), or a cell's soles "
                              "cellN-val, cellN-test (default with --cell N: cellN-test)")
     parser.add_argument("--seeds", default=None, metavar="START:STOP",
-                        help="episodes of seeds START to STOP-1 instead of a suite (families, sides and lights "
-                             "cycle as in the suites); keep them outside every suite (700000-730049) for held-out "
-                             "scores")
+                        help="episodes of seeds START to STOP-1 instead of a suite (at most 100 000 episodes, "
+                             "seeds up to 2^63 - 1; families, sides and lights cycle as in the suites); keep them "
+                             "outside every suite (700000-730049) for held-out scores")
     parser.add_argument("--uncertainty", default="none", choices=sorted(UNCERTAINTY_LEVELS),
                         help="errors of the cell, drawn per episode (none: the thesis reproduction)")
     parser.add_argument("--single-pass", action="store_true",
@@ -249,6 +249,7 @@ def _bench(args) -> None:
     if args.worst < 0:
         raise ConfigError(f"--worst must be >= 0, got {args.worst}")
     from deburr_env.benchmark.suites import suite
+    from deburr_env.cli import check_out_dir
 
     args.suite = args.suite_given or "smoke"
     if args.seeds is not None:
@@ -263,7 +264,7 @@ def _bench(args) -> None:
     planners = list(dict.fromkeys(args.planner or ["pipeline"]))
     if args.baseline is not None and args.baseline not in planners:
         raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
-    _check_writable(args.out)  # before the first episode, not after the last
+    check_out_dir("--out", args.out)  # before the first episode, not after the last
     if args.env_version == 1 and args.look == "plain":
         raise ConfigError("--env-version 1 is SoleDeburr-v1, whose look is the workshop one: drop --look plain")
     args.look = args.look or ("workshop" if args.env_version == 1 else "plain")
@@ -288,18 +289,6 @@ def _bench(args) -> None:
             print(f"{r['planner']} seed {r['seed']}: {r['failure']}", file=sys.stderr)
         sys.exit(f"deburr-bench: {len(errors)} episode(s) raised (rows kept with their error; rerun with the same "
                  f"--out to run only those again)")
-
-
-def _check_writable(out: Path) -> None:
-    from deburr_env.exceptions import ConfigError
-
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"cannot write into --out {out}: {exc}") from None
 
 
 def _write_atomic(path: Path, text: str) -> None:

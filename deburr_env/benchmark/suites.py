@@ -10,8 +10,9 @@ import itertools
 from dataclasses import dataclass
 
 from deburr_env.exceptions import ConfigError
+from deburr_env.validation import MAX_SEED
 
-__all__ = ["SUITES", "Episode", "seed_range", "suite"]
+__all__ = ["MAX_RANGE_EPISODES", "SUITES", "Episode", "seed_range", "suite"]
 
 #: Suite name -> (number of episodes, first seed). Seed ranges are disjoint. ``val`` is the held-out
 #: suite agents are evaluated on while they train (``deburr-train``), so ``test`` stays unseen.
@@ -44,6 +45,10 @@ class Episode:
                 "lighting": self.lighting}
 
 
+#: The most episodes a seed range ``START:STOP`` holds (a day of 2-core benchmarking is a few thousand).
+MAX_RANGE_EPISODES = 100_000
+
+
 def suite(name: str) -> list[Episode]:
     """The episodes of a named suite (see :data:`SUITES`), of seeds ``"START:STOP"`` (:func:`seed_range`), or of a
     cell's validation or test soles (``"cell3-test"``: :mod:`~deburr_env.sim.cells`)."""
@@ -56,6 +61,9 @@ def suite(name: str) -> list[Episode]:
     if name not in SUITES:
         start, sep, stop = name.partition(":")
         if sep and start.isdigit() and stop.isdigit() and int(start) < int(stop):
+            if int(stop) - int(start) > MAX_RANGE_EPISODES or int(stop) - 1 > MAX_SEED:
+                raise ConfigError(f"seeds {name!r}: a range holds at most {MAX_RANGE_EPISODES:,} episodes, seeds "
+                                  f"up to {MAX_SEED} (2^63 - 1); split a longer run into ranges")
             return seed_range(int(start), int(stop))
         raise ConfigError(f"unknown suite {name!r}; valid: {sorted(SUITES)}, seeds START:STOP "
                           "(non-negative integers, START < STOP), or a cell's soles cellN-val, cellN-test")

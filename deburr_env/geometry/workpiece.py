@@ -14,6 +14,7 @@ from deburr_env.exceptions import ConfigError
 from deburr_env.geometry.burrs import Burr, arclength_mm, burr_polygon, place_stretches, signed_curvature
 from deburr_env.geometry.outline import FAMILIES, Side, make_outline
 from deburr_env.geometry.polygon import load_outline, resample_closed
+from deburr_env.validation import check_interval
 
 import numpy as np
 import shapely
@@ -28,9 +29,7 @@ MAX_BURRS = 8
 
 
 def _check_range(name: str, lo_hi: tuple[float, float], lo: float, hi: float) -> None:
-    a, b = lo_hi
-    if not (lo <= a <= b <= hi):
-        raise ConfigError(f"{name}={lo_hi} must satisfy {lo} <= min <= max <= {hi}")
+    check_interval(f"WorkpieceConfig.{name}", lo_hi, lo, hi, integer=name == "n_burrs")
 
 
 @dataclass(frozen=True)

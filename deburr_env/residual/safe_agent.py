@@ -337,8 +337,13 @@ def convert_sb3_zip(zip_path: str | Path, folder: str | Path, *, allow_pickle: b
     import stable_baselines3 as sb3
 
     zip_path = Path(zip_path)
+    if zip_path.is_dir():
+        found = sorted(str(p) for p in zip_path.rglob("*.zip"))
+        listing = f"it holds {', '.join(found[:6])}{' ...' if len(found) > 6 else ''}" if found else "it holds no .zip"
+        raise ConfigError(f"{zip_path} is a folder, not a Stable-Baselines3 .zip: give the model file ({listing}; "
+                          "an rl_zoo3 run folder keeps ENV_ID.zip, and its VecNormalize in ENV_ID/vecnormalize.pkl)")
     if not zip_path.is_file():
-        raise ConfigError(f"{zip_path} not found")
+        raise ConfigError(f"{zip_path} not found: give the path of a Stable-Baselines3 .zip")
     model = None
     for algo in (sb3.PPO, sb3.SAC, sb3.TD3):
         try:

@@ -32,7 +32,7 @@ from pathlib import Path
 from deburr_env.exceptions import ConfigError
 from deburr_env.sim.camera import CameraIntrinsics
 from deburr_env.sim.cell import CLUTTER_SPECKS
-from deburr_env.validation import check_ranges
+from deburr_env.validation import check_interval, check_ranges
 
 import cv2
 import mujoco
@@ -107,9 +107,8 @@ class LookConfig:
         for name, lo, hi in (("gloss", 0.0, 1.0), ("flash_lighten", 0.0, 1.0), ("exposure", 0.1, 5.0),
                              ("specks", 0, CLUTTER_SPECKS), ("blur_px", 0.0, 10.0), ("motion_px", 0.0, 30.0),
                              ("vignetting", 0.0, 0.9), ("noise_std", 0.0, 50.0)):
-            a, b = getattr(self, name)
-            if not (lo <= a <= b <= hi):
-                raise ConfigError(f"LookConfig.{name}={getattr(self, name)!r} must be (min, max) within [{lo}, {hi}]")
+            object.__setattr__(self, name, check_interval(f"LookConfig.{name}", getattr(self, name), lo, hi,
+                                                          integer=name == "specks"))
 
 
 @dataclass(frozen=True)

@@ -97,6 +97,7 @@ def _plan(args: argparse.Namespace) -> None:
     if missing:
         raise ConfigError(f"deburr-plan needs {', '.join(missing)}: PHOTO --outline CAD.csv --calibration CELL.yaml "
                           "(or --example DIR to write an example of all three)")
+    from deburr_env.cli import check_out_dir
     from deburr_env.export.files import write_path_exports
     from deburr_env.geometry.polygon import load_outline
     from deburr_env.photo.calibration import load_calibration
@@ -106,6 +107,7 @@ def _plan(args: argparse.Namespace) -> None:
 
     import cv2
 
+    check_out_dir("--out", args.out)  # before the planning, not after it
     calibration = load_calibration(args.calibration)
     cad = SoleCad(load_outline(args.outline), args.thickness_mm, args.parting_mm)
     plan = plan_from_photo(read_photo(args.photo), cad, calibration)
