@@ -1,0 +1,6 @@
+"""rl_zoo3's ``--conf-file deburr_env.zoo.ppo``: the shipped ``agents/hyperparams/ppo.yml``."""
+
+from deburr_env.zoo import shipped_hyperparams
+
+#: Env id -> hyperparameters, as in the shipped file.
+hyperparams = shipped_hyperparams("ppo")
