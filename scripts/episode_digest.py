@@ -23,13 +23,14 @@ import deburr_env  # noqa: F401  (registers the ids)
 import gymnasium as gym
 import numpy as np
 
-#: (id, arguments, seed): v0 and v1, one and two passes, the residual tasks, cell errors, the workshop look.
+#: (id, arguments, seed): v0 and v1, one and two passes, the residual tasks, cell errors, the workshop look, a cell.
 CASES = [("SoleDeburr-v0", {}, 3), ("SoleDeburr-v0", {"perception": "pipeline"}, 11),
          ("SoleDeburr-v0", {"perception": "pipeline", "reclamp": False}, 24),
          ("SoleDeburr-v1", {"perception": "pipeline"}, 22),
          ("SoleDeburrCell-v0", {}, 5), ("SoleDeburrCellForce-v0", {}, 23), ("SoleDeburrCellTypical-v1", {}, 7),
          ("SoleDeburr-v1", {"uncertainty": "severe", "look": "workshop"}, 13),
-         ("SoleDeburr-v0", {"check_paths": False, "max_steps": 300}, 17)]
+         ("SoleDeburr-v0", {"check_paths": False, "max_steps": 300}, 17),
+         ("SoleDeburrCellSevere-v3", {"cell": 2}, 9)]
 
 
 def _timing(key: str) -> bool:

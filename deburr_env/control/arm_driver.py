@@ -72,11 +72,15 @@ class ArmDriver:
         self.control_dt = float(control_dt)
         #: Physics steps per control step.
         self.n_substeps = int(round(n_sub))
+        # Substep i's share of the step's target change, (i + 1) / n, and the servo commands of a step.
+        self._ramp = np.array([[(i + 1) / self.n_substeps] for i in range(self.n_substeps)])
+        self._ctrl = np.zeros((self.n_substeps, 6))
         self.ik = IKController(model, ik_config)
         self._kp = model.actuator_gainprm[:6, 0].copy()
         self._kv = -model.actuator_biasprm[:6, 2].copy()
         self._bias = np.zeros(6)
         self._q_before = np.zeros(6)
+        self._step_q = np.zeros(6)
         #: Mean of ``data.sensordata`` over the physics steps of the last control step (what a sensor
         #: that filters at the control rate reads).
         self.sensor_mean = np.zeros(model.nsensordata)
@@ -118,8 +122,14 @@ class ArmDriver:
         n = self.n_substeps
         acc = self.sensor_mean
         acc[:] = 0.0
+        # The servo commands of every substep at once: q_prev + (i + 1) / n (q* - q_prev) + bias.
+        ctrl = self._ctrl
+        np.subtract(q_target, self._q_prev, out=self._step_q)
+        np.multiply(self._ramp, self._step_q, out=ctrl)
+        ctrl += self._q_prev
+        ctrl += self._bias
         for i in range(n):
-            d.ctrl[:6] = self._q_prev + (i + 1) / n * (q_target - self._q_prev) + self._bias
+            d.ctrl[:6] = ctrl[i]
             mujoco.mj_step(m, d)
             acc += d.sensordata
         acc /= n
@@ -158,9 +168,9 @@ class ArmDriver:
     def tracking_error(self, T_world_target: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The TCP's miss of ``T_world_target`` (``target - now``): position [mm, world axes] and rotation
         vector [rad, TCP frame]."""
-        T_now = self.tcp_pose()
-        e_pos = (T_world_target[:3, 3] - T_now[:3, 3]) * 1e3
-        return e_pos, rotation_vector(T_now[:3, :3].T @ T_world_target[:3, :3], self._quat)
+        R_now = self.data.site_xmat[self._tcp].reshape(3, 3)
+        e_pos = (T_world_target[:3, 3] - self.data.site_xpos[self._tcp]) * 1e3
+        return e_pos, rotation_vector(R_now.T @ T_world_target[:3, :3], self._quat)
 
 
 def rotation_vector(R: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -6,6 +6,19 @@ Each control step solves one QP (daqp) for joint velocities that move the
 speed limits (180 deg/s for J1-J3, 360 deg/s for J4-J6, which mink does not
 impose unless told). The configuration is re-synced to the simulated arm
 before every solve, so the IK plans from where the arm really is.
+
+The QP is the one ``mink.solve_ik`` builds, term for term, assembled into buffers made once:
+
+.. math:: \min_{\Delta q} \tfrac12 \Delta q^T H \Delta q + c^T \Delta q, \quad
+          H = W^T W + (\mu + \lambda) I, \quad c = -W^T e, \quad G \Delta q \le h,
+
+with ``W`` and ``e`` the tasks' weighted Jacobians and errors stacked (mink's
+``compute_qp_residual``), ``μ`` their Levenberg-Marquardt terms, ``λ = 10⁻¹²`` mink's
+damping, and ``G = [P; -P; P; -P]`` (``P`` the limited joints' rows of the identity: a constant)
+against ``h = [g (q_max ⊖ q); g (q ⊖ q_min); v_max dt; v_max dt]``, ``g`` the limit's gain.
+daqp solves it as ``qpsolvers`` would hand it over (the same matrices, so the same answer bit
+for bit), without the per-step stacking, ``qpsolvers.Problem`` checks and copies that were half
+of a step's IK time.
 """
 
 from __future__ import annotations
@@ -15,6 +28,7 @@ from dataclasses import dataclass
 from deburr_env.exceptions import ConfigError, DeburrError
 from deburr_env.sim.robot import JOINT_NAMES
 
+import daqp
 import mink
 import mujoco
 import numpy as np
@@ -85,6 +99,57 @@ class IKController:
         self._tasks = [self.tcp_task, self.posture_task]
         self._wxyz_xyz = np.zeros(7)
         self.velocity = np.zeros(model.nv)
+        self._build_qp()
+
+    def _build_qp(self) -> None:
+        """The QP's buffers and its constant rows (module docstring)."""
+        nv = self.model.nv
+        position, speed = self.limits
+        self._P, self._Pv = position.projection_matrix, speed.projection_matrix
+        k, kv = len(self._P), len(self._Pv)
+        self._G = np.vstack([self._P, -self._P, self._Pv, -self._Pv])
+        self._h = np.empty(2 * k + 2 * kv)
+        self._h_parts = (self._h[:k], self._h[k:2 * k], self._h[2 * k:2 * k + kv], self._h[2 * k + kv:])
+        self._blower = np.full(len(self._h), -1e30)
+        self._sense = np.zeros(len(self._h), dtype=np.intc)
+        self._delta_max, self._delta_min = np.empty(nv), np.empty(nv)
+        # The frame task's 6 rows, the posture task's nv (the stack mink builds).
+        rows = [6, nv]
+        self._W = np.empty((sum(rows), nv))
+        self._e = np.empty(sum(rows))
+        self._rows = np.cumsum([0, *rows])
+        self._H = np.empty((nv, nv))
+        self._c = np.empty(nv)
+        #: mink.solve_ik's default damping (added to the tasks' own Levenberg-Marquardt terms).
+        self._damping = 1e-12
+
+    def _solve_qp(self, dt: float) -> NDArray[np.float64]:
+        """The joint velocity [rad/s] of mink.solve_ik's QP at the configuration, in the buffers of :meth:`_build_qp`."""
+        cfg = self.configuration
+        mu_total = 0.0
+        for i, task in enumerate(self._tasks):
+            w, e, mu = task.compute_qp_residual(cfg)
+            self._W[self._rows[i]:self._rows[i + 1]] = w
+            self._e[self._rows[i]:self._rows[i + 1]] = e
+            mu_total += mu
+        W = self._W
+        np.matmul(W.T, W, out=self._H)
+        np.matmul(self._e, W, out=self._c)
+        np.negative(self._c, out=self._c)
+        self._H.flat[::len(self._H) + 1] += self._damping + mu_total
+        position, speed = self.limits
+        q = cfg.q
+        mujoco.mj_differentiatePos(self.model, self._delta_max, 1.0, q, position.upper)
+        mujoco.mj_differentiatePos(self.model, self._delta_min, 1.0, position.lower, q)
+        h_max, h_min, h_up, h_down = self._h_parts
+        np.multiply(position.gain, self._delta_max[position.indices], out=h_max)
+        np.multiply(position.gain, self._delta_min[position.indices], out=h_min)
+        np.multiply(dt, speed.limit, out=h_up)
+        h_down[:] = h_up
+        x, _, exitflag, _ = daqp.solve(self._H, self._c, self._G, self._h, self._blower, self._sense)
+        if exitflag <= 0:
+            raise IKFailure(f"IK failed: the QP solver daqp found no solution (exit flag {exitflag})")
+        return x / dt
 
     def solve(self, qpos: NDArray[np.float64], T_world_tcp: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
         """Joint targets ``(nq,)`` [rad] that move the TCP from ``qpos`` toward ``T_world_tcp`` in ``dt`` [s].
@@ -98,9 +163,10 @@ class IKController:
         self._wxyz_xyz[4:] = T_world_tcp[:3, 3]
         self.tcp_task.set_target(mink.SE3(self._wxyz_xyz.copy()))
         try:
-            vel = mink.solve_ik(configuration=self.configuration, tasks=self._tasks, dt=dt, solver="daqp",
-                                limits=self.limits)
-        except Exception as exc:  # mink raises its own and the solver's errors
+            vel = self._solve_qp(dt)
+        except IKFailure:
+            raise
+        except Exception as exc:  # mink's tasks and daqp raise their own errors
             raise IKFailure(f"IK failed: {exc}") from exc
         if not np.all(np.isfinite(vel)):
             raise IKFailure("IK returned a non-finite joint velocity")
