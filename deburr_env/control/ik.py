@@ -124,7 +124,7 @@ class IKController:
         self._damping = 1e-12
 
     def _solve_qp(self, dt: float) -> NDArray[np.float64]:
-        """The joint velocity [rad/s] of mink.solve_ik's QP at the configuration, in the buffers of :meth:`_build_qp`."""
+        """The joint velocity [rad/s] of mink.solve_ik's QP at the configuration (buffers of :meth:`_build_qp`)."""
         cfg = self.configuration
         mu_total = 0.0
         for i, task in enumerate(self._tasks):

@@ -54,7 +54,9 @@ class SearchConfig:
     Attributes:
         generations: Generations to run (at most).
         max_timesteps: Training env steps (decisions) after which no new generation starts.
-        popsize: Policies per generation (each one episode on the generation's sole).
+        popsize: Policies per generation.
+        soles_per_generation: New training soles of each generation; every policy of the generation runs on
+            each of them and its fitness is its mean return (more soles: a ranking less swayed by one sole).
         exploration: Component -> starting spread of its action, in the task's units (mm, deg).
         eval_every: Generations between evaluations of the mean on the validation soles.
         val_soles: How many of the cell's validation soles each evaluation runs (at most its 8).
@@ -65,6 +67,7 @@ class SearchConfig:
     generations: int = 80
     max_timesteps: int = 300_000
     popsize: int = 12
+    soles_per_generation: int = 1
     exploration: dict = field(default_factory=lambda: {"offset": 3.0, "height": 0.5, "tilt_tangent": 0.5,
                                                        "tilt_normal": 0.5, "turn": 2.0})
     eval_every: int = 10
@@ -76,6 +79,7 @@ class SearchConfig:
         check_integer("generations", self.generations, 1)
         check_integer("max_timesteps", self.max_timesteps, 1)
         check_integer("popsize", self.popsize, 2, 1000)
+        check_integer("soles_per_generation", self.soles_per_generation, 1, 100)
         check_integer("eval_every", self.eval_every, 1)
         check_integer("val_soles", self.val_soles, 1, 8)
         check_integer("workers", self.workers, 1, 64)
@@ -222,7 +226,7 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
                 "wall_s": round(wall0 + time.perf_counter() - t0, 1),
                 "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or platform.system()}",
                 "search": {"generations": config.generations, "max_timesteps": config.max_timesteps,
-                           "popsize": config.popsize,
+                           "popsize": config.popsize, "soles_per_generation": config.soles_per_generation,
                            "exploration": config.exploration, "workers": config.workers},
                 "held_out": {"suite": f"cell{int(cell)}-val", "episodes": len(val), **(row or {})}}
 
@@ -263,10 +267,12 @@ def search_plan_map(env_id: str, cell: int, out: str | Path, config: SearchConfi
             save(zero, "start", None)
             log_eval(np.zeros(zero.size))  # where the search starts: force-control alone
         while state["generation"] < config.generations and state["timesteps"] < config.max_timesteps:
-            sole = cell_seeds(cell, "train", 1, train_first + state["generation"])[0]
+            n = config.soles_per_generation
+            soles = cell_seeds(cell, "train", n, train_first + state["generation"] * n)
             thetas = es.ask()
-            rows = run_map(_worker_episode, [(np.asarray(x), sole) for x in thetas])
-            es.tell(thetas, [-r["return"] for r in rows])
+            rows = run_map(_worker_episode, [(np.asarray(x), sole) for x in thetas for sole in soles])
+            es.tell(thetas, [-float(np.mean([r["return"] for r in rows[i * n:(i + 1) * n]]))
+                             for i in range(len(thetas))])
             state["generation"] += 1
             state["episodes"] += len(rows)
             state["timesteps"] += int(sum(r["steps"] for r in rows))
