@@ -84,7 +84,7 @@ results/lfd_eval_fresh.json:
 results/export_test_oracle/summary.json:
   command: deburr-figures export --suite test --out docs/results/export_test_oracle
   machine: x86_64, 2 cores, 24 GiB
-  date: 2026-12-19
+  date: 2026-12-22
 results/export_test_pipeline/summary.json:
   command: deburr-figures export --suite test --perception pipeline --out docs/results/export_test_pipeline
   machine: x86_64, 2 cores, 24 GiB
