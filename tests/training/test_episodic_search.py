@@ -35,6 +35,16 @@ def test_a_tiny_search_writes_its_start_its_best_and_its_last_and_resumes(tmp_pa
     assert progress["generation"] == 2 and progress["episodes"] == 4
 
 
+def test_every_policy_of_a_generation_runs_on_each_of_its_soles(tmp_path):
+    out = tmp_path / "run"
+    two = SearchConfig(**{**TINY.__dict__, "soles_per_generation": 2})
+    search_plan_map("SoleDeburrCellSevere-v3", 4, out, two, seed=1)
+    progress = json.loads((out / "checkpoint" / "progress.json").read_text())
+    assert progress["episodes"] == 4  # 2 policies x 2 soles
+    returns = [float(line.split(",")[0]) for line in (out / "monitor" / "search.monitor.csv").read_text().splitlines()]
+    assert len(returns) == 4 and returns[0] != returns[1]  # two different soles under the first policy
+
+
 def test_the_shipped_entries_load_and_bad_settings_are_refused(tmp_path):
     from deburr_env.tools.train import resolve_conf
 
@@ -50,6 +60,8 @@ def test_the_shipped_entries_load_and_bad_settings_are_refused(tmp_path):
         load_search_config(bad, "SoleDeburrCellSevere-v3")
     with pytest.raises(ConfigError, match="popsize"):
         SearchConfig(popsize=1)
+    with pytest.raises(ConfigError, match="soles_per_generation"):
+        SearchConfig(soles_per_generation=0)
     with pytest.raises(ConfigError, match="exploration"):
         SearchConfig(exploration={"wobble": 1.0})
 
