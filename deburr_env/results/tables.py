@@ -141,6 +141,11 @@ def env_table(record: dict) -> str:
         ours, pusher = steps["SoleDeburr-v0"], steps["Pusher-v5"]
         lines += ["", f"throughput (oracle, no render, 1 process, resets included): SoleDeburr-v0 {ours:.0f} "
                       f"steps/s, Pusher-v5 {pusher:.0f} steps/s in the same run, ratio {ours / pusher:.3f}"]
+        if "physics_only" in steps:
+            bound, task = steps["physics_only"], steps["SoleDeburrCellSevere-v3 control steps"]
+            lines += [f"against the physics alone (the same substeps, nothing else: {bound:.0f} steps/s): "
+                      f"SoleDeburr-v0 {ours / bound:.2f}, SoleDeburrCellSevere-v3 (force-control underneath, "
+                      f"{task:.0f} control steps/s) {task / bound:.2f}"]
     return "\n".join(lines)
 
 

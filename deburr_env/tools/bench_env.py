@@ -25,6 +25,7 @@ from deburr_env.results.record import command_line, provenance_fields
 from deburr_env.results.tables import env_table
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
 
@@ -63,6 +64,24 @@ def throughput(env_id: str, steps: int, **kwargs) -> float:
         _, _, term, trunc, _ = env.step(actions[i % len(actions)])
         if term or trunc:
             env.reset()
+    rate = steps / (time.perf_counter() - t0)
+    env.close()
+    return rate
+
+
+def physics_bound(steps: int) -> float:
+    """Control steps per second of the physics alone: ``SoleDeburr-v0``'s model and its substeps a control step,
+    the servo commands set, nothing else (no IK, cutting, sensor or observation): the bound a step can approach."""
+    env = gym.make("SoleDeburr-v0", perception="oracle")
+    env.reset(seed=0)
+    u = env.unwrapped
+    m, d, n = u.model, u.data, u.driver.n_substeps
+    q = d.qpos[:6].copy()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        for _ in range(n):
+            d.ctrl[:6] = q
+            mujoco.mj_step(m, d)
     rate = steps / (time.perf_counter() - t0)
     env.close()
     return rate
@@ -117,7 +136,11 @@ def _bench(args: argparse.Namespace) -> None:
     if args.throughput_steps:
         ours = throughput("SoleDeburr-v0", args.throughput_steps, perception="oracle", reclamp=not args.single_pass)
         record["throughput_steps_s"] = {"SoleDeburr-v0": ours, "Pusher-v5": throughput("Pusher-v5",
-                                                                                       args.throughput_steps)}
+                                                                                       args.throughput_steps),
+                                        "physics_only": physics_bound(args.throughput_steps)}
+        # The residual task's step: force-control underneath, each decision 5 control steps (action_repeat).
+        decisions = throughput("SoleDeburrCellSevere-v3", max(args.throughput_steps // 5, 1), cell=0)
+        record["throughput_steps_s"]["SoleDeburrCellSevere-v3 control steps"] = 5 * decisions
     print(env_table(record))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
