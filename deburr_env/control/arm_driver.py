@@ -158,9 +158,9 @@ class ArmDriver:
         """Sum of MuJoCo's warning counters."""
         return int(self.data.warning.number.sum())
 
-    def tcp_pose(self) -> NDArray[np.float64]:
-        """Current 4x4 pose of the ``tcp`` site in the world [m]."""
-        T = np.eye(4)
+    def tcp_pose(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Current 4x4 pose of the ``tcp`` site in the world [m] (written into ``out`` when given)."""
+        T = np.eye(4) if out is None else out
         T[:3, :3] = self.data.site_xmat[self._tcp].reshape(3, 3)
         T[:3, 3] = self.data.site_xpos[self._tcp]
         return T

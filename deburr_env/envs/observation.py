@@ -166,6 +166,8 @@ class StateObservation:
             o[s["plan_position_dm"]] = (T[:3, :3] @ path.T_base_burr[k, :3, 3] + T[:3, 3]) * 10.0
             o[s["plan_normal"]] = (T[:3, :3] @ path.T_base_burr[k, :3, 1])[:2]
             o[s["lap_progress"]] = lap_progress
-        # A diverged state ends the episode as a failure; its last observation stays finite all the same.
-        np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        # A diverged state ends the episode as a failure; its last observation stays finite all the same (the
+        # check first: nan_to_num itself costs more than the rest of the observation).
+        if not np.isfinite(o).all():
+            np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return o.copy()

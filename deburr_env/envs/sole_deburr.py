@@ -512,6 +512,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
                                            if observe_plan else None)
         self._memory = EpisodeMemory(self.history) if self.history else None
         self._full_action = np.zeros(len(RESIDUAL_COMPONENTS))
+        self._T_tcp_now = np.eye(4)  # the TCP pose the observation reads, written in place each step
         self._offset_slot = self.action_slot("offset")
         # With a set-point or feed-forward residual, every component but the offset adds to the controller's output.
         self._setpoint_add = (np.arange(n_act) != self._offset_slot).astype(np.float64)
@@ -721,7 +722,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         removed = self._removed_mm2 / self._scored_mm2 if self._scored_mm2 > 0 else 1.0
         lap = self._k / len(path) if len(path) else 1.0
         progress = (self._pass + lap) / self._n_passes
-        return self._state_obs.build(path, k, progress, self.driver.tcp_pose(),
+        return self._state_obs.build(path, k, progress, self.driver.tcp_pose(self._T_tcp_now),
                                      float(self._curvature[k]) if len(path) else 0.0, self._residual, removed,
                                      self._gouge_mm2, e_pos, e_rot, delta.cutting, delta.removed_mm2,
                                      delta.gouge_mm2, self._wrench, self._memory, min(lap, 1.0))
