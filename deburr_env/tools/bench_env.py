@@ -25,7 +25,6 @@ from deburr_env.results.record import command_line, provenance_fields
 from deburr_env.results.tables import env_table
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 
 
@@ -72,6 +71,8 @@ def throughput(env_id: str, steps: int, **kwargs) -> float:
 def physics_bound(steps: int) -> float:
     """Control steps per second of the physics alone: ``SoleDeburr-v0``'s model and its substeps a control step,
     the servo commands set, nothing else (no IK, cutting, sensor or observation): the bound a step can approach."""
+    import mujoco
+
     env = gym.make("SoleDeburr-v0", perception="oracle")
     env.reset(seed=0)
     u = env.unwrapped
