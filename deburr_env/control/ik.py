@@ -105,9 +105,9 @@ class IKController:
         """The QP's buffers and its constant rows (module docstring)."""
         nv = self.model.nv
         position, speed = self.limits
-        self._P, self._Pv = position.projection_matrix, speed.projection_matrix
-        k, kv = len(self._P), len(self._Pv)
-        self._G = np.vstack([self._P, -self._P, self._Pv, -self._Pv])
+        P, Pv = position.projection_matrix, speed.projection_matrix
+        k, kv = len(P), len(Pv)
+        self._G = np.vstack([P, -P, Pv, -Pv])
         self._h = np.empty(2 * k + 2 * kv)
         self._h_parts = (self._h[:k], self._h[k:2 * k], self._h[2 * k:2 * k + kv], self._h[2 * k + kv:])
         self._blower = np.full(len(self._h), -1e30)

@@ -94,27 +94,23 @@ class JointTrajectory:
 
     def points(self) -> TrajectoryPoints:
         """Every exported point, rest points included (module docstring), with its velocities and accelerations."""
-        parts: list[tuple[NDArray, NDArray, NDArray]] = []
-        bounds = np.flatnonzero(np.diff(self.passes)) + 1
-        for i, (lo, hi) in enumerate(zip(np.r_[0, bounds], np.r_[bounds, len(self.q_rad)])):
-            q = self.q_rad[lo:hi]
-            rest = self.start_rad if i == 0 and self.start_rad is not None else q[0]
+        q, qd, qdd, steps, passes = [], [], [], [], []
+        for i, (lo, hi) in enumerate(_pass_bounds(self.passes)):
+            x = self.q_rad[lo:hi]
+            rest = self.start_rad if i == 0 and self.start_rad is not None else x[0]
             # Held once where the rest is the first sample itself, twice where the arm starts elsewhere: the
             # first point's differences are then 0 either way.
-            head = [rest] if np.array_equal(rest, q[0]) else [rest, rest]
-            x = np.vstack([*head, q, q[-1]])
-            steps = np.r_[np.full(len(head), -1), np.arange(lo, hi), -1]
-            parts.append((x, steps, np.full(len(x), self.passes[lo])))
-        q = np.vstack([p[0] for p in parts])
-        qd, qdd = np.empty_like(q), np.empty_like(q)
-        at = 0
-        for x, _, _ in parts:  # a new clamping starts the arm again: no difference across it
-            padded = np.vstack([x[:1], x, x[-1:]])
-            qd[at:at + len(x)] = (padded[2:] - padded[:-2]) / (2 * self.dt)
-            qdd[at:at + len(x)] = (padded[2:] - 2 * padded[1:-1] + padded[:-2]) / self.dt**2
-            at += len(x)
-        return TrajectoryPoints(self.t0_s + np.arange(len(q)) * self.dt, np.concatenate([p[1] for p in parts]),
-                                np.concatenate([p[2] for p in parts]), q, qd, qdd)
+            head = [rest] if np.array_equal(rest, x[0]) else [rest, rest]
+            x = np.vstack([*head, x, x[-1]])
+            d1, d2 = _differences(x, self.dt)
+            q.append(x)
+            qd.append(d1)
+            qdd.append(d2)
+            steps.append(np.r_[np.full(len(head), -1), np.arange(lo, hi), -1])
+            passes.append(np.full(len(x), self.passes[lo]))
+        q = np.vstack(q)
+        return TrajectoryPoints(self.t0_s + np.arange(len(q)) * self.dt, np.concatenate(steps),
+                                np.concatenate(passes), q, np.vstack(qd), np.vstack(qdd))
 
     @property
     def qd_rad_s(self) -> NDArray[np.float64]:
@@ -166,11 +162,8 @@ def read_points(points: list[dict], dt: float, speed_limits_rad_s: NDArray[np.fl
     qdd = np.array([p["accelerations"] for p in points], np.float64)
     passes = np.array([p.get("pass", 0) for p in points])
     out = dict.fromkeys(("rest", "velocity_vs_positions", "acceleration_vs_positions", "speed", "acceleration"), 0.0)
-    bounds = np.flatnonzero(np.diff(passes)) + 1
-    for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, len(q)]):
-        x = np.vstack([q[lo:lo + 1], q[lo:hi], q[hi - 1:hi]])
-        d1 = (x[2:] - x[:-2]) / (2 * dt)
-        d2 = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2
+    for lo, hi in _pass_bounds(passes):
+        d1, d2 = _differences(q[lo:hi], dt)
         ends = [lo, hi - 1]
         out["rest"] = max(out["rest"], float(np.abs(qd[ends] / v_max).max()), float(np.abs(qdd[ends] / a_max).max()))
         out["velocity_vs_positions"] = max(out["velocity_vs_positions"], float(np.abs((qd[lo:hi] - d1) / v_max).max()))
@@ -179,3 +172,15 @@ def read_points(points: list[dict], dt: float, speed_limits_rad_s: NDArray[np.fl
     out["speed"] = float(np.abs(qd / v_max).max())
     out["acceleration"] = float(np.abs(qdd / a_max).max())
     return out
+
+
+def _pass_bounds(passes: NDArray[np.int64]) -> list[tuple[int, int]]:
+    """``(start, stop)`` of each pass' run of points (a new clamping starts the arm again: no difference across)."""
+    bounds = np.flatnonzero(np.diff(passes)) + 1
+    return list(zip(np.r_[0, bounds].tolist(), np.r_[bounds, len(passes)].tolist()))
+
+
+def _differences(x: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Central and second differences of points ``x`` ``(N, 6)`` ``dt`` apart, the first and last held beyond."""
+    padded = np.vstack([x[:1], x, x[-1:]])
+    return (padded[2:] - padded[:-2]) / (2 * dt), (padded[2:] - 2 * padded[1:-1] + padded[:-2]) / dt**2
