@@ -176,6 +176,11 @@ def checked_arguments(a: dict) -> dict:
     if a["residual_on"] != "output" and a["base_policy"] is None:
         raise ConfigError(f"residual_on={a['residual_on']!r} acts on a base policy's set-point or prediction: give "
                           "base_policy too")
+    from deburr_env.perception.edge_refine import REFINER_BOXES
+
+    if a["refiner_box"] not in REFINER_BOXES:
+        raise ConfigError(f"refiner_box must be one of {REFINER_BOXES} (the edge refiner's box; 'fixed' keeps the "
+                          f"memory flat), got {a['refiner_box']!r}")
     if a["side_wall"] not in ("seen", "either"):
         raise ConfigError(f"side_wall must be 'seen' (v0) or 'either', got {a['side_wall']!r}")
     out["reclamp"] = _reclamp(a["reclamp"])

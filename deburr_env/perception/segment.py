@@ -11,8 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
-from deburr_env.exceptions import InputError
-from deburr_env.perception.edge_refine import REFINER_WIDTHS, refine_edge
+from deburr_env.exceptions import ConfigError, InputError
+from deburr_env.perception.edge_refine import REFINER_BOXES, REFINER_WIDTHS, refine_edge
 from deburr_env.perception.models.unet import UNet, fused_for_inference
 from deburr_env.perception.weights import load_weights, shipped_weights
 
@@ -223,10 +223,15 @@ class LearnedSegmenter:
         side_weights: Side classifier weights; None: the shipped ones.
         refiner_weights: Edge refiner weights (:mod:`~deburr_env.perception.edge_refine`); None: the shipped ones.
         min_area_px: Smaller pieces of the mask are dropped (noise).
+        refiner_box: The box the edge refiner runs on (:data:`~deburr_env.perception.edge_refine.REFINER_BOXES`):
+            ``"tight"``, the band's own (a new input size per sole), or ``"fixed"``, grown to one of at most 20
+            sizes, so that the memory PyTorch keeps per input size stays bounded.
     """
 
     def __init__(self, weights: str | Path | None = None, side_weights: str | Path | None = None,
-                 refiner_weights: str | Path | None = None, min_area_px: int = 20) -> None:
+                 refiner_weights: str | Path | None = None, min_area_px: int = 20, refiner_box: str = "tight") -> None:
+        if refiner_box not in REFINER_BOXES:
+            raise ConfigError(f"refiner_box must be one of {REFINER_BOXES}, got {refiner_box!r}")
         self.net = UNet(3, 3, SEGMENTER_WIDTHS)
         self.manifest = load_weights(self.net, weights or shipped_weights("segmenter.safetensors"))
         self.net = fused_for_inference(self.net)
@@ -237,17 +242,17 @@ class LearnedSegmenter:
         self.refiner_manifest = load_weights(self.refiner, refiner_weights or shipped_weights(
             "edge_refiner.safetensors"))
         self.refiner = fused_for_inference(self.refiner)
-        self.min_area_px = min_area_px
+        self.min_area_px, self.refiner_box = min_area_px, refiner_box
 
     @classmethod
     def from_modules(cls, net: UNet, side_net: SideClassifier, refiner: UNet | None = None,
-                     min_area_px: int = 20) -> "LearnedSegmenter":
+                     min_area_px: int = 20, refiner_box: str = "tight") -> "LearnedSegmenter":
         """Wrap networks already in memory (during training), skipping the weight files.
 
         Without a ``refiner`` the edge is found from the grey levels (:func:`refine_boundary`).
         """
         obj = cls.__new__(cls)
-        obj.net, obj.side_net, obj.min_area_px = net.eval(), side_net.eval(), min_area_px
+        obj.net, obj.side_net, obj.min_area_px, obj.refiner_box = net.eval(), side_net.eval(), min_area_px, refiner_box
         obj.refiner = refiner.eval() if refiner is not None else None
         obj.manifest = obj.side_manifest = obj.refiner_manifest = {}
         return obj
@@ -269,7 +274,7 @@ class LearnedSegmenter:
         coarse = (p_sole > p_back) & (p_sole >= p_clamp)  # the argmax (ties to the lower class), without
         clamps = (p_clamp > p_sole) & (p_clamp > p_back)  # numpy's slow one over axis 0
         if self.refiner is not None:
-            mask = refine_edge(self.refiner, rgb, mean, std, (p_sole, p_clamp), coarse)
+            mask = refine_edge(self.refiner, rgb, mean, std, (p_sole, p_clamp), coarse, self.refiner_box)
         else:
             mask = refine_boundary(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), coarse, clamps)
         n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)

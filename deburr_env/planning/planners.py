@@ -191,11 +191,15 @@ class PipelinePlanner:
         T_burr_tcp: TCP pose in the burr frame; None keeps the context's (R_final).
         noise_std: Sensor noise added to the render (grey levels), as in the training data; a scene with a
             workshop look applies that look's sensor model instead.
+        refiner_box: With the shipped segmenter (``segmenter`` None), the box its edge refiner runs on
+            (:class:`~deburr_env.perception.segment.LearnedSegmenter`).
     """
 
     def __init__(self, segmenter=None, reconstructor=None, match_config=None, burr_config=None,
-                 T_burr_tcp: NDArray[np.float64] | None = None, noise_std: float = 2.0) -> None:
+                 T_burr_tcp: NDArray[np.float64] | None = None, noise_std: float = 2.0,
+                 refiner_box: str = "tight") -> None:
         self._args = (segmenter, reconstructor, match_config, burr_config)
+        self.refiner_box = refiner_box
         self._pipeline = None  # the networks load on first use (not in forked parents)
         self.T_burr_tcp = T_burr_tcp
         self.noise_std = noise_std
@@ -206,8 +210,10 @@ class PipelinePlanner:
         """The :class:`~deburr_env.perception.pipeline.PerceptionPipeline` (built on first use)."""
         if self._pipeline is None:
             from deburr_env.perception.pipeline import PerceptionPipeline
+            from deburr_env.perception.segment import LearnedSegmenter
 
-            self._pipeline = PerceptionPipeline(*self._args)
+            segmenter, *rest = self._args
+            self._pipeline = PerceptionPipeline(segmenter or LearnedSegmenter(refiner_box=self.refiner_box), *rest)
         return self._pipeline
 
     def plan(self, context: PlanningContext) -> PlanResult:

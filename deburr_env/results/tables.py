@@ -268,13 +268,14 @@ def reset_timing_table(record: dict) -> str:
 
 
 def memory_table(record: dict) -> str:
-    """Resident memory over resets (``deburr-figures env --memory-resets N``)."""
-    rss = {int(k): v for k, v in record["rss_mib"].items()}
-    warm = record["warm_up"]
-    last = max(rss)
-    return "\n".join(["| resets | after warm-up | at the end | growth after warm-up |", "|---|---|---|---|",
-                      f"| {record['resets']} | {rss[warm]:.1f} MiB (reset {warm}) | {rss[last]:.1f} MiB "
-                      f"(reset {last}) | {record['growth_after_warm_up_mib']:.1f} MiB |"])
+    """Resident memory over resets (``deburr-figures env --memory-resets N``), a row per box of the edge refiner."""
+    lines = ["| refiner's box | resets | after warm-up | at the end | growth after warm-up |", "|---|---|---|---|---|"]
+    for run in record.get("runs", [record]):  # a record of one run (before the boxes): its own row
+        rss = {int(k): v for k, v in run["rss_mib"].items()}
+        warm, last = run["warm_up"], max(rss)
+        lines.append(f"| {run.get('refiner_box', 'tight')} | {run['resets']} | {rss[warm]:.1f} MiB (reset {warm}) | "
+                     f"{rss[last]:.1f} MiB (reset {last}) | {run['growth_after_warm_up_mib']:.1f} MiB |")
+    return "\n".join(lines)
 
 
 def _ci(d: dict, scale: float = 1.0, digits: int = 3) -> str:

@@ -8,8 +8,9 @@ zero action. Throughput is measured in ``oracle`` mode without rendering in
 one process, next to Gymnasium's ``Pusher-v5`` in the same run. ``--memory-resets N``
 resets one ``pipeline`` env N times (seeds 0..N-1) and reports its resident memory
 after the first 20 resets and at the end (a long training run lives through
-thousands). Prints Markdown tables; ``--out`` stores the rows with the command, machine and date for
-``docs/results/`` (``deburr-figures pages``).
+thousands), once with each box of the edge refiner (``refiner_box``: ``"tight"``, v0 and v1;
+``"fixed"``, v2), each in a new process. Prints Markdown tables; ``--out`` stores the rows with the
+command, machine and date for ``docs/results/`` (``deburr-figures pages``).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from pathlib import Path
 
 from deburr_env.cli import make_parser, run
 from deburr_env.results.record import command_line, provenance_fields
-from deburr_env.results.tables import env_table
+from deburr_env.results.tables import env_table, memory_table
 
 import gymnasium as gym
 import numpy as np
@@ -96,24 +97,36 @@ def resident_mib() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def memory_over_resets(resets: int, warm_up: int = 20) -> dict:
-    """Resident memory over ``resets`` resets of one ``perception="pipeline"`` env.
+def memory_over_resets(resets: int, warm_up: int = 20, refiner_box: str = "tight") -> dict:
+    """Resident memory over ``resets`` resets of one ``perception="pipeline"`` env of ``SoleDeburr-v0``'s arguments,
+    its edge refiner on the box ``refiner_box`` (``"fixed"``: ``SoleDeburr-v2``'s).
 
     Returns ``rss_mib`` every ``warm_up`` resets, and the growth from reset ``warm_up`` to the last [MiB]
     (the first resets load the networks and fill the allocators' pools).
     """
     from tqdm import tqdm
 
-    env = gym.make("SoleDeburr-v0", perception="pipeline")
+    env = gym.make("SoleDeburr-v0", perception="pipeline", refiner_box=refiner_box)
     series = {}
-    for i in tqdm(range(resets), desc="memory"):
+    for i in tqdm(range(resets), desc=f"memory, {refiner_box} box"):
         env.reset(seed=i)
         if (i + 1) % warm_up == 0 or i + 1 == resets:
             series[i + 1] = round(resident_mib(), 1)
     env.close()
     first = series.get(warm_up, series[min(series)])
-    return {"resets": resets, "warm_up": warm_up, "rss_mib": series,
+    return {"resets": resets, "warm_up": warm_up, "refiner_box": refiner_box, "rss_mib": series,
             "growth_after_warm_up_mib": round(series[resets] - first, 1)}
+
+
+def memory_of_each_box(resets: int) -> list[dict]:
+    """:func:`memory_over_resets` for each of the refiner's boxes, each in a new process (so that neither inherits
+    the other's pools)."""
+    import multiprocessing as mp
+
+    from deburr_env.perception.edge_refine import REFINER_BOXES
+
+    with mp.get_context("spawn").Pool(1, maxtasksperchild=1) as pool:
+        return [pool.apply(memory_over_resets, (resets, 20, box)) for box in REFINER_BOXES]
 
 
 def _bench(args: argparse.Namespace) -> None:
@@ -125,12 +138,11 @@ def _bench(args: argparse.Namespace) -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
     command = command_line("deburr-figures env", args.argv)
     if args.memory_resets:
-        memory = memory_over_resets(args.memory_resets)
-        print(f"resident memory over {memory['resets']} pipeline resets [MiB]: {memory['rss_mib']}")
-        print(f"growth after the first {memory['warm_up']} resets: {memory['growth_after_warm_up_mib']} MiB")
+        record = {"runs": memory_of_each_box(args.memory_resets), **provenance_fields(command)}
+        print(memory_table(record))
         if args.out:
             args.out.parent.mkdir(parents=True, exist_ok=True)
-            args.out.write_text(json.dumps({**memory, **provenance_fields(command)}, indent=1))
+            args.out.write_text(json.dumps(record, indent=1))
         return
     record: dict = {**provenance_fields(command), "modes": {mode: run_episodes(mode, args.seeds, not args.single_pass)
                                                             for mode in args.modes}}
@@ -163,7 +175,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=None, help="write every episode's scores here (JSON)")
     parser.add_argument("--single-pass", action="store_true", help="no second clamping (one pass an episode)")
     parser.add_argument("--memory-resets", type=int, default=0,
-                        help="only measure resident memory over this many pipeline resets of one env (0: skip)")
+                        help="only measure resident memory over this many pipeline resets of one env, once with "
+                             "each box of the edge refiner, each in a new process (0: skip)")
     parser.set_defaults(argv=argv)  # the command line, for the rows it writes
     run(parser, _bench, argv)
 

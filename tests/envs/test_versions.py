@@ -37,7 +37,13 @@ def test_the_old_ids_keep_the_arguments_their_results_were_measured_with():
     for env_id, level in deburr_env.CELL_TASK_V1_LEVELS.items():
         assert ENV_IDS[env_id] == {**CELL_TASK_V1_KWARGS, "uncertainty": level}
     # The in-cell tasks (version 3) are new tasks beside these (tests/envs/test_task_v3.py).
-    assert set(ENV_IDS) == set(SUCCESSORS) | set(SUCCESSORS.values()) | set(deburr_env.CELL_TASK_V3_LEVELS)
+    assert set(ENV_IDS) == (set(SUCCESSORS) | set(SUCCESSORS.values()) | set(deburr_env.CELL_TASK_V3_LEVELS)
+                            | {"SoleDeburr-v2"})
+
+
+def test_v2_is_v1_with_the_refiner_on_fixed_sizes():
+    assert ENV_IDS["SoleDeburr-v2"] == {**ENV_IDS["SoleDeburr-v1"], "refiner_box": "fixed"}
+    assert all("refiner_box" not in kwargs for env_id, kwargs in ENV_IDS.items() if env_id != "SoleDeburr-v2")
 
 
 def test_v1_renders_the_workshop_look_and_v0_the_plain_one():
@@ -161,3 +167,13 @@ def test_the_kept_ids_make_without_gymnasiums_out_of_date_warning():
         deburr_env._register()
         gym.make("SoleDeburr-v0").close()
     assert not [w for w in caught if "out of date" in str(w.message)]
+
+
+def test_the_refiner_box_reaches_the_pipeline_and_a_wrong_one_is_named():
+    from deburr_env.exceptions import ConfigError
+
+    env = gym.make("SoleDeburr-v2", perception="pipeline")
+    assert env.unwrapped.planner.pipeline.segmenter.refiner_box == "fixed"
+    env.close()
+    with pytest.raises(ConfigError, match="refiner_box must be one of"):
+        gym.make("SoleDeburr-v0", perception="pipeline", refiner_box="loose")

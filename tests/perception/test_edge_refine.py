@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
-from deburr_env.perception.edge_refine import REFINE_REACH_PX, REFINER_WIDTHS, _band_box, refine_edge, refiner_input
+from deburr_env.exceptions import ConfigError
+from deburr_env.perception.edge_refine import (
+    FIXED_BOX_STEP_PX,
+    REFINE_REACH_PX,
+    REFINER_WIDTHS,
+    _band_box,
+    _fixed_box,
+    refine_edge,
+    refiner_input,
+)
 from deburr_env.perception.models.unet import UNet
 
 import cv2
@@ -51,6 +60,32 @@ def test_the_band_box_is_aligned_and_covers_the_band(image):
     edge[470:, 630:] = True  # at the image corner: the box stays inside the image
     assert _band_box(edge) == (628, 468, 640, 480)
     assert _band_box(np.zeros((480, 640), bool)) is None
+
+
+def test_a_fixed_box_holds_the_tight_one_inside_the_image_on_at_most_20_sizes():
+    rng = np.random.default_rng(0)
+    sizes = set()
+    for _ in range(2000):
+        x0, y0 = 4 * rng.integers(0, 159), 4 * rng.integers(0, 119)
+        x1, y1 = 4 * rng.integers(x0 // 4 + 1, 161), 4 * rng.integers(y0 // 4 + 1, 121)
+        fx0, fy0, fx1, fy1 = _fixed_box((x0, y0, x1, y1), 640, 480)
+        assert 0 <= fx0 <= x0 and x1 <= fx1 <= 640 and 0 <= fy0 <= y0 and y1 <= fy1 <= 480
+        assert all(v % 4 == 0 for v in (fx0, fy0, fx1, fy1))
+        w, h = fx1 - fx0, fy1 - fy0
+        assert w in (640,) or w % FIXED_BOX_STEP_PX == 0
+        assert h in (480,) or h % FIXED_BOX_STEP_PX == 0
+        assert w - (x1 - x0) < FIXED_BOX_STEP_PX and h - (y1 - y0) < FIXED_BOX_STEP_PX  # the smallest that holds it
+        sizes.add((w, h))
+    assert len(sizes) <= 20
+
+
+def test_on_a_fixed_box_the_refiner_still_decides_only_within_reach(image):
+    rgb, coarse, prob = image
+    mean, std = np.full(3, 0.78, np.float32), np.full(3, 0.1, np.float32)
+    tight = refine_edge(_constant_refiner(10.0), rgb, mean, std, prob, coarse)
+    assert np.array_equal(refine_edge(_constant_refiner(10.0), rgb, mean, std, prob, coarse, "fixed"), tight)
+    with pytest.raises(ConfigError, match="'tight', 'fixed'"):
+        refine_edge(_constant_refiner(10.0), rgb, mean, std, prob, coarse, "loose")
 
 
 def test_the_refiner_input_stacks_the_standardised_colour_and_the_probabilities(image):
