@@ -119,6 +119,10 @@ def _train(args: argparse.Namespace) -> None:
             shutil.copy2(f, args.ship / f.name)
         shutil.copy2(args.out / "learning_curves.png", args.ship / "learning_curves.png")
         shutil.copy2(args.out / "eval.csv", args.ship / "eval.csv")
+        if args.algo == "cmaes":
+            from deburr_env.training.search_readme import search_agent_readme
+
+            (args.ship / "README.md").write_text(search_agent_readme(args.ship.name, args.out, chosen.name))
         print(f"shipped to {args.ship}")
 
 
