@@ -19,6 +19,7 @@ from deburr_env.perception.edge_refine import REFINER_BOXES
 from deburr_env.perception.metrics import iou
 from deburr_env.perception.offline.dataset import load_split
 from deburr_env.perception.segment import LearnedSegmenter
+from deburr_env.results.perception_light import refiner_boxes_table
 from deburr_env.results.record import provenance_fields
 
 import numpy as np
@@ -50,21 +51,6 @@ def compare(data: Path) -> dict:
             "ms_median": {box: 1e3 * float(np.median(t)) for box, t in times.items()}}
 
 
-def table(rows: list[dict]) -> str:
-    """One line per dataset and lighting level."""
-    lines = ["| data | light | mean IoU tight / fixed [%] | lowest IoU tight / fixed [%] |", "|---|---|---|---|"]
-    for r in rows:
-        for lv in r["mean_iou_pct"]["tight"]:
-            lines.append(f"| {r['data']} | {lv} | {r['mean_iou_pct']['tight'][lv]:.3f} / "
-                         f"{r['mean_iou_pct']['fixed'][lv]:.3f} | {r['min_iou_pct']['tight'][lv]:.2f} / "
-                         f"{r['min_iou_pct']['fixed'][lv]:.2f} |")
-    lines.append("")
-    lines += [f"{r['data']}: {r['images_differing']} of {r['images']} masks differ, by at most "
-              f"{r['pixels_differing_max']} px; median {r['ms_median']['tight']:.1f} ms tight, "
-              f"{r['ms_median']['fixed']:.1f} ms fixed" for r in rows]
-    return "\n".join(lines)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("data", type=Path, nargs="+", help="dataset folders holding a test split")
@@ -74,7 +60,7 @@ def main() -> None:
         if not (d / "test").is_dir():
             parser.error(f"{d} has no test split: render one with deburr-make-seg-data --out {d} --train 0 --val 0")
     rows = [compare(d) for d in args.data]
-    print(table(rows))
+    print(refiner_boxes_table({"rows": rows}))
     if args.out:
         command = "python scripts/compare_refiner_boxes.py " + " ".join(str(d) for d in args.data)
         args.out.write_text(json.dumps({"rows": rows, **provenance_fields(command + f" --out {args.out}")},

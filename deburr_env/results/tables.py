@@ -11,8 +11,8 @@ import numpy as np
 
 __all__ = ["THESIS_PERCEPTION", "env_table", "lfd_sets_table", "lfd_table",
            "matching_table", "memory_table", "noise_table", "paths_paired_table", "paths_table", "perception_tables",
-           "reclamp_tables", "record_tables", "reset_timing_table", "summary_table", "task_noise_table",
-           "task_probe_table", "task_rank_table", "task_search_table"]
+           "reclamp_tables", "record_tables", "reset_timing_table", "summary_table",
+           "task_noise_table", "task_probe_table", "task_rank_table", "task_search_table"]
 
 #: The thesis' segmentation figures (Mask R-CNN X101-FPN on real photos; ch. 3), beside ours.
 THESIS_PERCEPTION = {

@@ -26,6 +26,7 @@ from deburr_env.benchmark.report import results_markdown
 from deburr_env.cli import make_parser, run
 from deburr_env.exceptions import ConfigError
 from deburr_env.results import cell_tables
+from deburr_env.results import perception_light as light_tables
 from deburr_env.results import tables as t
 
 __all__ = ["TABLE_KINDS", "main", "render_page", "render_pages", "render_readme"]
@@ -58,7 +59,8 @@ _TABLES: dict[str, Callable[..., str]] = {
     "noise": t.noise_table, "lfd": _lfd, "lfd-sets": t.lfd_sets_table, "summary": t.summary_table,
     "reset-timing": t.reset_timing_table, "memory": t.memory_table, "task-rank": t.task_rank_table,
     "task-search": t.task_search_table, "task-probe": t.task_probe_table, "task-noise": t.task_noise_table,
-    "cells": cell_tables.cells_table, "in-cell": cell_tables.in_cell_table}
+    "cells": cell_tables.cells_table, "in-cell": cell_tables.in_cell_table,
+    "refiner-boxes": light_tables.refiner_boxes_table, "light": light_tables.light_table}
 #: The kinds of table a page's ``{{ KIND PATH }}`` line may name.
 TABLE_KINDS = tuple(_TABLES)
 #: The kinds whose last argument is a name, not a file: ``{{ paired PATH PLANNER }}``.

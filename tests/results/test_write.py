@@ -87,3 +87,15 @@ def test_a_corrupt_row_file_is_a_clear_error(small_docs):
     (small_docs / "noise.json").write_text("{not json")
     with pytest.raises(ConfigError, match="is not JSON"):
         render_page("x", "{{ noise noise.json }}", small_docs)
+
+
+def test_the_refiner_boxes_table_reads_both_boxes_and_escapes_the_folder_name():
+    from deburr_env.results.perception_light import refiner_boxes_table
+
+    row = {"data": "data/my_*set*", "images": 3, "images_differing": 2, "pixels_differing_max": 7,
+           "mean_iou_pct": {"tight": {"standard": 99.5}, "fixed": {"standard": 99.25}},
+           "min_iou_pct": {"tight": {"standard": 98.0}, "fixed": {"standard": 97.5}},
+           "ms_median": {"tight": 60.0, "fixed": 58.0}}
+    text = refiner_boxes_table({"rows": [row]})
+    assert "| standard | 99.500 / 99.250 | 98.00 / 97.50 |" in text
+    assert "2 of 3 masks differ, by at most 7 px" in text and "data/my\\_\\*set\\*" in text
