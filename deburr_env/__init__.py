@@ -98,8 +98,9 @@ NEXT_VERSION_KWARGS = {"look": "workshop", "replan_looks_again": False, "side_wa
 ENV_IDS: dict[str, dict] = {
     "SoleDeburr-v0": {},  # the thesis reproduction: an exact cell, the plain look
     "SoleDeburr-v1": dict(NEXT_VERSION_KWARGS),  # the same, in the workshop look
-    # v1 with the pipeline's edge refiner on a few fixed sizes: a pipeline env's memory stays flat over resets
-    "SoleDeburr-v2": dict(NEXT_VERSION_KWARGS, refiner_box="fixed"),
+    # v1 with the pipeline's edge refiner on a few fixed sizes (its memory stays flat over resets) and the ring
+    # clamps fitted by their known shape
+    "SoleDeburr-v2": dict(NEXT_VERSION_KWARGS, refiner_box="fixed", fit_rings=True),
     "SoleDeburrCell-v0": dict(CELL_TASK_KWARGS),  # the residual task: a cell with typical errors
     "SoleDeburrCell-v1": dict(CELL_TASK_KWARGS, **NEXT_VERSION_KWARGS),
     # the same task, the agent's action added to force-control's

@@ -62,6 +62,7 @@ CASES = {
     "deburr-figures env": [["--seeds", "0"], ["--memory-resets", "-1"]],
     "deburr-figures reclamp": [["--seeds", "0"]],
     "deburr-figures look": [["--seeds", "0"]],
+    "deburr-figures light": [["--soles", "0"], ["--data", "{folder}"], ["--gallery-size", "0"]],
     "deburr-episode": [["--outline", "{missing}"], ["--outline", "{folder}"], ["--outline", "{binary}"],
                        ["--outline", "{outline}"], ["--gif-every", "-3"], ["--seed", "99999999999999999999999"],
                        ["--out", "/proc/p9"]],

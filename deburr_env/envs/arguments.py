@@ -160,7 +160,7 @@ def checked_arguments(a: dict) -> dict:
     if outline is not None and not isinstance(outline, (str, Path, np.ndarray, list, tuple)):
         raise ConfigError(f"outline must be a CSV path or an (N, 2) array in mm, got {type(outline).__name__}")
     out["max_steps"] = None if a["max_steps"] is None else check_integer("max_steps", a["max_steps"], 1)
-    for name in ("check_paths", "replan_looks_again", "observe_plan"):
+    for name in ("check_paths", "replan_looks_again", "observe_plan", "fit_rings"):
         if not isinstance(a[name], bool):
             raise ConfigError(f"{name} must be True or False, got {a[name]!r}")
     for name, cls in (("workpiece_config", WorkpieceConfig), ("ik_config", IKConfig),

@@ -240,6 +240,7 @@ refused it with one of the package's errors; the episode then ends after one pas
 | cell | int or None | None | a cell number: its cell-level errors hold for every sole (below); None: per episode |
 | observe_plan | bool | False | end the observation with the plan's place on the sole, fixture frame (below) |
 | refiner_box | str | ``"tight"`` | the pipeline's edge refiner on the band's box (v0, v1) or a ``"fixed"`` size (v2) |
+| fit_rings | bool | False | the pipeline fits the ring clamps by their known shape (v2; perception/clamp_rings.py) |
 
 ``planner_config.dt`` is the control period (default 0.02 s: IK at 50 Hz; the
 physics runs at 500 Hz, so it is a whole multiple of 2 ms, within 2-100 ms) and
@@ -446,6 +447,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         observe_plan: bool = False,
         max_height_mm: float | None = None,
         refiner_box: str = "tight",
+        fit_rings: bool = False,
     ) -> None:
         # Pickling re-creates the env from these arguments (Ray, multiprocessing).
         arguments = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
@@ -501,7 +503,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         self.metadata = dict(self.metadata, render_fps=round(1.0 / self.dt))
         self._closed = False
         self.planner = planner or (OraclePlanner() if perception == "oracle"
-                                   else PipelinePlanner(refiner_box=refiner_box))
+                                   else PipelinePlanner(refiner_box=refiner_box, fit_rings=fit_rings))
         #: The controller the action is added to (``base_policy``), or None.
         self.base_policy = None if base_policy is None else make_base_policy(base_policy)
         self._base_state: NDArray[np.float32] | None = None  # the observation the base policy acts on

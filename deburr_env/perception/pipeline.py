@@ -7,11 +7,13 @@ from time import perf_counter
 from typing import Callable
 
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
+from deburr_env.perception.clamp_rings import RingView, clamp_rings_mask, fit_clamp_rings
 from deburr_env.perception.match import MatchConfig, MatchResult, SideWall, fit_nominal_template
 from deburr_env.perception.reconstruct import Reconstructor
-from deburr_env.perception.segment import LearnedSegmenter, Segmenter, SegmentResult
+from deburr_env.perception.segment import LearnedSegmenter, Segmenter, SegmentResult, segment_result
 from deburr_env.perception.template import Template
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -79,15 +81,22 @@ class PerceptionPipeline:
     def run(self, rgb: NDArray[np.uint8], template: Template, *, depth_ratio: float = 1.0,
             scale_px: float | None = None, principal_point: tuple[float, float] = (320.0, 240.0),
             side_wall: SideWall | None = None,
-            sole_check: Callable[[SegmentResult, NDArray[np.bool_]], None] | None = None) -> PerceptionResult:
+            sole_check: Callable[[SegmentResult, NDArray[np.bool_]], None] | None = None,
+            ring_view: RingView | None = None) -> PerceptionResult:
         """Run every stage on a home image; ``depth_ratio``, ``scale_px`` and ``side_wall`` as in
         :class:`MatchConfig` (``side_wall`` None: the pipeline's ``match_config``'s).
 
         ``sole_check(segmentation, reconstructed_mask)``, when given, runs before the template fit and
-        may raise to refuse an image that shows no sole (or one out of view).
+        may raise to refuse an image that shows no sole (or one out of view). With ``ring_view`` the
+        clamps the segmenter saw are fitted by their known shape (:mod:`~deburr_env.perception.clamp_rings`):
+        their drawn rings leave the sole's mask and stand for those clamps.
         """
         t = [perf_counter()]
         seg = self.segmenter.segment(rgb)
+        if ring_view is not None and seg.clamps is not None and seg.clamps.any():
+            centres, fitted = fit_clamp_rings(seg.clamps, cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), ring_view)
+            rings = clamp_rings_mask(centres, ring_view, seg.mask.shape)
+            seg = segment_result(seg.mask & ~rings, (seg.clamps & ~fitted) | rings, seg.side, seg.score)
         t.append(perf_counter())
         if self.reconstructor.variant == "aware":
             full = self.reconstructor.reconstruct(seg.mask, seg.clamps)

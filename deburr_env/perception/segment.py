@@ -32,6 +32,7 @@ __all__ = [
     "SideClassifier",
     "canonical_mask",
     "check_image",
+    "segment_result",
 ]
 
 IMAGE_SHAPE = (480, 640, 3)
@@ -76,8 +77,9 @@ def check_image(rgb: NDArray) -> NDArray[np.uint8]:
     return arr
 
 
-def _result(mask: NDArray[np.bool_], clamps: NDArray[np.bool_] | None = None, side: str = "unknown",
-            score: float = 1.0) -> SegmentResult:
+def segment_result(mask: NDArray[np.bool_], clamps: NDArray[np.bool_] | None = None, side: str = "unknown",
+                   score: float = 1.0) -> SegmentResult:
+    """A :class:`SegmentResult` of ``mask`` and ``clamps`` (None: none), its box computed."""
     box = (0, 0, 0, 0)
     if mask.any():
         box = tuple(int(v) for v in cv2.boundingRect(np.ascontiguousarray(mask).view(np.uint8)))
@@ -95,7 +97,7 @@ class GlobalThresholdSegmenter:
     threshold: float = 128.0
 
     def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
-        return _result(_gray(rgb) < self.threshold)
+        return segment_result(_gray(rgb) < self.threshold)
 
 
 @dataclass(frozen=True)
@@ -104,7 +106,7 @@ class OtsuSegmenter:
 
     def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
         _, m = cv2.threshold(_gray(rgb), 0, 1, cv2.THRESH_BINARY_INV + cv2.THRESH_OTSU)
-        return _result(m > 0)
+        return segment_result(m > 0)
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,7 @@ class AdaptiveThresholdSegmenter:
     def segment(self, rgb: NDArray[np.uint8]) -> SegmentResult:
         m = cv2.adaptiveThreshold(_gray(rgb), 1, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
                                   self.block, self.offset)
-        return _result(m > 0)
+        return segment_result(m > 0)
 
 
 def canonical_mask(mask: NDArray[np.bool_], size: tuple[int, int] = (32, 64)) -> NDArray[np.float32]:
@@ -286,4 +288,4 @@ class LearnedSegmenter:
         p_side = torch.softmax(side_logits, dim=1)[0].numpy()
         side = "right" if p_side[1] > 0.5 else "left"
         score = float(cv2.mean(p_sole, mask.view(np.uint8))[0] * p_side.max()) if mask.any() else 0.0
-        return _result(mask, clamps, side, score)
+        return segment_result(mask, clamps, side, score)

@@ -28,6 +28,7 @@ from deburr_env.planning.targets import (
 )
 from deburr_env.planning.toolpath import ToolPath
 from deburr_env.sim.camera import CameraIntrinsics, depth_ratio
+from deburr_env.sim.cell import CellLayout
 from deburr_env.sim.scene import Scene
 
 import numpy as np
@@ -138,7 +139,8 @@ class OraclePlanner:
 def targets_from_image(pipeline, rgb: NDArray[np.uint8], cad_mm: NDArray[np.float64], T_world_cam: NDArray[np.float64],
                        intrinsics: CameraIntrinsics, plate_z: float, z_top: float, z_cut: float,
                        clamp_ring_height_m: float, keep_out_margin_m: float = 0.0,
-                       sole_check: Callable | None = None, side_wall: str | None = None) -> tuple[Any, CutTargets]:
+                       sole_check: Callable | None = None, side_wall: str | None = None,
+                       ring_layout: CellLayout | None = None) -> tuple[Any, CutTargets]:
     """Run the perception stages on a home image and turn what they found into cut targets.
 
     Args:
@@ -156,17 +158,21 @@ def targets_from_image(pipeline, rgb: NDArray[np.uint8], cad_mm: NDArray[np.floa
             (see :meth:`~deburr_env.perception.pipeline.PerceptionPipeline.run`).
         side_wall: The template fit's ``side_wall`` (:class:`~deburr_env.perception.match.MatchConfig`);
             None: the pipeline's.
+        ring_layout: The cell whose ring clamps are fitted by their known shape, lying on ``z_top``
+            (:mod:`~deburr_env.perception.clamp_rings`); None: the segmenter's clamps as they are.
 
     Returns:
         The :class:`~deburr_env.perception.pipeline.PerceptionResult` and the :class:`CutTargets`.
     """
+    from deburr_env.perception.clamp_rings import RingView
     from deburr_env.perception.template import Template
 
     template = Template.from_outline(cad_mm)
+    rings = None if ring_layout is None else RingView(intrinsics, T_world_cam, z_top, ring_layout)
     result = pipeline.run(rgb, template, depth_ratio=depth_ratio(T_world_cam, z_top, plate_z),
                           scale_px=template.scale_px_at(intrinsics.fx, T_world_cam[2, 3] - z_top),
                           principal_point=(intrinsics.cx, intrinsics.cy), side_wall=side_wall,
-                          sole_check=sole_check)
+                          sole_check=sole_check, ring_view=rings)
     return result, targets_from_perception(result, T_world_cam, intrinsics, z_top, z_cut, clamp_ring_height_m,
                                            keep_out_margin_m)
 
@@ -193,13 +199,15 @@ class PipelinePlanner:
             workshop look applies that look's sensor model instead.
         refiner_box: With the shipped segmenter (``segmenter`` None), the box its edge refiner runs on
             (:class:`~deburr_env.perception.segment.LearnedSegmenter`).
+        fit_rings: Fit the cell's ring clamps by their known shape and take them out of the sole's mask
+            (:mod:`~deburr_env.perception.clamp_rings`).
     """
 
     def __init__(self, segmenter=None, reconstructor=None, match_config=None, burr_config=None,
                  T_burr_tcp: NDArray[np.float64] | None = None, noise_std: float = 2.0,
-                 refiner_box: str = "tight") -> None:
+                 refiner_box: str = "tight", fit_rings: bool = False) -> None:
         self._args = (segmenter, reconstructor, match_config, burr_config)
-        self.refiner_box = refiner_box
+        self.refiner_box, self.fit_rings = refiner_box, fit_rings
         self._pipeline = None  # the networks load on first use (not in forked parents)
         self.T_burr_tcp = T_burr_tcp
         self.noise_std = noise_std
@@ -236,7 +244,8 @@ class PipelinePlanner:
             cad = context.workpiece.nominal_mm if context.cad_mm is None else context.cad_mm
             result, targets = targets_from_image(self.pipeline, rgb, cad, cam, intr, plate_z, context.z_top,
                                                  context.z_cut, ring_m, context.keep_out_margin_m,
-                                                 side_wall=context.side_wall)
+                                                 side_wall=context.side_wall,
+                                                 ring_layout=sc.config.layout if self.fit_rings else None)
             self._last_view = rgb, result
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
         return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg), result, rgb)

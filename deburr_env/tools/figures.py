@@ -37,6 +37,8 @@ FIGURE_COMMANDS: dict[str, tuple[str, str]] = {
               "removal and gouge under residual noise and constant residuals; exploration noise"),
     "reclamp": ("deburr_env.tools.bench_reclamp:main",
                 "the second clamping: removal and gouge per pass, the second look, its cost"),
+    "light": ("deburr_env.tools.bench_light:main",
+              "the segmenter in any light: IoU on fresh images of every light level, the clamp rings fitted or not"),
     "look": ("deburr_env.tools.bench_look:main",
              "what the workshop look costs: render, segmentation and reset time against the plain look"),
     "task": ("deburr_env.tools.bench_task:main",

@@ -41,9 +41,10 @@ def test_the_old_ids_keep_the_arguments_their_results_were_measured_with():
                             | {"SoleDeburr-v2"})
 
 
-def test_v2_is_v1_with_the_refiner_on_fixed_sizes():
-    assert ENV_IDS["SoleDeburr-v2"] == {**ENV_IDS["SoleDeburr-v1"], "refiner_box": "fixed"}
-    assert all("refiner_box" not in kwargs for env_id, kwargs in ENV_IDS.items() if env_id != "SoleDeburr-v2")
+def test_v2_is_v1_with_the_refiner_on_fixed_sizes_and_the_rings_fitted():
+    assert ENV_IDS["SoleDeburr-v2"] == {**ENV_IDS["SoleDeburr-v1"], "refiner_box": "fixed", "fit_rings": True}
+    assert all("refiner_box" not in kwargs and "fit_rings" not in kwargs for env_id, kwargs in ENV_IDS.items()
+               if env_id != "SoleDeburr-v2")
 
 
 def test_v1_renders_the_workshop_look_and_v0_the_plain_one():
@@ -177,3 +178,8 @@ def test_the_refiner_box_reaches_the_pipeline_and_a_wrong_one_is_named():
     env.close()
     with pytest.raises(ConfigError, match="refiner_box must be one of"):
         gym.make("SoleDeburr-v0", perception="pipeline", refiner_box="loose")
+
+
+def test_v2_fits_the_clamp_rings_and_the_old_ids_do_not():
+    assert gym.make("SoleDeburr-v2", perception="pipeline").unwrapped.planner.fit_rings
+    assert not gym.make("SoleDeburr-v1", perception="pipeline").unwrapped.planner.fit_rings
