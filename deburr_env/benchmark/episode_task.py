@@ -42,7 +42,7 @@ def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True, look: s
              cell: int | None = None):
     key = (spec, uncertainty, reclamp, look, version, cell)
     if key not in _ENVS:
-        from deburr_env import NEXT_VERSION_KWARGS
+        from deburr_env import ENV_IDS
         from deburr_env.benchmark.registry import make_planner
         from deburr_env.envs.sole_deburr import SoleDeburrEnv
         from deburr_env.exceptions import ConfigError
@@ -53,7 +53,7 @@ def _env_for(spec: str, uncertainty: str = "none", reclamp: bool = True, look: s
         extra = {} if cell is None else {"cell": cell}
         env = SoleDeburrEnv(planner=bench.planner, **{**bench.env_kwargs, "uncertainty": uncertainty,
                                                       "reclamp": reclamp, "look": None if look == "plain" else look,
-                                                      **(NEXT_VERSION_KWARGS if version == 1 else {}), **extra})
+                                                      **ENV_IDS[f"SoleDeburr-v{version}"], **extra})
         if bench.policy is not None and getattr(bench.policy, "action_space", env.action_space).shape != \
                 env.action_space.shape:
             raise ConfigError(f"planner {spec!r}: its agent acts in {bench.policy.action_space.shape}, the env in "
@@ -67,7 +67,7 @@ def run_episode(spec: str, ep: Episode, uncertainty: str = "none", reclamp: bool
     """Run one episode of ``ep`` with planner ``spec`` in a cell with errors ``uncertainty``; its row of scores.
 
     ``reclamp``: the second clamping and pass (the env's default); False keeps one pass. ``look``: ``"plain"``
-    or ``"workshop"`` (:mod:`~deburr_env.sim.look`). ``version`` 1: the arguments of ``SoleDeburr-v1``
+    or ``"workshop"`` (:mod:`~deburr_env.sim.look`). ``version`` 1 or 2: the arguments of ``SoleDeburr-v1`` or ``-v2``
     (:data:`~deburr_env.NEXT_VERSION_KWARGS`, its look among them). A policy with an
     ``on_reset(env)`` method (the privileged ``oracle-correction``) is told of each reset and each new pass.
     ``cell``: a fixed cell (:mod:`~deburr_env.sim.cells`): its errors hold for every sole, and the planners

@@ -75,8 +75,8 @@ def results_markdown(results: dict) -> str:
     label = suite if suite in SUITES else f"seeds {suite}"
     if results["uncertainty"] != "none":
         label += f", uncertainty {results['uncertainty']}"
-    if results.get("env_version", 0) == 1:
-        label += ", SoleDeburr-v1"
+    if results.get("env_version", 0) >= 1:
+        label += f", SoleDeburr-v{results['env_version']}"
     elif results.get("look", "plain") == "workshop":
         label += ", workshop look"
     board = leaderboard(results["summary"], label + ("" if results.get("reclamp", True) else ", one pass"))

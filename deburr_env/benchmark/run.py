@@ -41,9 +41,10 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
     """Every episode of the suite with every planner, in a cell with errors ``uncertainty`` (a level of
     :data:`~deburr_env.sim.cell_errors.UNCERTAINTY_LEVELS`); rows sorted by planner, then seed.
     ``reclamp`` False keeps one pass (no second clamping); ``look`` ``"workshop"`` draws the workshop look;
-    ``version`` 1 runs ``SoleDeburr-v1``'s arguments (its look is the workshop one). ``cell``: a fixed cell
-    (:mod:`~deburr_env.sim.cells`), whose errors hold for every sole; the controllers and agents run in the
-    in-cell task (``SoleDeburrCell<Level>-v3``), and rows record the cell and whether the sole was beyond reach.
+    ``version`` 1 or 2 runs ``SoleDeburr-v1``'s or ``-v2``'s arguments (their look is the workshop one).
+    ``cell``: a fixed cell (:mod:`~deburr_env.sim.cells`), whose errors hold for every sole; the controllers and
+    agents run in the in-cell task (``SoleDeburrCell<Level>-v3``), and rows record the cell and whether the sole
+    was beyond reach.
 
     ``backend`` ``"local"`` runs ``workers`` processes here; ``"ray"`` runs each episode as a Ray task
     (:mod:`~deburr_env.benchmark.ray_backend`) on the cluster at ``address``, or on a local Ray of
@@ -79,10 +80,10 @@ def run_benchmark(planners: list[str], suite_name: str, workers: int = 1, plugin
             raise ConfigError("a cell holds errors: give --uncertainty typical or severe with --cell")
     if look not in ("plain", "workshop"):
         raise ConfigError(f"look {look!r} is not 'plain' or 'workshop'")
-    if version not in (0, 1):
-        raise ConfigError(f"version {version!r} is not 0 or 1 (SoleDeburr-v0 or -v1)")
-    if version == 1:
-        look = "workshop"  # v1's own
+    if version not in (0, 1, 2):
+        raise ConfigError(f"version {version!r} is not 0, 1 or 2 (SoleDeburr-v0, -v1 or -v2)")
+    if version >= 1:
+        look = "workshop"  # v1's and v2's own
     if rows_path is None:
         return _run_tasks(planners, suite_name, workers, plugins, progress, None, uncertainty, reclamp, look,
                           backend, address, version, cell)
@@ -198,9 +199,10 @@ def build_parser():
     parser.add_argument("--look", default=None, choices=["plain", "workshop"],
                         help="plain: the thesis reproduction's renders (v0's default); workshop: sole colours, "
                              "shadows, clutter, sensor effects (deburr_env.sim.look; v1's)")
-    parser.add_argument("--env-version", type=int, default=0, choices=[0, 1],
+    parser.add_argument("--env-version", type=int, default=0, choices=[0, 1, 2],
                         help="0: SoleDeburr-v0's arguments (with --look); 1: SoleDeburr-v1's (the workshop look, "
-                             "one home image per placement: deburr_env.NEXT_VERSION_KWARGS)")
+                             "one home image per placement: deburr_env.NEXT_VERSION_KWARGS); 2: SoleDeburr-v2's (v1's, "
+                             "the refiner on fixed sizes and the clamp rings fitted)")
     parser.add_argument("--cell", type=int, default=None, metavar="N",
                         help="a fixed cell (deburr_env.sim.cells): its errors hold for every sole, the controllers and "
                              "agents run in the in-cell task, and the suite is the cell's test soles (cellN-test) "
@@ -265,9 +267,10 @@ def _bench(args) -> None:
     if args.baseline is not None and args.baseline not in planners:
         raise ConfigError(f"--baseline {args.baseline!r} is not one of the --planner names {planners}")
     check_out_dir("--out", args.out)  # before the first episode, not after the last
-    if args.env_version == 1 and args.look == "plain":
-        raise ConfigError("--env-version 1 is SoleDeburr-v1, whose look is the workshop one: drop --look plain")
-    args.look = args.look or ("workshop" if args.env_version == 1 else "plain")
+    if args.env_version >= 1 and args.look == "plain":
+        raise ConfigError(f"--env-version {args.env_version} is SoleDeburr-v{args.env_version}, whose look is the "
+                          "workshop one: drop --look plain")
+    args.look = args.look or ("workshop" if args.env_version >= 1 else "plain")
     rows = run_benchmark(planners, args.suite, args.workers, plugins, rows_path=args.out / ROWS_FILE,
                          uncertainty=args.uncertainty, reclamp=not args.single_pass, look=args.look,
                          backend=args.backend, address=args.address, fresh=args.fresh, version=args.env_version,

@@ -162,6 +162,7 @@ class EpisodeFlow:
             context = PlanningContext(sc, wp, self._T_world_sole, self._true_keep_out, T_base_tcp_start=T_tcp,
                                       config=self.planner_config, rng=rng, keep_out_margin_m=margin,
                                       same_view=i > 0 and not self.replan_looks_again, side_wall=self.side_wall,
+                                      refiner_box=self.refiner_box, fit_rings=self.fit_rings,
                                       **belief)
             result = self.planner.plan(context)
             plans += 1

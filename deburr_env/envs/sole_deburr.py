@@ -461,6 +461,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         #: Past decisions the observation remembers (0: no memory blocks).
         self.history = checked["history"]
         self.residual_on, self.replan_looks_again, self.side_wall = residual_on, replan_looks_again, side_wall
+        self.refiner_box, self.fit_rings = refiner_box, fit_rings  # the perceiving planner's (PlanningContext)
         #: The second clamping's settings; None: one pass, the sole stays clamped where it was.
         self.reclamp = checked["reclamp"]
         #: The factors of the workshop look drawn per episode; None: the plain look.
@@ -502,8 +503,7 @@ class SoleDeburrEnv(EpisodeFlow, gym.Env, gym.utils.EzPickle):
         self.path_checker = PathChecker(self.model)
         self.metadata = dict(self.metadata, render_fps=round(1.0 / self.dt))
         self._closed = False
-        self.planner = planner or (OraclePlanner() if perception == "oracle"
-                                   else PipelinePlanner(refiner_box=refiner_box, fit_rings=fit_rings))
+        self.planner = planner or (OraclePlanner() if perception == "oracle" else PipelinePlanner())
         #: The controller the action is added to (``base_policy``), or None.
         self.base_policy = None if base_policy is None else make_base_policy(base_policy)
         self._base_state: NDArray[np.float32] | None = None  # the observation the base policy acts on

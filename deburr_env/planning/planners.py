@@ -65,6 +65,10 @@ class PlanningContext:
             with wider keep-out zones): a planner may reuse what it saw then instead of looking again.
         side_wall: How a perceiving planner reads the mask's edge where the sole's side wall shows
             (:attr:`~deburr_env.perception.match.MatchConfig.side_wall`); None: its own setting.
+        refiner_box: The box the shipped segmenter's edge refiner runs on, ``"tight"`` or ``"fixed"``
+            (:class:`~deburr_env.perception.segment.LearnedSegmenter`); None: the planner's own setting.
+        fit_rings: Whether a perceiving planner fits the ring clamps by their known shape
+            (:mod:`~deburr_env.perception.clamp_rings`); None: its own setting.
     """
 
     scene: Scene
@@ -84,6 +88,8 @@ class PlanningContext:
     seen: Callable[[NDArray[np.float64], float], NDArray[np.float64]] | None = None
     same_view: bool = False
     side_wall: str | None = None
+    refiner_box: str | None = None
+    fit_rings: bool | None = None
 
     def camera(self) -> tuple[NDArray[np.float64], CameraIntrinsics, float]:
         """The calibration the cell believes: home camera pose [m], intrinsics, fixture top [m]."""
@@ -198,14 +204,15 @@ class PipelinePlanner:
         noise_std: Sensor noise added to the render (grey levels), as in the training data; a scene with a
             workshop look applies that look's sensor model instead.
         refiner_box: With the shipped segmenter (``segmenter`` None), the box its edge refiner runs on
-            (:class:`~deburr_env.perception.segment.LearnedSegmenter`).
+            (:class:`~deburr_env.perception.segment.LearnedSegmenter`); None: the context's (the env's
+            ``refiner_box``), ``"tight"`` without one.
         fit_rings: Fit the cell's ring clamps by their known shape and take them out of the sole's mask
-            (:mod:`~deburr_env.perception.clamp_rings`).
+            (:mod:`~deburr_env.perception.clamp_rings`); None: the context's (the env's ``fit_rings``).
     """
 
     def __init__(self, segmenter=None, reconstructor=None, match_config=None, burr_config=None,
                  T_burr_tcp: NDArray[np.float64] | None = None, noise_std: float = 2.0,
-                 refiner_box: str = "tight", fit_rings: bool = False) -> None:
+                 refiner_box: str | None = None, fit_rings: bool | None = None) -> None:
         self._args = (segmenter, reconstructor, match_config, burr_config)
         self.refiner_box, self.fit_rings = refiner_box, fit_rings
         self._pipeline = None  # the networks load on first use (not in forked parents)
@@ -221,12 +228,17 @@ class PipelinePlanner:
             from deburr_env.perception.segment import LearnedSegmenter
 
             segmenter, *rest = self._args
-            self._pipeline = PerceptionPipeline(segmenter or LearnedSegmenter(refiner_box=self.refiner_box), *rest)
+            self._pipeline = PerceptionPipeline(segmenter or LearnedSegmenter(refiner_box=self.refiner_box or "tight"),
+                                                *rest)
         return self._pipeline
 
     def plan(self, context: PlanningContext) -> PlanResult:
         sc = context.scene
         cam, intr, plate_z = context.camera()
+        box = self.refiner_box or context.refiner_box
+        if box is not None and self._args[0] is None:  # the shipped segmenter: the box asked for
+            self.pipeline.segmenter.refiner_box = box
+        fit_rings = bool(self.fit_rings if self.fit_rings is not None else context.fit_rings)
         ring_m = 2 * sc.config.layout.clamp_minor_radius
         if context.same_view and self._last_view is not None:  # a re-plan of the same view: no new picture
             rgb, result = self._last_view
@@ -245,7 +257,7 @@ class PipelinePlanner:
             result, targets = targets_from_image(self.pipeline, rgb, cad, cam, intr, plate_z, context.z_top,
                                                  context.z_cut, ring_m, context.keep_out_margin_m,
                                                  side_wall=context.side_wall,
-                                                 ring_layout=sc.config.layout if self.fit_rings else None)
+                                                 ring_layout=sc.config.layout if fit_rings else None)
             self._last_view = rgb, result
         cfg = context.config if self.T_burr_tcp is None else replace(context.config, T_burr_tcp=self.T_burr_tcp)
         return PlanResult(plan_clockwise_path(targets, context.T_base_tcp_start, cfg), result, rgb)

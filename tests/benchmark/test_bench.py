@@ -171,7 +171,9 @@ def test_version_1_runs_v1s_arguments_and_a_resume_at_version_0_is_refused(tmp_p
     with pytest.raises(ConfigError, match="env_version"):
         run_benchmark(["none"], "smoke", progress=False, rows_path=rows_path, look="workshop")
     with pytest.raises(ConfigError, match="version"):
-        run_benchmark(["none"], "smoke", progress=False, version=2)
+        run_benchmark(["none"], "smoke", progress=False, version=3)
+    v2, _ = _env_for("pipeline", "none", True, "workshop", 2)
+    assert v2.unwrapped.fit_rings is True and v2.unwrapped.refiner_box == "fixed"
     with pytest.raises(SystemExit):  # the CLI says why (drop --look plain) and exits 2
         main(["--planner", "none", "--env-version", "1", "--look", "plain", "--out", str(tmp_path / "b")])
 

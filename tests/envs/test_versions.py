@@ -173,7 +173,8 @@ def test_the_kept_ids_make_without_gymnasiums_out_of_date_warning():
 def test_the_refiner_box_reaches_the_pipeline_and_a_wrong_one_is_named():
     from deburr_env.exceptions import ConfigError
 
-    env = gym.make("SoleDeburr-v2", perception="pipeline")
+    env = gym.make("SoleDeburr-v2", perception="pipeline", reclamp=False)
+    env.reset(seed=3)
     assert env.unwrapped.planner.pipeline.segmenter.refiner_box == "fixed"
     env.close()
     with pytest.raises(ConfigError, match="refiner_box must be one of"):
@@ -181,5 +182,24 @@ def test_the_refiner_box_reaches_the_pipeline_and_a_wrong_one_is_named():
 
 
 def test_v2_fits_the_clamp_rings_and_the_old_ids_do_not():
-    assert gym.make("SoleDeburr-v2", perception="pipeline").unwrapped.planner.fit_rings
-    assert not gym.make("SoleDeburr-v1", perception="pipeline").unwrapped.planner.fit_rings
+    assert gym.make("SoleDeburr-v2").unwrapped.fit_rings and not gym.make("SoleDeburr-v1").unwrapped.fit_rings
+
+
+def test_the_env_s_perception_arguments_reach_a_pipeline_planner_through_the_context(monkeypatch):
+    import deburr_env.planning.planners as planners
+
+    seen = {}
+    real = planners.targets_from_image
+
+    def spy(*args, **kwargs):
+        seen["ring_layout"] = kwargs.get("ring_layout")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(planners, "targets_from_image", spy)
+    for env_id, fitted in (("SoleDeburr-v2", True), ("SoleDeburr-v1", False)):
+        env = gym.make(env_id, perception="pipeline", reclamp=False, planner=planners.PipelinePlanner())
+        env.reset(seed=5)
+        assert (seen["ring_layout"] is not None) is fitted
+        box = env.unwrapped.planner.pipeline.segmenter.refiner_box
+        assert box == ("fixed" if fitted else "tight")
+        env.close()
