@@ -9,15 +9,16 @@
 # in the feed-forward height over about a millimetre (the controller absorbs it) and then jumps where the blade
 # meets the root (cell 4: removal 0 % at +0.25..+1.5 mm, 58-74 % at +2 mm on three training soles), so a search
 # that explores 0.5 mm sees a plateau and drifts on noise; 1.5 mm crosses it.
-# soles_per_generation: every policy of a generation runs on the same 2 new training soles (its fitness the
-# mean), so that one sole's quirk does not rank the generation.
+# soles_per_generation: every policy of a generation runs on the same 3 new training soles (its fitness the
+# mean), so that one sole's quirk does not rank the generation (cell 0 with 2: its mean's removal on the val
+# soles went 31 -> 17 -> 39 -> 49 -> 13 % at generations 3-15; with 3: 57, 53, 55, 55, 45 %).
 # eval_every: the mean still wanders on a rugged return (cell 4: 20 % -> 64 % removal on its val soles by
 # generation 10, 11 % at 15), so the val soles see it every 3 generations and best keeps the top.
 SoleDeburrCellSevere-v3:
   generations: 25
   max_timesteps: 300000
   popsize: 10
-  soles_per_generation: 2
+  soles_per_generation: 3
   eval_every: 3
   workers: 2
   exploration: {offset: 3.0, height: 1.5, tilt_tangent: 0.5, tilt_normal: 0.5, turn: 2.0}

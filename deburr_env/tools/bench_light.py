@@ -140,7 +140,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="seed of the first fresh sole (the defaults lie outside every split and suite)")
     parser.add_argument("--data", type=Path, nargs="*", default=[],
                         help="dataset folders whose test split is scored too (deburr-make-seg-data)")
-    parser.add_argument("--gallery", type=Path, default=None, help="write the worst images here (PNG)")
+    parser.add_argument("--gallery", type=Path, default=None, help="write the worst images here (JPEG)")
     parser.add_argument("--gallery-size", type=int, default=6, help="how many of the worst images --gallery writes")
     parser.add_argument("--out", type=Path, default=None, help="write every image's scores here (JSON)")
     parser.set_defaults(argv=argv)
