@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from deburr_env.perception.segment import SegmentResult, segment_result
 from deburr_env.sim.camera import CameraIntrinsics, backproject_to_plane, project_points
 from deburr_env.sim.cell import CellLayout
 from deburr_env.sim.truth import clamp_meshes, fill_triangles
@@ -37,7 +38,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RingFitConfig", "RingView", "clamp_rings_mask", "fit_clamp_rings"]
+__all__ = ["RingFitConfig", "RingView", "clamp_rings_mask", "fit_clamp_rings", "with_fitted_rings"]
 
 
 @dataclass(frozen=True)
@@ -160,3 +161,13 @@ def clamp_rings_mask(centres: NDArray[np.float64], view: RingView, shape: tuple[
         uv = project_points(view.intrinsics, view.T_world_cam, mesh.vertices + np.array([c[0], c[1], view.z_top_m]))
         fill_triangles(mask, uv[mesh.faces])
     return mask > 0
+
+
+def with_fitted_rings(seg: SegmentResult, rgb: NDArray[np.uint8], view: RingView) -> SegmentResult:
+    """``seg`` with its clamps fitted by their known shape in the ``(H, W, 3)`` image ``rgb``: the drawn clamps leave
+    the sole's mask and stand for the clamps they were fitted to (the others keep the segmenter's pixels)."""
+    if seg.clamps is None or not seg.clamps.any():
+        return seg
+    centres, fitted = fit_clamp_rings(seg.clamps, cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), view)
+    rings = clamp_rings_mask(centres, view, seg.mask.shape)
+    return segment_result(seg.mask & ~rings, (seg.clamps & ~fitted) | rings, seg.side, seg.score)

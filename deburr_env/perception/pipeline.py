@@ -7,13 +7,12 @@ from time import perf_counter
 from typing import Callable
 
 from deburr_env.perception.burr_regions import BurrConfig, BurrDetection, identify_burrs
-from deburr_env.perception.clamp_rings import RingView, clamp_rings_mask, fit_clamp_rings
+from deburr_env.perception.clamp_rings import RingView, with_fitted_rings
 from deburr_env.perception.match import MatchConfig, MatchResult, SideWall, fit_nominal_template
 from deburr_env.perception.reconstruct import Reconstructor
-from deburr_env.perception.segment import LearnedSegmenter, Segmenter, SegmentResult, segment_result
+from deburr_env.perception.segment import LearnedSegmenter, Segmenter, SegmentResult
 from deburr_env.perception.template import Template
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -93,10 +92,8 @@ class PerceptionPipeline:
         """
         t = [perf_counter()]
         seg = self.segmenter.segment(rgb)
-        if ring_view is not None and seg.clamps is not None and seg.clamps.any():
-            centres, fitted = fit_clamp_rings(seg.clamps, cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), ring_view)
-            rings = clamp_rings_mask(centres, ring_view, seg.mask.shape)
-            seg = segment_result(seg.mask & ~rings, (seg.clamps & ~fitted) | rings, seg.side, seg.score)
+        if ring_view is not None:
+            seg = with_fitted_rings(seg, rgb, ring_view)
         t.append(perf_counter())
         if self.reconstructor.variant == "aware":
             full = self.reconstructor.reconstruct(seg.mask, seg.clamps)

@@ -53,14 +53,11 @@ def fresh_images(scene, soles: int, first_seed: int):
 def score_image(segmenter, rgb, truth, view) -> tuple[float, float, np.ndarray]:
     """The segmenter's IoU, the IoU with the rings fitted in ``view``
     (:class:`~deburr_env.perception.clamp_rings.RingView`) taken out, and that mask."""
-    from deburr_env.perception.clamp_rings import clamp_rings_mask, fit_clamp_rings
+    from deburr_env.perception.clamp_rings import with_fitted_rings
     from deburr_env.perception.metrics import iou
 
-    import cv2
-
     res = segmenter.segment(rgb)
-    centres, _ = fit_clamp_rings(res.clamps, cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), view)
-    fitted = res.mask & ~clamp_rings_mask(centres, view, res.mask.shape)
+    fitted = with_fitted_rings(res, rgb, view).mask
     return iou(res.mask, truth), iou(fitted, truth), fitted
 
 
